@@ -34,6 +34,7 @@ endfunction()
 enable_testing()
 
 add_subdirectory(common)
+add_subdirectory(idl)
 add_subdirectory(services)
 add_subdirectory(bench)
 add_subdirectory(tests)

@@ -1,1 +1,6 @@
+find_package(Threads REQUIRED)
+add_subdirectory(common)
 add_subdirectory(experiment)
+add_subdirectory(controller)
+add_subdirectory(plant)
+add_subdirectory(monitor)

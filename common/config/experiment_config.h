@@ -1,10 +1,10 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "config/config_error.h"
 #include "control/weights.h"
 #include "model/quadrotor_params.h"
 
@@ -34,14 +34,6 @@ struct ExperimentConfig {
   std::vector<NamedWeights> weights;  ///< at least one
   quad::control::AltitudeConfig altitude;
   SimulationConfig simulation;
-};
-
-/// Syntax errors, unknown fields, out-of-range values and unreadable files. what() holds one
-/// line per problem, "<source>:<line>:<col>: <message>" for syntax errors and
-/// "<source>: <field path> = <value>: <allowed range>" for validation errors.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
 };
 
 /// Parses protobuf text format (message quad.config.pb.ExperimentConfig) and validates it.

@@ -3,3 +3,19 @@ quad_add_gtest(experiment_cli_test SRC experiment_cli_test.cc LABELS process)
 target_compile_definitions(experiment_cli_test PRIVATE
   QUAD_EXPERIMENT_BIN="$<TARGET_FILE:sdre_experiment>" QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(experiment_cli_test sdre_experiment)
+quad_add_gtest(process_util_test SRC process_util_test.cc LABELS process)
+
+if(TARGET quad_plant AND TARGET quad_controller AND TARGET quad_monitor)  # TEMP-GUARD
+# The whole system over real Fast DDS (label dds). RUN_SERIAL: the real-time tests measure a
+# 1 kHz loop and must not share the two cores with the rest of the suite.
+quad_add_gtest(system_test SRC system_test.cc
+               LIBS quad_sim quad_control quad_config LABELS process dds RUN_SERIAL)
+target_compile_definitions(system_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(system_test quad_plant quad_controller quadctl quad_monitor quad_runlog)
+endif()  # TEMP-GUARD

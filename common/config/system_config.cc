@@ -1,0 +1,172 @@
+#include "config/system_config.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "config/system.pb.h"
+#include "config/validation.h"
+
+namespace quad::config {
+namespace {
+
+using detail::formatDouble;
+using detail::Validator;
+
+constexpr double kMinRate = 1.0;          // [Hz]
+constexpr double kMaxRate = 10000.0;      // [Hz]
+constexpr double kMaxDuration = 86400.0;  // [s]; 86400 s * 1e4 Hz = 8.64e8 steps fits a long
+constexpr double kStepTolerance = 1e-9;
+constexpr double kMsToS = 1e-3;
+// system.proto: vehicle_id in [0, 2^31), although its wire type is uint32.
+constexpr uint32_t kMaxVehicleId = 2147483647u;
+
+LoopTimingConfig convertLoop(const pb::LoopTiming& l, Validator& v) {
+  LoopTimingConfig out{};
+  out.rate_hz = l.rate_hz();
+  out.deadline_periods = l.deadline_periods();
+  const bool rate_ok = v.closed("loop.rate_hz", l.rate_hz(), kMinRate, kMaxRate);
+  v.closed("loop.deadline_periods", l.deadline_periods(), 1.0, 1000.0);
+  out.dt_s = rate_ok ? 1.0 / l.rate_hz() : 0.0;
+  out.deadline_s = rate_ok ? l.deadline_periods() / l.rate_hz() : 0.0;
+  return out;
+}
+
+PlantMode convertMode(pb::PlantMode m, Validator& v) {
+  switch (m) {
+    case pb::PLANT_REALTIME: return PlantMode::kRealtime;
+    case pb::PLANT_LOCKSTEP: return PlantMode::kLockstep;
+  }
+  v.fail("plant.mode = " + std::to_string(static_cast<int>(m)) +
+         ": must be PLANT_REALTIME or PLANT_LOCKSTEP");
+  return PlantMode::kRealtime;
+}
+
+PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, Validator& v) {
+  PlantConfig out{};
+  out.mode = convertMode(p.mode(), v);
+  out.duration_s = p.duration_s();
+  out.steps = 0;
+  const bool duration_ok = v.closed("plant.duration_s", p.duration_s(), 0.0, kMaxDuration);
+  const bool rate_ok = loop.rate_hz() >= kMinRate && loop.rate_hz() <= kMaxRate;
+  if (duration_ok && rate_ok && p.duration_s() > 0.0) {
+    const double ratio = p.duration_s() * loop.rate_hz();
+    const long steps = std::lround(ratio);
+    if (steps < 1 || std::abs(ratio - static_cast<double>(steps)) > kStepTolerance * ratio) {
+      v.fail("plant.duration_s * loop.rate_hz = " + formatDouble(ratio) +
+             ": must be a whole number of steps (within 1e-9 relative) unless duration_s is 0");
+    } else {
+      out.steps = steps;
+    }
+  }
+  out.x0 = detail::convertInitialState(p.initial_state(), "plant.initial_state", v);
+
+  v.closed("plant.failsafe_after_periods", p.failsafe_after_periods(), 1.0, 100000.0);
+  out.failsafe_after_periods = p.failsafe_after_periods();
+  v.openClosed("plant.start_timeout_s", p.start_timeout_s(), 0.0, 3600.0);
+  out.start_timeout_s = p.start_timeout_s();
+  v.openClosed("plant.lockstep_timeout_s", p.lockstep_timeout_s(), 0.0, 3600.0);
+  out.lockstep_timeout_s = p.lockstep_timeout_s();
+  v.closed("plant.lockstep_resend_ms", p.lockstep_resend_ms(), 1.0, 10000.0);
+  out.lockstep_resend_s = p.lockstep_resend_ms() * kMsToS;
+  out.lockstep_paced = p.lockstep_paced();
+  v.closed("plant.report_period_ms", p.report_period_ms(), 10.0, 1000.0);
+  out.report_period_s = p.report_period_ms() * kMsToS;
+  return out;
+}
+
+quad::control::ControllerKind convertKind(pb::ControllerType t, Validator& v) {
+  switch (t) {
+    case pb::CONTROLLER_CLASSIC: return quad::control::ControllerKind::kClassic;
+    case pb::CONTROLLER_MODIFIED: return quad::control::ControllerKind::kModified;
+  }
+  v.fail("controller.initial_controller = " + std::to_string(static_cast<int>(t)) +
+         ": must be CONTROLLER_CLASSIC or CONTROLLER_MODIFIED");
+  return quad::control::ControllerKind::kClassic;
+}
+
+ControllerConfig convertController(const pb::ControllerSection& c, Validator& v) {
+  ControllerConfig out{};
+  out.initial = convertKind(c.initial_controller(), v);
+  detail::WeightDiagonals d{};
+  if (c.has_weights()) {
+    const pb::Weights& w = c.weights();
+    detail::checkWeightName(w, "controller.weights.name", /*required=*/false, v);
+    d = detail::convertWeightDiagonals(w.q_diag().data(), w.q_diag_size(),
+                                       "controller.weights.q_diag", w.r_diag().data(),
+                                       w.r_diag_size(), "controller.weights.r_diag", v);
+  } else {
+    // Q = I6, R = I3: the middle weight set of eq. (81).
+    d.q.fill(1.0);
+    d.r.fill(1.0);
+  }
+  out.q_diag = d.q;
+  out.r_diag = d.r;
+  out.weights = detail::toSdreWeights(d);
+  out.altitude = detail::convertAltitude(c.altitude(), "controller.altitude", v);
+  v.closed("controller.status_period_ms", c.status_period_ms(), 10.0, 60000.0);
+  out.status_period_s = c.status_period_ms() * kMsToS;
+  return out;
+}
+
+MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
+  MonitorConfig out{};
+  v.closed("monitor.window_s", m.window_s(), 0.1, 3600.0);
+  out.window_s = m.window_s();
+  v.closed("monitor.state_rate_hz", m.state_rate_hz(), 0.0, kMaxRate);
+  out.state_rate_hz = m.state_rate_hz();
+  v.closed("monitor.flush_period_ms", m.flush_period_ms(), 10.0, 1000.0);
+  out.flush_period_s = m.flush_period_ms() * kMsToS;
+  v.openClosed("monitor.transient_s", m.transient_s(), 0.0, 60.0);
+  out.transient_s = m.transient_s();
+  return out;
+}
+
+}  // namespace
+
+SystemConfig parseSystemConfig(const std::string& text, const std::string& source_name) {
+  pb::SystemConfig msg;
+  detail::parseText(text, source_name, &msg);
+
+  Validator v(source_name);
+  SystemConfig out{};
+  v.require("vehicle_id", msg.vehicle_id(), msg.vehicle_id() <= kMaxVehicleId,
+            "in [0, 2147483647] (< 2^31)");
+  out.vehicle_id = msg.vehicle_id();
+  out.params = detail::convertParams(msg.params(), "params", v);
+  out.actuator = detail::convertActuator(msg.actuator(), "actuator", v);
+  out.loop = convertLoop(msg.loop(), v);
+  out.plant = convertPlant(msg.plant(), msg.loop(), v);
+  out.controller = convertController(msg.controller(), v);
+  out.monitor = convertMonitor(msg.monitor(), v);
+  if (!v.errors().empty()) detail::throwErrors(v.errors());
+  return out;
+}
+
+SystemConfig loadSystemConfig(const std::string& path) {
+  return parseSystemConfig(detail::readConfigFile(path, "system config"), path);
+}
+
+SystemConfig defaultSystemConfig() {
+  return parseSystemConfig("", "<defaults>");
+}
+
+std::string validateWeightDiagonals(const std::array<double, 6>& q,
+                                    const std::array<double, 3>& r) {
+  Validator v;
+  detail::convertWeightDiagonals(q.data(), 6, "q_diag", r.data(), 3, "r_diag", v);
+  std::string all;
+  for (const auto& e : v.errors()) {
+    if (!all.empty()) all += "; ";
+    all += e;
+  }
+  return all;
+}
+
+quad::control::SdreWeights weightsFromDiagonals(const std::array<double, 6>& q,
+                                                const std::array<double, 3>& r) {
+  const std::string error = validateWeightDiagonals(q, r);
+  if (!error.empty()) throw std::invalid_argument("weightsFromDiagonals: " + error);
+  return detail::toSdreWeights({q, r});
+}
+
+}  // namespace quad::config

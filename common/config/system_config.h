@@ -1,0 +1,100 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "config/config_error.h"
+#include "control/controller.h"
+#include "control/weights.h"
+#include "model/quadrotor_params.h"
+
+namespace quad::config {
+
+// Typed, validated form of common/config/system.proto (message quad.config.pb.SystemConfig): the
+// configuration shared by the plant, controller and monitor services. Every value is finite and
+// within the ranges documented in system.proto; periods given there in [ms] are converted to [s]
+// here. Obtain instances from parseSystemConfig / loadSystemConfig / defaultSystemConfig: the
+// structs have no default member values of their own (system.proto holds the defaults).
+
+/// Timing shared by all services.
+struct LoopTimingConfig {
+  double rate_hz;           ///< plant loop rate [Hz], in [1, 10000]
+  double dt_s;              ///< plant integration step [s], 1 / rate_hz
+  double deadline_periods;  ///< DDS DEADLINE of the state and control topics [loop periods]
+  double deadline_s;        ///< the same in [s], deadline_periods / rate_hz
+};
+
+enum class PlantMode {
+  kRealtime,  ///< steps on the steady clock at rate_hz, zero-order hold of the latest control
+  kLockstep,  ///< publishes state n and waits for the control answering n before stepping
+};
+
+struct PlantConfig {
+  PlantMode mode;
+  double duration_s;  ///< simulated time to fly [s], in [0, 86400]; 0 = until a signal
+  long steps;         ///< duration_s * rate_hz, a whole number; 0 = unbounded
+  /// Initial state [x xdot y ydot z zdot phi phidot theta thetadot psi psidot]
+  /// ([m], [m/s], [rad], [rad/s]); eq. (82) unless configured.
+  Eigen::Matrix<double, 12, 1> x0;
+  unsigned failsafe_after_periods;  ///< real-time: periods without valid control, in [1, 1e5]
+  double start_timeout_s;           ///< wait for the first control [s], in (0, 3600]
+  double lockstep_timeout_s;        ///< lockstep: give up after this long unanswered [s]
+  double lockstep_resend_s;         ///< lockstep: resend the state after this long [s]
+  bool lockstep_paced;              ///< lockstep: never step faster than rate_hz
+  double report_period_s;           ///< PlantReport period [s]
+};
+
+struct ControllerConfig {
+  quad::control::ControllerKind initial;  ///< law running at start-up
+  quad::control::SdreWeights weights;     ///< Q = diag(q_diag), R = diag(r_diag)
+  std::array<double, 6> q_diag;           ///< diagonal of Q (a single configured q repeated)
+  std::array<double, 3> r_diag;           ///< diagonal of R (a single configured r repeated)
+  quad::control::AltitudeConfig altitude;
+  double status_period_s;  ///< ControllerStatus heartbeat period [s]
+};
+
+struct MonitorConfig {
+  double window_s;        ///< statistics window [s], in [0.1, 3600]
+  double state_rate_hz;   ///< state-topic polling rate [Hz], 0 = every sample
+  double flush_period_s;  ///< run-log flush period [s]
+  double transient_s;     ///< transient measured after each controller switch [s], in (0, 60]
+};
+
+struct SystemConfig {
+  uint32_t vehicle_id;  ///< key of every topic, in [0, 2^31)
+  quad::model::QuadrotorParams params;
+  quad::model::ActuatorModel actuator;  ///< actuator model of the plant
+  LoopTimingConfig loop;
+  PlantConfig plant;
+  ControllerConfig controller;
+  MonitorConfig monitor;
+};
+
+/// Parses protobuf text format (message quad.config.pb.SystemConfig) and validates it.
+/// source_name is only used to prefix error messages. Throws ConfigError, one line per problem:
+/// "<source>:<line>:<col>: <message>" for syntax errors and unknown fields,
+/// "<source>: <field path> = <value>: must be <allowed range>" for validation errors.
+SystemConfig parseSystemConfig(const std::string& text, const std::string& source_name);
+
+/// Reads the file at path and calls parseSystemConfig(text, path). Throws ConfigError,
+/// including when the file cannot be read.
+SystemConfig loadSystemConfig(const std::string& path);
+
+/// Every default of system.proto (parseSystemConfig of an empty text).
+SystemConfig defaultSystemConfig();
+
+/// "" if q and r are acceptable attitude weights, else one message per offending entry, joined by
+/// "; ", naming the entry and its allowed range (e.g. "q_diag[2] = 0: the weight on theta
+/// (entries 0, 2, 4 weigh the angles) must be > 0, ..."). The rules are those of the config files:
+/// every entry finite, q >= 0 with the angle entries 0, 2, 4 > 0, r > 0. Meant for weight-swap
+/// requests received at run time.
+std::string validateWeightDiagonals(const std::array<double, 6>& q, const std::array<double, 3>& r);
+
+/// Q = diag(q), R = diag(r).
+/// @throws std::invalid_argument with the validateWeightDiagonals message if it is not empty.
+quad::control::SdreWeights weightsFromDiagonals(const std::array<double, 6>& q,
+                                                const std::array<double, 3>& r);
+
+}  // namespace quad::config

@@ -1,0 +1,102 @@
+#pragma once
+
+// Internal to quad_config: the parsing, range checks and message-to-struct conversions shared by
+// the experiment loader (experiment_config.cc) and the system loader (system_config.cc), so that
+// a field means and is checked the same in both files. Not part of the public API.
+
+#include <google/protobuf/message.h>
+#include <google/protobuf/repeated_field.h>
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "config/experiment.pb.h"
+#include "control/weights.h"
+#include "model/quadrotor.h"
+#include "model/quadrotor_params.h"
+
+namespace quad::config::detail {
+
+/// Shortest text that reads back as v ("nan", "inf", "-1", "0.001", "1e-05").
+std::string formatDouble(double v);
+
+/// "path[i]".
+std::string indexed(const std::string& path, int i);
+
+/// Checks values and records "<source>: <path> = <value>: must be <range>" for each violation.
+class Validator {
+ public:
+  /// Messages without the "<source>: " prefix (runtime checks that have no file).
+  Validator() = default;
+  explicit Validator(std::string source) : source_(std::move(source)), prefixed_(true) {}
+
+  void fail(const std::string& message);
+
+  /// Records a violation unless ok; returns ok.
+  bool require(const std::string& path, double v, bool ok, const std::string& range);
+  bool positive(const std::string& path, double v);     ///< v > 0, finite
+  bool nonNegative(const std::string& path, double v);  ///< v >= 0, finite
+  bool finite(const std::string& path, double v);
+  bool openClosed(const std::string& path, double v, double lo, double hi);  ///< lo < v <= hi
+  bool closed(const std::string& path, double v, double lo, double hi);      ///< lo <= v <= hi
+
+  const std::vector<std::string>& errors() const { return errors_; }
+
+ private:
+  std::string source_;
+  bool prefixed_ = false;
+  std::vector<std::string> errors_;
+};
+
+/// Throws ConfigError whose what() is the errors, one per line.
+[[noreturn]] void throwErrors(const std::vector<std::string>& errors);
+
+/// Parses protobuf text format into msg, rejecting unknown fields and extensions. Throws
+/// ConfigError with "<source>:<line>:<col>: <message>" lines on syntax errors.
+void parseText(const std::string& text, const std::string& source, google::protobuf::Message* msg);
+
+/// The whole file at path. Throws ConfigError "<path>: cannot read <what>: <reason>".
+std::string readConfigFile(const std::string& path, const std::string& what);
+
+/// QuadrotorParams block at path (e.g. "params").
+quad::model::QuadrotorParams convertParams(const pb::QuadrotorParams& p, const std::string& path,
+                                           Validator& v);
+
+/// Actuator enum at path (e.g. "actuator").
+quad::model::ActuatorModel convertActuator(pb::ActuatorModel a, const std::string& path,
+                                           Validator& v);
+
+/// AltitudeChannel block at path (e.g. "altitude", "controller.altitude").
+quad::control::AltitudeConfig convertAltitude(const pb::AltitudeChannel& a, const std::string& path,
+                                              Validator& v);
+
+/// Initial state at path: 0 values give eq. (82), otherwise exactly 12 finite values.
+quad::model::State convertInitialState(const google::protobuf::RepeatedField<double>& values,
+                                       const std::string& path, Validator& v);
+
+/// True if name matches [a-z0-9_]+.
+bool isValidName(const std::string& name);
+
+/// Checks Weights.name at path (e.g. "weights[0].name"): when required it must be present and
+/// non-empty; when present it must match [a-z0-9_]+. Returns true if the name is usable.
+bool checkWeightName(const pb::Weights& w, const std::string& path, bool required, Validator& v);
+
+/// Diagonals of Q (6) and R (3).
+struct WeightDiagonals {
+  std::array<double, 6> q;
+  std::array<double, 3> r;
+};
+
+/// Checks nq (1 or 6) Q values at qpath and nr (1 or 3) R values at rpath: each finite, q >= 0
+/// and not all zero, with 6 values the angle entries 0, 2, 4 > 0; r > 0. Returns them expanded
+/// to full diagonals (a single value repeated); entries of a wrongly sized list are 1.
+WeightDiagonals convertWeightDiagonals(const double* q, int nq, const std::string& qpath,
+                                       const double* r, int nr, const std::string& rpath,
+                                       Validator& v);
+
+/// Q = diag(d.q), R = diag(d.r). No checks.
+quad::control::SdreWeights toSdreWeights(const WeightDiagonals& d);
+
+}  // namespace quad::config::detail

@@ -1,0 +1,193 @@
+#include "common/dds_node.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+
+namespace quad::services {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+int parseDomain(const std::string& text, const std::string& source) {
+  std::size_t used = 0;
+  long value = -1;
+  try {
+    value = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || value < 0 || value > 232) {
+    throw std::invalid_argument(source + " = '" + text +
+                                "': the DDS domain id must be an integer in [0, 232]");
+  }
+  return static_cast<int>(value);
+}
+
+eprosima::fastrtps::Duration_t toDuration(double seconds) {
+  const double whole = std::floor(seconds);
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole),
+                         static_cast<uint32_t>(std::llround((seconds - whole) * 1e9)));
+}
+
+bool hasDeadline(Deadline d) { return d.period_s > 0.0 && std::isfinite(d.period_s); }
+
+}  // namespace
+
+DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag) {
+  DdsOptions options;
+  const char* env_domain = std::getenv(kDomainEnv);
+  if (!domain_flag.empty()) {
+    options.domain_id = parseDomain(domain_flag, "--domain");
+  } else if (env_domain != nullptr && *env_domain != '\0') {
+    options.domain_id = parseDomain(env_domain, std::string("$") + kDomainEnv);
+  }
+  const char* env_profiles = std::getenv(kProfilesEnv);
+  std::string source;
+  if (!profiles_flag.empty()) {
+    options.profiles_file = profiles_flag;
+    source = "--profiles";
+  } else if (env_profiles != nullptr && *env_profiles != '\0') {
+    options.profiles_file = env_profiles;
+    source = std::string("$") + kProfilesEnv;
+  } else {
+    options.profiles_file = QUAD_DEFAULT_PROFILES_FILE;
+    source = "default profiles file";
+  }
+  if (!std::ifstream(options.profiles_file).good()) {
+    throw std::invalid_argument(source + " = '" + options.profiles_file +
+                                "': not a readable Fast DDS XML profiles file");
+  }
+  return options;
+}
+
+DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(options) {
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot load DDS profiles from '" + options.profiles_file +
+                   "' (not a valid Fast DDS XML profiles file)");
+  }
+  dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError(std::string("participant profile '") + kParticipantProfile + "' missing in '" +
+                   options.profiles_file + "'");
+  }
+  qos.name(name);
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id), qos);
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create the DDS participant on domain " +
+                   std::to_string(options.domain_id));
+  }
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    shutdown();
+    throw DdsError("cannot create the DDS publisher/subscriber");
+  }
+}
+
+DdsNode::~DdsNode() { shutdown(); }
+
+void DdsNode::shutdown() {
+  if (participant_ == nullptr) return;
+  // Detach listeners first so that no callback runs into a half-destroyed service.
+  if (subscriber_ != nullptr) {
+    std::vector<dds::DataReader*> readers;
+    subscriber_->get_datareaders(readers);
+    for (auto* r : readers) r->set_listener(nullptr);
+  }
+  if (publisher_ != nullptr) {
+    std::vector<dds::DataWriter*> writers;
+    publisher_->get_datawriters(writers);
+    for (auto* w : writers) w->set_listener(nullptr);
+  }
+  participant_->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+  publisher_ = nullptr;
+  subscriber_ = nullptr;
+  topics_.clear();
+}
+
+dds::Topic* DdsNode::topic(const std::string& topic_name, dds::TypeSupport type) {
+  auto it = topics_.find(topic_name);
+  if (it != topics_.end()) return it->second;
+  const std::string type_name = type.get_type_name();
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot register DDS type " + type_name);
+  }
+  dds::Topic* t = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create DDS topic " + topic_name);
+  topics_[topic_name] = t;
+  return t;
+}
+
+dds::DataWriter* DdsNode::createWriter(dds::Topic* topic, const std::string& profile,
+                                       Deadline deadline, dds::DataWriterListener* listener,
+                                       const dds::StatusMask& mask) {
+  dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("data_writer profile '" + profile + "' missing in '" +
+                   options_.profiles_file + "'");
+  }
+  if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
+  dds::DataWriter* w = publisher_->create_datawriter(topic, qos, listener, mask);
+  if (w == nullptr) {
+    throw DdsError("cannot create the writer of " + topic->get_name() + " with profile '" +
+                   profile + "' (inconsistent QoS?)");
+  }
+  return w;
+}
+
+dds::DataReader* DdsNode::createReader(dds::Topic* topic, const std::string& profile,
+                                       Deadline deadline, dds::DataReaderListener* listener,
+                                       const dds::StatusMask& mask) {
+  dds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("data_reader profile '" + profile + "' missing in '" +
+                   options_.profiles_file + "'");
+  }
+  if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
+  dds::DataReader* r = subscriber_->create_datareader(topic, qos, listener, mask);
+  if (r == nullptr) {
+    throw DdsError("cannot create the reader of " + topic->get_name() + " with profile '" +
+                   profile + "' (inconsistent QoS?)");
+  }
+  return r;
+}
+
+bool waitForReaders(dds::DataWriter* writer, int count, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (true) {
+    dds::PublicationMatchedStatus status;
+    writer->get_publication_matched_status(status);
+    if (status.current_count >= count) return true;
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+bool waitForWriters(dds::DataReader* reader, int count, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (true) {
+    dds::SubscriptionMatchedStatus status;
+    reader->get_subscription_matched_status(status);
+    if (status.current_count >= count) return true;
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {
+  return static_cast<int64_t>(t.seconds()) * 1000000000LL + static_cast<int64_t>(t.nanosec());
+}
+
+}  // namespace quad::services

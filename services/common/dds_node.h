@@ -1,0 +1,114 @@
+#pragma once
+
+// RAII wrapper of one DDS participant with one publisher and one subscriber, created from the
+// XML profiles of deploy/dds/quad_qos.xml. Every service owns exactly one DdsNode.
+
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace quad::services {
+
+// Topic names (the contract's other half is idl/).
+inline constexpr const char* kStateTopic = "quad/vehicle_state";
+inline constexpr const char* kControlTopic = "quad/control_command";
+inline constexpr const char* kSwapTopic = "quad/swap_request";
+inline constexpr const char* kStatusTopic = "quad/controller_status";
+inline constexpr const char* kReportTopic = "quad/plant_report";
+
+// Profile names in deploy/dds/quad_qos.xml.
+inline constexpr const char* kParticipantProfile = "quad_participant";
+
+/// Where a process finds its DDS domain and QoS profiles: flag, else environment, else default.
+struct DdsOptions {
+  int domain_id = 0;          ///< [0, 232] (RTPS port mapping limit)
+  std::string profiles_file;  ///< Fast DDS XML profiles file
+};
+
+/// Environment variable names read by resolveDdsOptions.
+inline constexpr const char* kDomainEnv = "QUAD_DDS_DOMAIN";
+inline constexpr const char* kProfilesEnv = "QUAD_DDS_PROFILES";
+
+/// Thrown for a DDS entity that cannot be created, a profile that does not exist or does not
+/// load. what() names the entity, the profile and the file.
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Resolves the options: `domain_flag` / `profiles_flag` (empty = not given), else
+/// $QUAD_DDS_DOMAIN / $QUAD_DDS_PROFILES, else domain 0 and the profiles file installed beside
+/// the sources (deploy/dds/quad_qos.xml). Throws std::invalid_argument for a domain that is not
+/// an integer in [0, 232] or a profiles file that is not readable, naming the source (flag or
+/// environment) of the bad value.
+DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag);
+
+/// Deadline of a topic [s]; <= 0 or infinite means none.
+struct Deadline {
+  double period_s = 0.0;
+};
+
+class DdsNode {
+ public:
+  /// Loads the profiles file and creates the participant (profile quad_participant) on the
+  /// domain, named `name` in discovery. Throws DdsError.
+  DdsNode(const DdsOptions& options, const std::string& name);
+  ~DdsNode();
+  DdsNode(const DdsNode&) = delete;
+  DdsNode& operator=(const DdsNode&) = delete;
+
+  /// Registers the type (once) and creates or returns the topic `topic_name`.
+  eprosima::fastdds::dds::Topic* topic(const std::string& topic_name,
+                                       eprosima::fastdds::dds::TypeSupport type);
+
+  /// Creates a writer from the XML profile, with `deadline` on top when given. The listener
+  /// must outlive the node (or be detached before its destruction). Throws DdsError.
+  eprosima::fastdds::dds::DataWriter* createWriter(
+      eprosima::fastdds::dds::Topic* topic, const std::string& profile, Deadline deadline = {},
+      eprosima::fastdds::dds::DataWriterListener* listener = nullptr,
+      const eprosima::fastdds::dds::StatusMask& mask =
+          eprosima::fastdds::dds::StatusMask::all());
+  eprosima::fastdds::dds::DataReader* createReader(
+      eprosima::fastdds::dds::Topic* topic, const std::string& profile, Deadline deadline = {},
+      eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
+      const eprosima::fastdds::dds::StatusMask& mask =
+          eprosima::fastdds::dds::StatusMask::all());
+
+  /// Removes the listeners and deletes every entity; called by the destructor. After it, no
+  /// listener callback runs. Safe to call twice.
+  void shutdown();
+
+  int domainId() const { return options_.domain_id; }
+  const DdsOptions& options() const { return options_; }
+  eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
+
+ private:
+  DdsOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+/// Waits until `writer` has at least `count` matched readers, polling every 5 ms, at most
+/// timeout_s. Returns whether it has.
+bool waitForReaders(eprosima::fastdds::dds::DataWriter* writer, int count, double timeout_s);
+/// Same for a reader's matched writers.
+bool waitForWriters(eprosima::fastdds::dds::DataReader* reader, int count, double timeout_s);
+
+/// DDS time (SampleInfo timestamps) to [ns since the Unix epoch].
+int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t);
+
+}  // namespace quad::services

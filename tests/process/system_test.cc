@@ -1,0 +1,381 @@
+// Integration tests of the distributed system: quad_plant, quad_controller, quad_monitor and
+// quadctl started as separate processes over real Fast DDS (default transports: shared memory
+// and UDP on loopback). Each test uses its own DDS domain id so that ctest can run them in
+// parallel without one test seeing another's participants. Every wait is bounded.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "config/system_config.h"
+#include "control/sdre.h"
+#include "model/quadrotor.h"
+#include "process_util.h"
+#include "sim/closed_loop.h"
+
+namespace {
+
+using quad::testing::ChildProcess;
+using quad::testing::readFile;
+using quad::testing::runToCompletion;
+using quad::testing::waitForFileContains;
+using namespace std::chrono_literals;
+
+using KeyValues = std::map<std::string, std::string>;
+
+KeyValues parseKeyValues(const std::string& text) {
+  KeyValues kv;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos || eq == 0 || line.find(' ') < eq) continue;
+    kv[line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  return kv;
+}
+
+double number(const KeyValues& kv, const std::string& key) {
+  const auto it = kv.find(key);
+  if (it == kv.end()) {
+    ADD_FAILURE() << "missing key " << key;
+    return std::nan("");
+  }
+  return std::stod(it->second);
+}
+
+struct CsvRow {
+  long seq = 0;
+  double t = 0.0;
+  quad::model::State x;
+  long answered_seq = 0;
+  std::string controller;
+  int failsafe = 0;
+};
+
+// Plant trajectory CSV: seq,t,x1..x12,u1..u4,answered_seq,controller,failsafe.
+std::vector<CsvRow> readTrajectory(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<CsvRow> rows;
+  if (!std::getline(in, line)) return rows;  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() != 21) {
+      ADD_FAILURE() << "trajectory row with " << f.size() << " fields: " << line;
+      break;
+    }
+    CsvRow r;
+    r.seq = std::stol(f[0]);
+    r.t = std::stod(f[1]);
+    for (int i = 0; i < 12; ++i) r.x(i) = std::stod(f[2 + i]);
+    r.answered_seq = std::stol(f[18]);
+    r.controller = f[19];
+    r.failsafe = std::stoi(f[20]);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+class SystemTest : public ::testing::Test {
+ protected:
+  // Each test passes its own domain id.
+  void setUpRun(int domain, const std::string& config_text) {
+    domain_ = std::to_string(domain);
+    dir_ = quad::testing::makeTempDir("quad_system_");
+    config_ = dir_ + "/system.pb.txt";
+    std::ofstream(config_) << config_text;
+  }
+
+  std::vector<std::string> common() const {
+    return {"--config", config_, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE};
+  }
+
+  void startPlant(ChildProcess* p, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv = {QUAD_PLANT_BIN};
+    for (const auto& a : common()) argv.push_back(a);
+    argv.push_back("--trajectory");
+    argv.push_back(dir_ + "/trajectory.csv");
+    for (const auto& a : extra) argv.push_back(a);
+    p->start(argv, {}, dir_ + "/plant.out", dir_ + "/plant.err");
+  }
+  void startController(ChildProcess* p, const std::string& tag = "controller") {
+    std::vector<std::string> argv = {QUAD_CONTROLLER_BIN};
+    for (const auto& a : common()) argv.push_back(a);
+    p->start(argv, {}, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
+  }
+  void startMonitor(ChildProcess* p) {
+    std::vector<std::string> argv = {QUAD_MONITOR_BIN};
+    for (const auto& a : common()) argv.push_back(a);
+    argv.push_back("--log");
+    argv.push_back(dir_ + "/run.qlog");
+    p->start(argv, {}, dir_ + "/monitor.out", dir_ + "/monitor.err");
+  }
+  quad::testing::RunResult quadctl(const std::vector<std::string>& args,
+                                   std::chrono::milliseconds timeout = 20s) {
+    std::vector<std::string> argv = {QUAD_QUADCTL_BIN, "--domain", domain_, "--profiles",
+                                     QUAD_PROFILES_FILE, "--timeout", "5"};
+    for (const auto& a : args) argv.push_back(a);
+    return runToCompletion(argv, {}, timeout);
+  }
+  // Waits until the controller has answered at least `count` states (polling quadctl status).
+  bool waitForStates(long count, std::chrono::seconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      const auto r = quadctl({"status"});
+      const auto kv = parseKeyValues(r.out);
+      if (r.exit_code == 0 && kv.count("states_received") != 0 &&
+          std::stol(kv.at("states_received")) >= count) {
+        return true;
+      }
+      std::this_thread::sleep_for(100ms);
+    }
+    return false;
+  }
+  std::string file(const std::string& name) const { return readFile(dir_ + "/" + name); }
+  std::string diagnostics() const {
+    return "\n--- plant.err\n" + file("plant.err") + "\n--- controller.err\n" +
+           file("controller.err") + "\n--- monitor.err\n" + file("monitor.err");
+  }
+
+  std::string domain_;
+  std::string dir_;
+  std::string config_;
+};
+
+std::string lockstepConfig(const std::string& controller, double duration_s, bool paced) {
+  std::ostringstream c;
+  c << "plant { mode: PLANT_LOCKSTEP duration_s: " << duration_s
+    << " lockstep_paced: " << (paced ? "true" : "false") << " }\n"
+    << "controller { initial_controller: " << controller << " }\n";
+  return c.str();
+}
+
+// GIVEN the paper's scenario in lockstep over DDS WHEN it is flown THEN every state equals the
+// offline closed-loop run of the core library to 1e-9.
+void expectLockstepMatchesOffline(SystemTest* t, ChildProcess* plant, ChildProcess* controller,
+                                  quad::control::ControllerKind kind, const std::string& dir) {
+  ASSERT_EQ(plant->waitFor(120s), std::optional<int>(0));
+  controller->signal(SIGINT);
+  ASSERT_EQ(controller->waitFor(20s), std::optional<int>(0));
+  (void)t;
+
+  const auto cfg = quad::config::loadSystemConfig(dir + "/system.pb.txt");
+  const quad::model::Quadrotor model(cfg.params, cfg.actuator);
+  std::unique_ptr<quad::control::Controller> law;
+  if (kind == quad::control::ControllerKind::kClassic) {
+    law = std::make_unique<quad::control::ClassicSdre>(cfg.params, cfg.controller.weights,
+                                                       cfg.controller.altitude);
+  } else {
+    law = std::make_unique<quad::control::ModifiedSdre>(cfg.params, cfg.controller.weights,
+                                                        cfg.controller.altitude);
+  }
+  const auto offline =
+      quad::sim::simulate(model, *law, cfg.plant.x0, cfg.loop.dt_s, cfg.plant.steps);
+  const auto rows = readTrajectory(dir + "/trajectory.csv");
+  ASSERT_EQ(rows.size(), offline.x.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    ASSERT_EQ(rows[k].seq, static_cast<long>(k));
+    worst = std::max(worst, (rows[k].x - offline.x[k]).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 1e-9) << "largest state difference DDS vs offline";
+  // It converged, as offline.
+  EXPECT_LT(rows.back().x.segment<6>(6).norm(), 0.1);
+}
+
+TEST_F(SystemTest, LockstepClassicOverDdsMatchesOfflineRunTo1e9) {
+  setUpRun(61, lockstepConfig("CONTROLLER_CLASSIC", 5.0, false));
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  expectLockstepMatchesOffline(this, &plant, &controller, quad::control::ControllerKind::kClassic,
+                               dir_);
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(kv, "controls_missing"), 0) << diagnostics();
+  EXPECT_EQ(number(kv, "controls_duplicate"), 0);
+}
+
+TEST_F(SystemTest, LockstepModifiedOverDdsMatchesOfflineRunTo1e9) {
+  setUpRun(62, lockstepConfig("CONTROLLER_MODIFIED", 5.0, false));
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  expectLockstepMatchesOffline(this, &plant, &controller,
+                               quad::control::ControllerKind::kModified, dir_);
+}
+
+// GIVEN the three services in real time at 1 kHz WHEN the vehicle flies 10 s THEN the plant
+// never enters the failsafe, the attitude converges and the monitor saw every loop sample.
+TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
+  setUpRun(63, "loop { rate_hz: 1000 }\nplant { mode: PLANT_REALTIME duration_s: 10 }\n");
+  ChildProcess monitor, controller, plant;
+  startMonitor(&monitor);
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
+  controller.signal(SIGINT);
+  monitor.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0)) << diagnostics();
+  ASSERT_EQ(monitor.waitFor(20s), std::optional<int>(0)) << diagnostics();
+
+  const auto plant_kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(plant_kv, "failsafe_entries"), 0) << diagnostics();
+  EXPECT_GE(number(plant_kv, "cycles"), 10000);
+  EXPECT_EQ(number(plant_kv, "controls_duplicate"), 0);
+  // A missed cycle is possible on a loaded shared machine, but must stay rare.
+  EXPECT_LE(number(plant_kv, "controls_missing"), 10) << diagnostics();
+  EXPECT_LT(number(plant_kv, "final_attitude_norm"), 0.1);
+  const auto mon_kv = parseKeyValues(file("monitor.out"));
+  EXPECT_GT(number(mon_kv, "loop_latency_p50_us_classic"), 0.0) << file("monitor.out");
+  EXPECT_GT(number(mon_kv, "records_written"), 10000);
+}
+
+// GIVEN a paced lockstep flight WHEN the controller is swapped classic -> modified -> classic
+// mid-flight THEN every cycle is answered exactly once and the law changes exactly at the
+// sequence numbers the controller's status reports.
+TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
+  setUpRun(64, lockstepConfig("CONTROLLER_CLASSIC", 6.0, true));
+  ChildProcess monitor, controller, plant;
+  startMonitor(&monitor);
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_TRUE(waitForStates(500, 30s)) << diagnostics();
+  auto to_modified = quadctl({"swap", "modified"});
+  ASSERT_EQ(to_modified.exit_code, 0) << to_modified.out << to_modified.err << diagnostics();
+  std::this_thread::sleep_for(1s);
+  auto to_classic = quadctl({"swap", "classic"});
+  ASSERT_EQ(to_classic.exit_code, 0) << to_classic.out << to_classic.err << diagnostics();
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  std::this_thread::sleep_for(300ms);
+  controller.signal(SIGINT);
+  monitor.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  ASSERT_EQ(monitor.waitFor(20s), std::optional<int>(0));
+
+  const long modified_from = std::stol(parseKeyValues(to_modified.out).at("active_since_seq"));
+  const long classic_from = std::stol(parseKeyValues(to_classic.out).at("active_since_seq"));
+  ASSERT_LT(modified_from, classic_from);
+
+  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  ASSERT_EQ(rows.size(), 6001u);
+  for (const auto& r : rows) {
+    ASSERT_EQ(r.answered_seq, r.seq) << "cycle not answered by its own control";
+    const std::string expected =
+        (r.seq >= modified_from && r.seq < classic_from) ? "modified" : "classic";
+    ASSERT_EQ(r.controller, expected) << "at seq " << r.seq;
+  }
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(kv, "controls_missing"), 0);
+  EXPECT_EQ(number(kv, "controls_duplicate"), 0);
+  EXPECT_EQ(number(kv, "controls_late"), 0);
+  const auto ctl = parseKeyValues(file("controller.out"));
+  EXPECT_EQ(number(ctl, "swaps_applied"), 2);
+  const auto mon = parseKeyValues(file("monitor.out"));
+  EXPECT_EQ(number(mon, "swap_events"), 2) << file("monitor.out");
+}
+
+// GIVEN a flying vehicle WHEN a swap names an unknown law or invalid weights THEN the request is
+// rejected with the reason and the running law keeps answering every cycle.
+TEST_F(SystemTest, InvalidSwapIsRejectedAndRunningLawUntouched) {
+  setUpRun(65, lockstepConfig("CONTROLLER_CLASSIC", 3.0, true));
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_TRUE(waitForStates(200, 30s)) << diagnostics();
+  const auto unknown = quadctl({"swap", "pid"});
+  EXPECT_EQ(unknown.exit_code, 3) << unknown.out << unknown.err;
+  EXPECT_NE(unknown.err.find("pid"), std::string::npos) << unknown.err;
+  EXPECT_NE(unknown.err.find("classic, modified"), std::string::npos) << unknown.err;
+  const auto bad_q = quadctl({"swap", "modified", "--q", "1,1,0,1,1,1"});
+  EXPECT_EQ(bad_q.exit_code, 3) << bad_q.out << bad_q.err;
+  EXPECT_NE(bad_q.err.find("q"), std::string::npos) << bad_q.err;
+  const auto status = parseKeyValues(quadctl({"status"}).out);
+  EXPECT_EQ(status.at("active_controller"), "classic");
+  EXPECT_EQ(status.at("last_request_result"), "rejected");
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  for (const auto& r : readTrajectory(dir_ + "/trajectory.csv")) {
+    ASSERT_EQ(r.controller, "classic") << "at seq " << r.seq;
+    ASSERT_EQ(r.answered_seq, r.seq);
+  }
+  EXPECT_EQ(number(parseKeyValues(file("controller.out")), "swaps_rejected"), 2);
+}
+
+// GIVEN a real-time flight WHEN the controller is killed THEN the plant enters the failsafe, and
+// WHEN a new controller starts THEN the plant leaves it and flies on.
+TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns) {
+  setUpRun(66, "plant { mode: PLANT_REALTIME duration_s: 8 failsafe_after_periods: 20 }\n");
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_TRUE(waitForStates(1000, 30s)) << diagnostics();
+  controller.signal(SIGKILL);
+  ASSERT_TRUE(controller.waitFor(10s).has_value());
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "failsafe entered", 10s)) << diagnostics();
+  ChildProcess second;
+  startController(&second, "controller2");
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "failsafe left", 20s))
+      << diagnostics() << file("controller2.err");
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  second.signal(SIGINT);
+  ASSERT_EQ(second.waitFor(20s), std::optional<int>(0));
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(kv, "failsafe_entries"), 1);
+  EXPECT_EQ(number(kv, "failsafe_exits"), 1);
+  EXPECT_GT(number(kv, "failsafe_cycles"), 0);
+  // Failsafe rows in the trajectory hold hover thrust with no controller.
+  bool saw_failsafe = false;
+  for (const auto& r : readTrajectory(dir_ + "/trajectory.csv")) {
+    if (r.failsafe == 1) {
+      saw_failsafe = true;
+      EXPECT_EQ(r.controller, "none");
+    }
+  }
+  EXPECT_TRUE(saw_failsafe);
+}
+
+// GIVEN a monitor logging a real-time flight WHEN it is killed with SIGKILL THEN its run log is
+// still readable, into the summary and into CSV.
+TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
+  setUpRun(67, "plant { mode: PLANT_REALTIME duration_s: 4 }\nmonitor { flush_period_ms: 100 }\n");
+  ChildProcess monitor, controller, plant;
+  startMonitor(&monitor);
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_TRUE(waitForStates(2000, 30s)) << diagnostics();
+  monitor.signal(SIGKILL);
+  ASSERT_TRUE(monitor.waitFor(10s).has_value());
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+
+  const auto summary = runToCompletion({QUAD_RUNLOG_BIN, "summary", dir_ + "/run.qlog"}, {}, 60s);
+  ASSERT_EQ(summary.exit_code, 0) << summary.err;
+  const auto kv = parseKeyValues(summary.out);
+  EXPECT_GT(number(kv, "loop_latency_p50_us_classic"), 0.0) << summary.out;
+  const auto csv = runToCompletion({QUAD_RUNLOG_BIN, "csv", dir_ + "/run.qlog", dir_ + "/csv"},
+                                   {}, 60s);
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  // Killed after >= 2000 answered states: at most the last flush period is lost.
+  std::ifstream states(dir_ + "/csv/states.csv");
+  long lines = 0;
+  std::string line;
+  while (std::getline(states, line)) ++lines;
+  EXPECT_GT(lines, 1500);
+}
+
+}  // namespace

@@ -1,0 +1,493 @@
+#include "config/system_config.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using quad::config::ConfigError;
+using quad::config::defaultSystemConfig;
+using quad::config::loadSystemConfig;
+using quad::config::parseSystemConfig;
+using quad::config::PlantMode;
+using quad::config::SystemConfig;
+using quad::config::validateWeightDiagonals;
+using quad::config::weightsFromDiagonals;
+using quad::control::ControllerKind;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector12d = Eigen::Matrix<double, 12, 1>;
+using Q6 = std::array<double, 6>;
+using R3 = std::array<double, 3>;
+
+constexpr double kPi = 3.14159265358979323846;
+const char* const kSource = "sys.pb.txt";
+
+std::string examplePath() {
+  return std::string(QUAD_SOURCE_DIR) + "/deploy/config/system.pb.txt";
+}
+
+/// The what() of the ConfigError that parsing text throws, or "<no error>".
+std::string errorOf(const std::string& text) {
+  try {
+    parseSystemConfig(text, kSource);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+::testing::AssertionResult HasSubstr(const std::string& haystack, const std::string& needle) {
+  if (haystack.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << needle << "\" not found in:\n" << haystack;
+}
+
+Vector12d paperInitialState() {
+  Vector12d x0 = Vector12d::Zero();
+  x0(6) = kPi / 4;       // phi
+  x0(8) = kPi / 2;       // theta
+  x0(10) = 3 * kPi / 4;  // psi
+  return x0;
+}
+
+/// Every documented default of system.proto.
+void expectDefaults(const SystemConfig& cfg) {
+  EXPECT_EQ(cfg.vehicle_id, 1u);
+
+  const quad::model::QuadrotorParams def;
+  EXPECT_EQ(cfg.params.g, def.g);
+  EXPECT_EQ(cfg.params.m, def.m);
+  EXPECT_EQ(cfg.params.l, def.l);
+  EXPECT_EQ(cfg.params.ix, def.ix);
+  EXPECT_EQ(cfg.params.iy, def.iy);
+  EXPECT_EQ(cfg.params.iz, def.iz);
+  EXPECT_EQ(cfg.params.jr, def.jr);
+  EXPECT_EQ(cfg.params.b, def.b);
+  EXPECT_EQ(cfg.params.d, def.d);
+  EXPECT_EQ(cfg.params.omega_min, def.omega_min);
+  EXPECT_EQ(cfg.params.omega_max, def.omega_max);
+  EXPECT_EQ(cfg.actuator, quad::model::ActuatorModel::kIdeal);
+
+  EXPECT_EQ(cfg.loop.rate_hz, 1000.0);
+  EXPECT_EQ(cfg.loop.dt_s, 1e-3);
+  EXPECT_EQ(cfg.loop.deadline_periods, 5.0);
+  EXPECT_DOUBLE_EQ(cfg.loop.deadline_s, 5e-3);
+
+  EXPECT_EQ(cfg.plant.mode, PlantMode::kRealtime);
+  EXPECT_EQ(cfg.plant.duration_s, 10.0);
+  EXPECT_EQ(cfg.plant.steps, 10000);
+  EXPECT_EQ(cfg.plant.x0, paperInitialState());  // eq. (82), bit for bit
+  EXPECT_EQ(cfg.plant.failsafe_after_periods, 20u);
+  EXPECT_EQ(cfg.plant.start_timeout_s, 30.0);
+  EXPECT_EQ(cfg.plant.lockstep_timeout_s, 5.0);
+  EXPECT_DOUBLE_EQ(cfg.plant.lockstep_resend_s, 0.05);
+  EXPECT_FALSE(cfg.plant.lockstep_paced);
+  EXPECT_DOUBLE_EQ(cfg.plant.report_period_s, 0.1);
+
+  EXPECT_EQ(cfg.controller.initial, ControllerKind::kClassic);
+  EXPECT_EQ(cfg.controller.weights.q, Matrix6d::Identity());
+  EXPECT_EQ(cfg.controller.weights.r, Eigen::Matrix3d::Identity());
+  EXPECT_EQ(cfg.controller.q_diag, (Q6{1, 1, 1, 1, 1, 1}));
+  EXPECT_EQ(cfg.controller.r_diag, (R3{1, 1, 1}));
+  const quad::control::AltitudeConfig alt;
+  EXPECT_EQ(cfg.controller.altitude.q_z, alt.q_z);
+  EXPECT_EQ(cfg.controller.altitude.q_zdot, alt.q_zdot);
+  EXPECT_EQ(cfg.controller.altitude.r, alt.r);
+  EXPECT_EQ(cfg.controller.altitude.min_tilt_cos, alt.min_tilt_cos);
+  EXPECT_EQ(cfg.controller.altitude.max_thrust, alt.max_thrust);
+  EXPECT_DOUBLE_EQ(cfg.controller.status_period_s, 1.0);
+
+  EXPECT_EQ(cfg.monitor.window_s, 1.0);
+  EXPECT_EQ(cfg.monitor.state_rate_hz, 0.0);
+  EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.2);
+  EXPECT_EQ(cfg.monitor.transient_s, 1.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Valid inputs
+
+TEST(SystemConfig, EmptyTextGivesEveryDocumentedDefault) {
+  // GIVEN no fields at all WHEN parsed THEN every block takes the defaults of system.proto.
+  expectDefaults(parseSystemConfig("", kSource));
+}
+
+TEST(SystemConfig, DefaultSystemConfigEqualsParseOfEmptyText) {
+  expectDefaults(defaultSystemConfig());
+}
+
+TEST(SystemConfig, ShippedExampleParsesToThePaperScenario) {
+  // The example writes every default out explicitly.
+  expectDefaults(loadSystemConfig(examplePath()));
+}
+
+TEST(SystemConfig, StepIsTheReciprocalOfTheRate) {
+  for (const double rate : {1.0, 250.0, 400.0, 1000.0, 3000.0, 10000.0}) {
+    SCOPED_TRACE(rate);
+    const SystemConfig cfg =
+        parseSystemConfig("loop { rate_hz: " + std::to_string(rate) +
+                              " deadline_periods: 3 }\nplant { duration_s: 0 }",
+                          kSource);
+    EXPECT_EQ(cfg.loop.dt_s, 1.0 / rate);
+    EXPECT_EQ(cfg.loop.deadline_s, 3.0 / rate);
+  }
+}
+
+TEST(SystemConfig, StepsAreDurationTimesRate) {
+  EXPECT_EQ(parseSystemConfig("loop { rate_hz: 250 } plant { duration_s: 2 }", kSource).plant.steps,
+            500);
+  // 0.3 * 10 = 3.0000000000000004 in double: within the rounding tolerance.
+  EXPECT_EQ(
+      parseSystemConfig("loop { rate_hz: 10 } plant { duration_s: 0.3 }", kSource).plant.steps, 3);
+  // Largest documented run: 86400 s at 10 kHz still fits a long.
+  EXPECT_EQ(
+      parseSystemConfig("loop { rate_hz: 10000 } plant { duration_s: 86400 }", kSource).plant.steps,
+      864000000L);
+}
+
+TEST(SystemConfig, ZeroDurationMeansUnbounded) {
+  const SystemConfig cfg = parseSystemConfig("plant { duration_s: 0 }", kSource);
+  EXPECT_EQ(cfg.plant.duration_s, 0.0);
+  EXPECT_EQ(cfg.plant.steps, 0);
+}
+
+TEST(SystemConfig, EnumsAndFlagsAreMapped) {
+  const SystemConfig cfg = parseSystemConfig(
+      "actuator: ACTUATOR_ROTOR\n"
+      "plant { mode: PLANT_LOCKSTEP lockstep_paced: true }\n"
+      "controller { initial_controller: CONTROLLER_MODIFIED }\n",
+      kSource);
+  EXPECT_EQ(cfg.actuator, quad::model::ActuatorModel::kRotor);
+  EXPECT_EQ(cfg.plant.mode, PlantMode::kLockstep);
+  EXPECT_TRUE(cfg.plant.lockstep_paced);
+  EXPECT_EQ(cfg.controller.initial, ControllerKind::kModified);
+}
+
+TEST(SystemConfig, MillisecondFieldsAreConvertedToSeconds) {
+  const SystemConfig cfg = parseSystemConfig(
+      "plant { lockstep_resend_ms: 20 report_period_ms: 500 }\n"
+      "controller { status_period_ms: 250 }\n"
+      "monitor { flush_period_ms: 10 }\n",
+      kSource);
+  EXPECT_DOUBLE_EQ(cfg.plant.lockstep_resend_s, 0.02);
+  EXPECT_DOUBLE_EQ(cfg.plant.report_period_s, 0.5);
+  EXPECT_DOUBLE_EQ(cfg.controller.status_period_s, 0.25);
+  EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.01);
+}
+
+TEST(SystemConfig, ScalarWeightsFillTheDiagonals) {
+  const SystemConfig cfg =
+      parseSystemConfig("controller { weights { q_diag: 100 r_diag: 0.5 } }", kSource);
+  EXPECT_EQ(cfg.controller.q_diag, (Q6{100, 100, 100, 100, 100, 100}));
+  EXPECT_EQ(cfg.controller.r_diag, (R3{0.5, 0.5, 0.5}));
+  EXPECT_EQ(cfg.controller.weights.q, 100.0 * Matrix6d::Identity());
+  EXPECT_EQ(cfg.controller.weights.r, 0.5 * Eigen::Matrix3d::Identity());
+}
+
+TEST(SystemConfig, DiagonalWeightsAreUsedInOrder) {
+  const SystemConfig cfg = parseSystemConfig(
+      "controller { weights { name: \"diag_1\" q_diag: [1, 0, 3, 4, 5, 6] r_diag: [7, 8, 9] } }",
+      kSource);
+  EXPECT_EQ(cfg.controller.q_diag, (Q6{1, 0, 3, 4, 5, 6}));
+  EXPECT_EQ(cfg.controller.r_diag, (R3{7, 8, 9}));
+  Eigen::Matrix<double, 6, 1> q;
+  q << 1, 0, 3, 4, 5, 6;
+  const Matrix6d expected_q = q.asDiagonal();
+  const Eigen::Matrix3d expected_r = Eigen::Vector3d(7, 8, 9).asDiagonal();
+  EXPECT_EQ(cfg.controller.weights.q, expected_q);
+  EXPECT_EQ(cfg.controller.weights.r, expected_r);
+}
+
+TEST(SystemConfig, ExplicitInitialStateIsUsedInOrder) {
+  const SystemConfig cfg = parseSystemConfig(
+      "plant { initial_state: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12] }", kSource);
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(cfg.plant.x0(i), i + 1.0);
+}
+
+TEST(SystemConfig, AcceptsBoundaryValues) {
+  const SystemConfig lo = parseSystemConfig(
+      "vehicle_id: 0\n"
+      "loop { rate_hz: 1 deadline_periods: 1 }\n"
+      "plant { duration_s: 0 failsafe_after_periods: 1 start_timeout_s: 1e-6 "
+      "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 }\n"
+      "controller { status_period_ms: 10 }\n"
+      "monitor { window_s: 0.1 state_rate_hz: 0 flush_period_ms: 10 transient_s: 1e-6 }\n",
+      kSource);
+  EXPECT_EQ(lo.vehicle_id, 0u);
+  const SystemConfig hi = parseSystemConfig(
+      "vehicle_id: 2147483647\n"
+      "loop { rate_hz: 10000 deadline_periods: 1000 }\n"
+      "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
+      "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 1000 }\n"
+      "controller { status_period_ms: 60000 }\n"
+      "monitor { window_s: 3600 state_rate_hz: 10000 flush_period_ms: 1000 transient_s: 60 }\n",
+      kSource);
+  EXPECT_EQ(hi.vehicle_id, 2147483647u);
+  EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation: every message names the source, the field path, the value and the allowed range.
+
+struct BadCase {
+  std::string text;
+  std::string expected;  // substring of what()
+};
+
+void expectAll(const std::vector<BadCase>& cases) {
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    EXPECT_TRUE(HasSubstr(errorOf(c.text), c.expected));
+  }
+}
+
+TEST(SystemConfig, RejectsOutOfRangeTopLevelFieldsWithFieldPath) {
+  EXPECT_EQ(errorOf("vehicle_id: 2147483648"),
+            "sys.pb.txt: vehicle_id = 2147483648: must be in [0, 2147483647] (< 2^31)");
+  expectAll({
+      {"vehicle_id: 4294967295", "sys.pb.txt: vehicle_id = 4294967295: must be in [0, "},
+      {"params { m: 0 }", "sys.pb.txt: params.m = 0: must be > 0 and finite"},
+      {"params { jr: -1 }", "params.jr = -1: must be >= 0 and finite"},
+      {"params { omega_min: 500 }", "params.omega_max = 400: must be > params.omega_min (= 500)"},
+  });
+}
+
+TEST(SystemConfig, RejectsOutOfRangeLoopWithFieldPath) {
+  expectAll({
+      {"loop { rate_hz: 0.5 }", "sys.pb.txt: loop.rate_hz = 0.5: must be in [1, 10000]"},
+      {"loop { rate_hz: 10001 }", "loop.rate_hz = 10001: must be in [1, 10000]"},
+      {"loop { rate_hz: -1000 }", "loop.rate_hz = -1000: must be in [1, 10000]"},
+      {"loop { deadline_periods: 0.5 }", "loop.deadline_periods = 0.5: must be in [1, 1000]"},
+      {"loop { deadline_periods: 1001 }", "loop.deadline_periods = 1001: must be in [1, 1000]"},
+  });
+}
+
+TEST(SystemConfig, RejectsOutOfRangePlantWithFieldPath) {
+  expectAll({
+      {"plant { duration_s: -1 }", "sys.pb.txt: plant.duration_s = -1: must be in [0, 86400]"},
+      {"plant { duration_s: 86401 }", "plant.duration_s = 86401: must be in [0, 86400]"},
+      {"plant { failsafe_after_periods: 0 }",
+       "plant.failsafe_after_periods = 0: must be in [1, 100000]"},
+      {"plant { failsafe_after_periods: 100001 }",
+       "plant.failsafe_after_periods = 100001: must be in [1, 100000]"},
+      {"plant { start_timeout_s: 0 }", "plant.start_timeout_s = 0: must be in (0, 3600]"},
+      {"plant { start_timeout_s: 3601 }", "plant.start_timeout_s = 3601: must be in (0, 3600]"},
+      {"plant { lockstep_timeout_s: -5 }", "plant.lockstep_timeout_s = -5: must be in (0, 3600]"},
+      {"plant { lockstep_resend_ms: 0.5 }",
+       "plant.lockstep_resend_ms = 0.5: must be in [1, 10000]"},
+      {"plant { lockstep_resend_ms: 20000 }",
+       "plant.lockstep_resend_ms = 20000: must be in [1, 10000]"},
+      {"plant { report_period_ms: 5 }", "plant.report_period_ms = 5: must be in [10, 1000]"},
+      {"plant { report_period_ms: 1001 }", "plant.report_period_ms = 1001: must be in [10, 1000]"},
+      {"plant { initial_state: [0, 0, 0] }",
+       "sys.pb.txt: plant.initial_state has 3 values: expected exactly 12"},
+  });
+}
+
+TEST(SystemConfig, RejectsFractionalStepCount) {
+  // 10.0005 s at 1 kHz is 10000.5 steps.
+  EXPECT_EQ(errorOf("plant { duration_s: 10.0005 }"),
+            "sys.pb.txt: plant.duration_s * loop.rate_hz = 10000.5: must be a whole number of "
+            "steps (within 1e-9 relative) unless duration_s is 0");
+  expectAll({
+      {"loop { rate_hz: 3 } plant { duration_s: 1.5 }",
+       "plant.duration_s * loop.rate_hz = 4.5: must be a whole number of steps"},
+      // Less than one step is not a run either.
+      {"plant { duration_s: 1e-4 }",
+       "plant.duration_s * loop.rate_hz = 0.1: must be a whole number of steps"},
+  });
+}
+
+TEST(SystemConfig, RejectsOutOfRangeControllerWithFieldPath) {
+  expectAll({
+      {"controller { status_period_ms: 9 }",
+       "sys.pb.txt: controller.status_period_ms = 9: must be in [10, 60000]"},
+      {"controller { status_period_ms: 60001 }",
+       "controller.status_period_ms = 60001: must be in [10, 60000]"},
+      {"controller { altitude { q_z: 0 } }",
+       "sys.pb.txt: controller.altitude.q_z = 0: must be > 0 and finite"},
+      {"controller { altitude { min_tilt_cos: 1.5 } }",
+       "controller.altitude.min_tilt_cos = 1.5: must be in (0, 1]"},
+  });
+}
+
+TEST(SystemConfig, RejectsBadControllerWeightsWithFieldPath) {
+  expectAll({
+      {"controller { weights { } }",
+       "sys.pb.txt: controller.weights.q_diag has 0 values: expected 1 (Q = q*I6) or 6"},
+      {"controller { weights { q_diag: 1 } }",
+       "controller.weights.r_diag has 0 values: expected 1 (R = r*I3) or 3"},
+      {"controller { weights { q_diag: [1, 1] r_diag: 1 } }",
+       "controller.weights.q_diag has 2 values"},
+      {"controller { weights { q_diag: -1 r_diag: 1 } }",
+       "controller.weights.q_diag[0] = -1: must be >= 0 and finite"},
+      {"controller { weights { q_diag: 0 r_diag: 1 } }",
+       "controller.weights.q_diag is all zero: at least one value must be > 0"},
+      {"controller { weights { q_diag: [1, 1, 0, 1, 1, 1] r_diag: 1 } }",
+       "controller.weights.q_diag[2] = 0: the weight on theta (entries 0, 2, 4 weigh the "
+       "angles) must be > 0"},
+      {"controller { weights { q_diag: 1 r_diag: [1, 0, 1] } }",
+       "controller.weights.r_diag[1] = 0: must be > 0 and finite"},
+      {"controller { weights { name: \"Q1\" q_diag: 1 r_diag: 1 } }",
+       "controller.weights.name = \"Q1\": must match [a-z0-9_]+"},
+      {"controller { weights { name: \"\" q_diag: 1 r_diag: 1 } }",
+       "controller.weights.name = \"\": must match [a-z0-9_]+"},
+  });
+}
+
+TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
+  expectAll({
+      {"monitor { window_s: 0.05 }", "sys.pb.txt: monitor.window_s = 0.05: must be in [0.1, 3600]"},
+      {"monitor { window_s: 3601 }", "monitor.window_s = 3601: must be in [0.1, 3600]"},
+      {"monitor { state_rate_hz: -1 }", "monitor.state_rate_hz = -1: must be in [0, 10000]"},
+      {"monitor { state_rate_hz: 10001 }", "monitor.state_rate_hz = 10001: must be in [0, 10000]"},
+      {"monitor { flush_period_ms: 5 }", "monitor.flush_period_ms = 5: must be in [10, 1000]"},
+      {"monitor { flush_period_ms: 2000 }",
+       "monitor.flush_period_ms = 2000: must be in [10, 1000]"},
+      {"monitor { transient_s: 0 }", "monitor.transient_s = 0: must be in (0, 60]"},
+      {"monitor { transient_s: 61 }", "monitor.transient_s = 61: must be in (0, 60]"},
+  });
+}
+
+TEST(SystemConfig, RejectsNaNAndInfinityInEveryKindOfField) {
+  expectAll({
+      {"params { g: nan }", "params.g = nan: must be > 0 and finite"},
+      {"loop { rate_hz: nan }", "loop.rate_hz = nan: must be in [1, 10000]"},
+      {"loop { rate_hz: inf }", "loop.rate_hz = inf: must be in [1, 10000]"},
+      {"loop { deadline_periods: nan }", "loop.deadline_periods = nan: must be in [1, 1000]"},
+      {"plant { duration_s: nan }", "plant.duration_s = nan: must be in [0, 86400]"},
+      {"plant { duration_s: inf }", "plant.duration_s = inf: must be in [0, 86400]"},
+      {"plant { start_timeout_s: nan }", "plant.start_timeout_s = nan: must be in (0, 3600]"},
+      {"plant { lockstep_timeout_s: inf }", "plant.lockstep_timeout_s = inf: must be in (0, 3600]"},
+      {"plant { lockstep_resend_ms: nan }",
+       "plant.lockstep_resend_ms = nan: must be in [1, 10000]"},
+      {"plant { report_period_ms: -inf }", "plant.report_period_ms = -inf: must be in [10, 1000]"},
+      {"plant { initial_state: [0, 0, 0, 0, 0, 0, nan, 0, 0, 0, 0, 0] }",
+       "plant.initial_state[6] = nan: must be finite"},
+      {"controller { weights { q_diag: nan r_diag: 1 } }",
+       "controller.weights.q_diag[0] = nan: must be >= 0 and finite"},
+      {"controller { weights { q_diag: 1 r_diag: [1, 1, inf] } }",
+       "controller.weights.r_diag[2] = inf: must be > 0 and finite"},
+      {"controller { altitude { max_thrust: nan } }",
+       "controller.altitude.max_thrust = nan: must be > 0 and finite"},
+      {"controller { status_period_ms: nan }",
+       "controller.status_period_ms = nan: must be in [10, 60000]"},
+      {"monitor { window_s: nan }", "monitor.window_s = nan: must be in [0.1, 3600]"},
+      {"monitor { state_rate_hz: inf }", "monitor.state_rate_hz = inf: must be in [0, 10000]"},
+      {"monitor { flush_period_ms: nan }", "monitor.flush_period_ms = nan: must be in [10, 1000]"},
+      {"monitor { transient_s: nan }", "monitor.transient_s = nan: must be in (0, 60]"},
+  });
+}
+
+TEST(SystemConfig, ReportsEveryViolationOnItsOwnLine) {
+  EXPECT_EQ(errorOf("loop { rate_hz: 0 }\nmonitor { window_s: 0 }\n"),
+            "sys.pb.txt: loop.rate_hz = 0: must be in [1, 10000]\n"
+            "sys.pb.txt: monitor.window_s = 0: must be in [0.1, 3600]");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parse errors
+
+TEST(SystemConfig, RejectsUnknownFieldWithLocation) {
+  const std::string err = errorOf("plant {\n  mode: PLANT_REALTIME\n  rate_hz: 500\n}\n");
+  EXPECT_TRUE(HasSubstr(err, "sys.pb.txt:3:")) << err;
+  EXPECT_TRUE(HasSubstr(err, "no field named \"rate_hz\""));
+}
+
+TEST(SystemConfig, RejectsUnknownTopLevelFieldAndEnumValue) {
+  EXPECT_TRUE(HasSubstr(errorOf("domain_id: 3\n"), "no field named \"domain_id\""));
+  EXPECT_TRUE(HasSubstr(errorOf("plant { mode: PLANT_TURBO }\n"), "PLANT_TURBO"));
+}
+
+TEST(SystemConfig, RejectsNegativeUnsignedField) {
+  const std::string err = errorOf("vehicle_id: -1\n");
+  EXPECT_TRUE(HasSubstr(err, "sys.pb.txt:1:")) << err;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+
+TEST(SystemConfig, MissingFileGivesClearError) {
+  const std::string path = "/nonexistent/dir/system.pb.txt";
+  try {
+    loadSystemConfig(path);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_TRUE(HasSubstr(e.what(), path + ": cannot read system config"));
+    EXPECT_TRUE(HasSubstr(e.what(), "No such file or directory"));
+  }
+}
+
+TEST(SystemConfig, FileErrorsArePrefixedWithThePath) {
+  const std::string path = ::testing::TempDir() + "/system_config_test_bad.pb.txt";
+  {
+    std::ofstream out(path);
+    out << "monitor {\n  transient_s: 0\n}\n";
+  }
+  try {
+    loadSystemConfig(path);
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": monitor.transient_s = 0: must be in (0, 60]");
+  }
+  std::remove(path.c_str());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Run-time weight diagonals (weight-swap requests)
+
+TEST(WeightDiagonals, AcceptsEquation81AndZeroRateWeights) {
+  EXPECT_EQ(validateWeightDiagonals({1, 1, 1, 1, 1, 1}, {100, 100, 100}), "");
+  EXPECT_EQ(validateWeightDiagonals({100, 100, 100, 100, 100, 100}, {1, 1, 1}), "");
+  EXPECT_EQ(validateWeightDiagonals({1, 0, 2, 0, 3, 0}, {1, 2, 3}), "");
+}
+
+TEST(WeightDiagonals, NamesTheOffendingEntryAndRange) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(validateWeightDiagonals({1, 1, 1, 1, 1, 1}, {1, 0, 1}),
+            "r_diag[1] = 0: must be > 0 and finite");
+  EXPECT_EQ(validateWeightDiagonals({1, -1, 1, 1, 1, 1}, {1, 1, 1}),
+            "q_diag[1] = -1: must be >= 0 and finite");
+  EXPECT_EQ(validateWeightDiagonals({1, 1, 1, 1, 1, nan}, {1, 1, 1}),
+            "q_diag[5] = nan: must be >= 0 and finite");
+  EXPECT_EQ(validateWeightDiagonals({1, 1, 1, 1, 1, 1}, {1, 1, inf}),
+            "r_diag[2] = inf: must be > 0 and finite");
+  EXPECT_TRUE(HasSubstr(validateWeightDiagonals({1, 1, 1, 1, 0, 1}, {1, 1, 1}),
+                        "q_diag[4] = 0: the weight on psi (entries 0, 2, 4 weigh the angles) "
+                        "must be > 0"));
+  EXPECT_EQ(validateWeightDiagonals({0, 0, 0, 0, 0, 0}, {1, 1, 1}),
+            "q_diag is all zero: at least one value must be > 0");
+}
+
+TEST(WeightDiagonals, JoinsSeveralProblemsOnOneLine) {
+  EXPECT_EQ(validateWeightDiagonals({1, 1, 1, 1, 1, 1}, {0, 1, -2}),
+            "r_diag[0] = 0: must be > 0 and finite; r_diag[2] = -2: must be > 0 and finite");
+}
+
+TEST(WeightDiagonals, BuildsDiagonalMatrices) {
+  const quad::control::SdreWeights w = weightsFromDiagonals({1, 2, 3, 4, 5, 6}, {7, 8, 9});
+  Eigen::Matrix<double, 6, 1> q;
+  q << 1, 2, 3, 4, 5, 6;
+  const Matrix6d expected_q = q.asDiagonal();
+  const Eigen::Matrix3d expected_r = Eigen::Vector3d(7, 8, 9).asDiagonal();
+  EXPECT_EQ(w.q, expected_q);
+  EXPECT_EQ(w.r, expected_r);
+}
+
+TEST(WeightDiagonals, BuildingInvalidWeightsThrowsWithTheMessage) {
+  try {
+    weightsFromDiagonals({1, 1, 0, 1, 1, 1}, {1, 1, 1});
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(HasSubstr(e.what(), "q_diag[2] = 0: the weight on theta"));
+  }
+}
+
+}  // namespace
