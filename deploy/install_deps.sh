@@ -11,7 +11,6 @@ packages=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  time  # /usr/bin/time: CPU per process in deploy/bench_latency.sh
 )
 
 missing=()

@@ -1,5 +1,7 @@
 #include "config/system_config.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -69,8 +71,19 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   v.closed("plant.lockstep_resend_ms", p.lockstep_resend_ms(), 1.0, 10000.0);
   out.lockstep_resend_s = p.lockstep_resend_ms() * kMsToS;
   out.lockstep_paced = p.lockstep_paced();
-  v.closed("plant.report_period_ms", p.report_period_ms(), 10.0, 1000.0);
-  out.report_period_s = p.report_period_ms() * kMsToS;
+  // A PlantReport holds at most 512 loop samples (idl/plant_report.idl); at most 400 per period
+  // keeps a margin for late answers, so that no sample is dropped at the configured rate. Left
+  // unset, the period is the default 100 ms, shortened as needed above 4 kHz.
+  double report_period_ms = p.report_period_ms();
+  if (!p.has_report_period_ms() && rate_ok) {
+    report_period_ms = std::min(report_period_ms, 400.0 / loop.rate_hz() * 1000.0);
+  }
+  if (v.closed("plant.report_period_ms", report_period_ms, 10.0, 1000.0) && rate_ok) {
+    const double per_report = report_period_ms * kMsToS * loop.rate_hz();
+    v.require("plant.report_period_ms", report_period_ms, per_report <= 400.0 * (1.0 + 1e-12),
+              "<= 400 / loop.rate_hz * 1000 (at most 400 loop samples per report)");
+  }
+  out.report_period_s = report_period_ms * kMsToS;
   return out;
 }
 
@@ -112,9 +125,12 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
   MonitorConfig out{};
   v.closed("monitor.window_s", m.window_s(), 0.1, 3600.0);
   out.window_s = m.window_s();
-  v.closed("monitor.state_rate_hz", m.state_rate_hz(), 0.0, kMaxRate);
+  if (v.closed("monitor.state_rate_hz", m.state_rate_hz(), 0.0, kMaxRate)) {
+    v.require("monitor.state_rate_hz", m.state_rate_hz(),
+              m.state_rate_hz() == 0.0 || m.state_rate_hz() >= 0.01, "0 (every sample) or >= 0.01");
+  }
   out.state_rate_hz = m.state_rate_hz();
-  v.closed("monitor.flush_period_ms", m.flush_period_ms(), 10.0, 1000.0);
+  v.closed("monitor.flush_period_ms", m.flush_period_ms(), 10.0, 500.0);
   out.flush_period_s = m.flush_period_ms() * kMsToS;
   v.openClosed("monitor.transient_s", m.transient_s(), 0.0, 60.0);
   out.transient_s = m.transient_s();

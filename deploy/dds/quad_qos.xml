@@ -20,11 +20,28 @@
     <participant profile_name="quad_participant" is_default_profile="true">
       <rtps>
         <name>quad_sdre</name>
+        <builtin>
+          <discovery_config>
+            <!-- Short-lived participants (quadctl) must be discovered at once: announce more
+                 often at start-up than the default 5 x 100 ms, and re-announce every second
+                 (default 3 s) so that one lost announcement costs at most 1 s. A participant
+                 that stops announcing is dropped after 5 s (default 20 s), which also ends a
+                 killed controller's matches quickly. -->
+            <initialAnnouncements>
+              <count>10</count>
+              <period><sec>0</sec><nanosec>50000000</nanosec></period>
+            </initialAnnouncements>
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
       </rtps>
     </participant>
 
     <!-- 1 kHz loop topics: the newest sample is the only one worth having; a lost sample is
-         counted by the receiver (sequence gap), never retransmitted late. -->
+         counted by the receiver (sequence gap), never retransmitted late. Data sharing is off:
+         on this project's 2-core VM it measured a higher loop latency and CPU use than the
+         transports alone (deploy/bench_latency.sh; README, "Latency benchmark"). -->
     <data_writer profile_name="state_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -33,6 +50,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -41,6 +59,7 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
@@ -55,6 +74,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -63,6 +83,7 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>

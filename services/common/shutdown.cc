@@ -12,20 +12,29 @@ namespace {
 
 std::atomic<bool> g_requested{false};
 std::atomic<int> g_signal{0};
-std::mutex g_mutex;
-std::condition_variable g_cv;
+
+// Never destroyed: the detached signal thread may still be notifying while main() returns and
+// static destructors run.
+struct Wakeup {
+  std::mutex mutex;
+  std::condition_variable cv;
+};
+Wakeup& wakeup() {
+  static Wakeup* w = new Wakeup;  // NOLINT(cppcoreguidelines-owning-memory): intentionally leaked
+  return *w;
+}
 
 void notifyAll() {
-  {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    g_requested.store(true);
-  }
-  g_cv.notify_all();
+  Wakeup& w = wakeup();
+  std::lock_guard<std::mutex> lock(w.mutex);
+  g_requested.store(true);
+  w.cv.notify_all();
 }
 
 }  // namespace
 
 void Shutdown::install() {
+  wakeup();  // created before any thread can race on it
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
@@ -45,8 +54,9 @@ bool Shutdown::requested() { return g_requested.load(); }
 void Shutdown::request() { notifyAll(); }
 
 bool Shutdown::waitFor(std::chrono::nanoseconds timeout) {
-  std::unique_lock<std::mutex> lock(g_mutex);
-  g_cv.wait_for(lock, timeout, [] { return g_requested.load(); });
+  Wakeup& w = wakeup();
+  std::unique_lock<std::mutex> lock(w.mutex);
+  w.cv.wait_for(lock, timeout, [] { return g_requested.load(); });
   return g_requested.load();
 }
 

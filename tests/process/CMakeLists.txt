@@ -4,8 +4,11 @@ target_compile_definitions(experiment_cli_test PRIVATE
   QUAD_EXPERIMENT_BIN="$<TARGET_FILE:sdre_experiment>" QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(experiment_cli_test sdre_experiment)
 quad_add_gtest(process_util_test SRC process_util_test.cc LABELS process)
+quad_add_gtest(plant_cli_test SRC plant_cli_test.cc
+               LIBS quad_service_common quad_sim quad_control LABELS process)
+target_compile_definitions(plant_cli_test PRIVATE QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>")
+add_dependencies(plant_cli_test quad_plant)
 
-if(TARGET quad_plant AND TARGET quad_controller AND TARGET quad_monitor)  # TEMP-GUARD
 # The whole system over real Fast DDS (label dds). RUN_SERIAL: the real-time tests measure a
 # 1 kHz loop and must not share the two cores with the rest of the suite.
 quad_add_gtest(system_test SRC system_test.cc
@@ -15,7 +18,15 @@ target_compile_definitions(system_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
   QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
-  QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog>"
+  QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
-add_dependencies(system_test quad_plant quad_controller quadctl quad_monitor quad_runlog)
-endif()  # TEMP-GUARD
+add_dependencies(system_test quad_plant quad_controller quadctl quad_monitor quad_runlog_cli)
+quad_add_gtest(monitor_cli_test SRC monitor_cli_test.cc LIBS quad_runlog LABELS process)
+target_compile_definitions(monitor_cli_test PRIVATE QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+                                                    QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
+add_dependencies(monitor_cli_test quad_monitor quad_runlog_cli)
+quad_add_gtest(controller_cli_test SRC controller_cli_test.cc
+               LIBS quad_service_common quad_model LABELS process)
+target_compile_definitions(controller_cli_test PRIVATE
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>" QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>")
+add_dependencies(controller_cli_test quad_controller quadctl)

@@ -1,6 +1,7 @@
 // The control path must not touch the heap: this binary counts every heap allocation
 // (malloc, calloc, realloc, which operator new and Eigen's aligned_malloc both go through) and
-// checks that warm classic steps and modified steps allocate nothing. It interposes glibc's
+// checks that warm classic steps and modified steps allocate nothing, and that neither does the
+// controller service's control loop, including the step that picks up a swap. It interposes glibc's
 // allocator, so it is not built with sanitizers (which interpose it themselves).
 #include <gtest/gtest.h>
 
@@ -8,6 +9,7 @@
 #include <cstddef>
 
 #include "control/sdre.h"
+#include "controller/control_loop.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -65,6 +67,63 @@ TEST(HotPath, TheCounterSeesAllocations) {
   const long before = g_allocations.load();
   law.compute(model::paperInitialState());
   EXPECT_GT(g_allocations.load() - before, 0);
+}
+
+TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
+  // GIVEN the controller service's control loop flying the paper's x0 with the classic law
+  const model::Quadrotor plant(model::QuadrotorParams{}, model::ActuatorModel::kIdeal);
+  controller::WeightDiagonals heavy;
+  heavy.first.fill(100.0);
+  heavy.second.fill(1.0);
+  controller::ControlLoop loop(model::QuadrotorParams{}, AltitudeConfig{}, ControllerKind::kClassic,
+                               heavy);
+  model::State x = model::paperInitialState();
+  controller::StepResult r;
+  uint64_t seq = 0;
+  // Allocations over n control-path cycles (the plant's own step allocates nothing either).
+  auto fly = [&](int n) {
+    const long before = g_allocations.load();
+    for (int k = 0; k < n; ++k) {
+      EXPECT_TRUE(loop.step(seq++, x, &r)) << r.error;
+      x = plant.step(x, plant.actuate(r.u), 1e-3);
+    }
+    return g_allocations.load() - before;
+  };
+  fly(3);  // the classic law's first, cold solve allocates
+  EXPECT_EQ(fly(500), 0);
+
+  // WHEN swaps are requested (the supervisor path builds laws: it may allocate) THEN the step
+  // that picks one up, and every step after it, allocates nothing
+  ASSERT_EQ(loop.requestSwap(1, "modified", std::nullopt).result,
+            controller::SwapOutcome::Result::kPending);
+  EXPECT_EQ(fly(1), 0);
+  EXPECT_TRUE(r.switched);
+  EXPECT_EQ(fly(500), 0);
+  controller::WeightDiagonals light;
+  light.first.fill(10.0);
+  light.second.fill(1.0);
+  ASSERT_EQ(loop.requestSwap(2, "modified", light).result,
+            controller::SwapOutcome::Result::kPending);
+  EXPECT_EQ(fly(1), 0);
+  EXPECT_TRUE(r.switched);
+  EXPECT_EQ(r.generation, 1u);
+  EXPECT_EQ(fly(500), 0);
+
+  // AND a swap into classic starts that law cold (no stale warm start): the pick-up step
+  // allocates no more than a fresh classic law's cold solve at the same state, the rest nothing
+  SdreWeights w;
+  w.q *= 10.0;
+  ClassicSdre fresh(model::QuadrotorParams{}, w, {});
+  long cold = g_allocations.load();
+  fresh.compute(x);
+  cold = g_allocations.load() - cold;
+  ASSERT_EQ(loop.requestSwap(3, "classic", std::nullopt).result,
+            controller::SwapOutcome::Result::kPending);
+  EXPECT_LE(fly(1), cold);
+  EXPECT_TRUE(r.switched);
+  EXPECT_EQ(r.kind, ControllerKind::kClassic);
+  fly(3);
+  EXPECT_EQ(fly(500), 0);
 }
 
 }  // namespace

@@ -171,12 +171,12 @@ TEST(SystemConfig, EnumsAndFlagsAreMapped) {
 
 TEST(SystemConfig, MillisecondFieldsAreConvertedToSeconds) {
   const SystemConfig cfg = parseSystemConfig(
-      "plant { lockstep_resend_ms: 20 report_period_ms: 500 }\n"
+      "plant { lockstep_resend_ms: 20 report_period_ms: 300 }\n"
       "controller { status_period_ms: 250 }\n"
       "monitor { flush_period_ms: 10 }\n",
       kSource);
   EXPECT_DOUBLE_EQ(cfg.plant.lockstep_resend_s, 0.02);
-  EXPECT_DOUBLE_EQ(cfg.plant.report_period_s, 0.5);
+  EXPECT_DOUBLE_EQ(cfg.plant.report_period_s, 0.3);
   EXPECT_DOUBLE_EQ(cfg.controller.status_period_s, 0.25);
   EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.01);
 }
@@ -224,9 +224,9 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "vehicle_id: 2147483647\n"
       "loop { rate_hz: 10000 deadline_periods: 1000 }\n"
       "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
-      "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 1000 }\n"
+      "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 }\n"
       "controller { status_period_ms: 60000 }\n"
-      "monitor { window_s: 3600 state_rate_hz: 10000 flush_period_ms: 1000 transient_s: 60 }\n",
+      "monitor { window_s: 3600 state_rate_hz: 10000 flush_period_ms: 500 transient_s: 60 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
@@ -347,9 +347,13 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
       {"monitor { window_s: 3601 }", "monitor.window_s = 3601: must be in [0.1, 3600]"},
       {"monitor { state_rate_hz: -1 }", "monitor.state_rate_hz = -1: must be in [0, 10000]"},
       {"monitor { state_rate_hz: 10001 }", "monitor.state_rate_hz = 10001: must be in [0, 10000]"},
-      {"monitor { flush_period_ms: 5 }", "monitor.flush_period_ms = 5: must be in [10, 1000]"},
-      {"monitor { flush_period_ms: 2000 }",
-       "monitor.flush_period_ms = 2000: must be in [10, 1000]"},
+      {"monitor { flush_period_ms: 5 }", "monitor.flush_period_ms = 5: must be in [10, 500]"},
+      {"monitor { flush_period_ms: 501 }", "monitor.flush_period_ms = 501: must be in [10, 500]"},
+      {"monitor { state_rate_hz: 0.001 }",
+       "monitor.state_rate_hz = 0.001: must be 0 (every sample) or >= 0.01"},
+      {"plant { report_period_ms: 500 }",
+       "plant.report_period_ms = 500: must be <= 400 / loop.rate_hz * 1000 (at most 400 loop "
+       "samples per report)"},
       {"monitor { transient_s: 0 }", "monitor.transient_s = 0: must be in (0, 60]"},
       {"monitor { transient_s: 61 }", "monitor.transient_s = 61: must be in (0, 60]"},
   });
@@ -380,7 +384,7 @@ TEST(SystemConfig, RejectsNaNAndInfinityInEveryKindOfField) {
        "controller.status_period_ms = nan: must be in [10, 60000]"},
       {"monitor { window_s: nan }", "monitor.window_s = nan: must be in [0.1, 3600]"},
       {"monitor { state_rate_hz: inf }", "monitor.state_rate_hz = inf: must be in [0, 10000]"},
-      {"monitor { flush_period_ms: nan }", "monitor.flush_period_ms = nan: must be in [10, 1000]"},
+      {"monitor { flush_period_ms: nan }", "monitor.flush_period_ms = nan: must be in [10, 500]"},
       {"monitor { transient_s: nan }", "monitor.transient_s = nan: must be in (0, 60]"},
   });
 }

@@ -1,0 +1,186 @@
+#pragma once
+
+// The controller service's core, free of DDS: the control path (one state in, one control out)
+// and the hot swap of the control law (architecture: "Hot swap").
+//
+// Both laws of a weight set are built, ready to run, in a LawSet; the modified law's ARE is thus
+// solved before a swap is acknowledged. A swap request is validated and its LawSet built on the
+// supervisor's thread; the control path then picks the new law up at a cycle boundary through one
+// atomic pointer it reads once per cycle, so no cycle is skipped, answered twice or blocked by a
+// swap.
+//
+// Thread-safety contract
+//  * step() and countRejectedState() form the control path: call them from one thread at a time
+//    (the DDS state listener). They take no lock and allocate nothing (except inside the classic
+//    law's cold Riccati solve, which allocates; see ClassicSdre).
+//  * requestSwap() and status() form the supervisor path: callable from any other thread; they
+//    serialise among themselves on a mutex the control path never touches, so a slow LawSet
+//    build (an ARE solve, milliseconds) never delays a control.
+//  * The control path may run concurrently with the supervisor path. The destructor must not run
+//    concurrently with either (stop the DDS listener first).
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "control/altitude.h"
+#include "control/controller.h"
+#include "control/weights.h"
+#include "math/care.h"
+#include "model/quadrotor.h"
+#include "model/quadrotor_params.h"
+
+namespace quad::controller {
+
+/// Diagonals of the attitude weights of eq. (19): Q over [phi phidot theta thetadot psi psidot],
+/// R over [u2 u3 u4].
+using WeightDiagonals = std::pair<std::array<double, 6>, std::array<double, 3>>;
+
+/// What one control-path cycle produced.
+struct StepResult {
+  model::Input u = model::Input::Zero();  ///< commanded [u1 u2 u3 u4] of eq. (71)
+  int64_t solve_time_ns = 0;              ///< steady-clock time of the law's compute() [ns]
+  control::ControllerKind kind = control::ControllerKind::kClassic;  ///< law that computed u
+  uint32_t generation = 0;  ///< weight-set generation of that law (0 = initial)
+  uint64_t request_id = 0;  ///< swap request that installed the law (0 = the initial law)
+  bool switched = false;    ///< this cycle picked up a swap (the first one of the new law)
+  control::ControlDiagnostics diagnostics;
+  /// Why step() returned false (the law's exception message, truncated); empty otherwise.
+  char error[192] = {};
+};
+
+/// The supervisor's answer to a swap request.
+struct SwapOutcome {
+  enum class Result {
+    kPending,   ///< accepted: takes effect at the next step()
+    kRejected,  ///< refused (message); the running law and any pending request are untouched
+  };
+  Result result = Result::kRejected;
+  std::string message;
+  control::ControllerKind kind = control::ControllerKind::kClassic;  ///< target law (pending)
+  uint32_t generation = 0;             ///< target weight-set generation (pending)
+  uint64_t superseded_request_id = 0;  ///< pending request this one replaced before it applied
+  bool superseded = false;             ///< whether superseded_request_id is meaningful
+};
+
+/// Consistent snapshot for the status publisher.
+struct ControlLoopStatus {
+  control::ControllerKind active = control::ControllerKind::kClassic;
+  uint32_t generation = 0;          ///< weight-set generation of the active law
+  uint64_t active_since_seq = 0;    ///< first state seq stepped by the active law
+  bool active_since_valid = false;  ///< false until the active law has stepped a state
+  uint64_t applied_request_id = 0;  ///< request that installed the active law (0 = initial)
+  std::array<double, 6> q_diag{};   ///< active Q diagonal
+  std::array<double, 3> r_diag{};   ///< active R diagonal
+  // Counters since construction.
+  uint64_t states = 0;           ///< states stepped plus states rejected (every state received)
+  uint64_t states_rejected = 0;  ///< countRejectedState() calls
+  uint64_t controls = 0;         ///< steps that produced a control
+  uint64_t solve_failures = 0;   ///< steps whose law threw (no control)
+  uint64_t seq_gaps = 0;         ///< states missed: sum of (seq - previous seq - 1) over jumps
+  uint64_t swaps_applied = 0;    ///< swaps picked up by the control path
+  uint64_t swaps_rejected = 0;   ///< requestSwap() rejections
+};
+
+class ControlLoop {
+ public:
+  /// Builds the initial LawSet (generation 0) and makes `initial` active.
+  /// @throws std::invalid_argument for weights the config rules refuse (validateWeightDiagonals)
+  ///         or invalid parameters; math::RiccatiError if the modified law's ARE has no solution.
+  ControlLoop(const model::QuadrotorParams& params, const control::AltitudeConfig& altitude,
+              control::ControllerKind initial, const WeightDiagonals& weights,
+              math::CareOptions care_options = {});
+  ~ControlLoop();
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
+
+  // ---- control path ----
+
+  /// One cycle for state x_seq: picks up a pending swap (if any) first, then computes the control
+  /// with the active law. Seq jumps forward count as gaps (seq - previous - 1 states missed); a
+  /// repeated or smaller seq (a resent state, a restarted plant) is stepped normally.
+  /// @return false (solve failure counted, out->error set, no control to publish) if the law threw
+  ///         (non-finite state, no acceptable Riccati solution).
+  bool step(uint64_t seq, const model::State& x, StepResult* out);
+
+  /// Counts a state that was received but not stepped (wrong vehicle, non-finite values).
+  void countRejectedState();
+
+  // ---- supervisor path ----
+
+  /// Validates a swap to `controller` ("classic" or "modified"), with new weight diagonals or,
+  /// without them, the running law's weights. With weights, a new LawSet (both laws, generation
+  /// + 1) is built here. Accepted: the selection becomes pending (replacing a pending one, which
+  /// then never takes effect) and the control path installs it at its next step().
+  SwapOutcome requestSwap(uint64_t request_id, const std::string& controller,
+                          const std::optional<WeightDiagonals>& weights);
+
+  ControlLoopStatus status() const;
+
+  /// LawSets currently held (for tests of the reclamation: at most three at any time).
+  std::size_t lawSetsHeld() const;
+
+ private:
+  struct LawSet;
+  struct Selection;
+
+  std::unique_ptr<LawSet> buildLawSet(uint32_t generation, const WeightDiagonals& weights) const;
+  /// Frees the LawSets nobody can reach any more (supervisor mutex held).
+  void collectLawSets(uint32_t recorded_generation);
+
+  // Seqlock-published record of the active law (single writer: the control path).
+  struct Record {
+    control::ControllerKind kind;
+    uint32_t generation;
+    uint64_t since_seq;
+    bool since_valid;
+    uint64_t request_id;
+  };
+  void writeRecord(const Record& r);
+  Record readRecord() const;
+
+  model::QuadrotorParams params_;
+  control::AltitudeConfig altitude_;
+  math::CareOptions care_options_;
+
+  // Supervisor → control path handover: the only pointer both sides write.
+  std::atomic<Selection*> pending_{nullptr};
+
+  // Control path only.
+  Selection* active_ = nullptr;
+  bool have_seq_ = false;
+  uint64_t last_seq_ = 0;
+  bool since_valid_ = false;
+
+  // Published by the control path, read by status().
+  std::atomic<uint32_t> record_version_{0};
+  std::atomic<int> record_kind_{0};
+  std::atomic<uint32_t> record_generation_{0};
+  std::atomic<uint64_t> record_since_seq_{0};
+  std::atomic<bool> record_since_valid_{false};
+  std::atomic<uint64_t> record_request_id_{0};
+
+  std::atomic<uint64_t> states_{0};
+  std::atomic<uint64_t> rejected_{0};
+  std::atomic<uint64_t> controls_{0};
+  std::atomic<uint64_t> failures_{0};
+  std::atomic<uint64_t> seq_gaps_{0};
+  std::atomic<uint64_t> swaps_applied_{0};
+  std::atomic<uint64_t> swaps_rejected_{0};
+
+  // Supervisor path only (under mutex_).
+  mutable std::mutex mutex_;
+  std::vector<std::unique_ptr<LawSet>> sets_;
+  Selection* known_active_ = nullptr;  ///< what the control path runs (or is installing)
+  Selection* outstanding_ = nullptr;   ///< last selection stored in pending_, not yet resolved
+  uint32_t next_generation_ = 1;
+};
+
+}  // namespace quad::controller

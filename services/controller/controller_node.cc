@@ -1,0 +1,290 @@
+#include "controller/controller_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "common/clock.h"
+#include "idl/control_commandPubSubTypes.h"
+#include "idl/controller_swapPubSubTypes.h"
+#include "idl/vehicle_statePubSubTypes.h"
+
+namespace quad::controller {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+// Names of the 12 states of eq. (75), for messages.
+constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "z",   "zdot",
+                                         "phi", "phidot", "theta", "thetadot", "psi", "psidot"};
+
+constexpr auto kSupervisorPeriod = std::chrono::milliseconds(2);
+
+msg::ControllerType toMsg(control::ControllerKind kind) {
+  return kind == control::ControllerKind::kClassic ? msg::CONTROLLER_CLASSIC
+                                                   : msg::CONTROLLER_MODIFIED;
+}
+
+const char* resultName(uint32_t result) {
+  switch (result) {
+    case msg::REQUEST_PENDING: return "pending";
+    case msg::REQUEST_APPLIED: return "applied";
+    case msg::REQUEST_REJECTED: return "rejected";
+    default: return "none";
+  }
+}
+
+}  // namespace
+
+bool RateLimit::allow(int64_t now_ns) {
+  if (logged_ && now_ns - last_ns_ < period_ns_) {
+    ++suppressed_;
+    return false;
+  }
+  logged_ = true;
+  last_ns_ = now_ns;
+  reported_suppressed_ = suppressed_;
+  suppressed_ = 0;
+  return true;
+}
+
+ControllerNode::ControllerNode(const config::SystemConfig& config, control::ControllerKind initial,
+                               const services::DdsOptions& dds)
+    : config_(config),
+      loop_(config.params, config.controller.altitude, initial,
+            WeightDiagonals{config.controller.q_diag, config.controller.r_diag}) {
+  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
+  const services::Deadline deadline{config_.loop.deadline_s};
+  auto* state_topic =
+      dds_->topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
+  auto* control_topic =
+      dds_->topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
+  auto* swap_topic =
+      dds_->topic(services::kSwapTopic, dds::TypeSupport(new msg::SwapRequestPubSubType()));
+  auto* status_topic =
+      dds_->topic(services::kStatusTopic, dds::TypeSupport(new msg::ControllerStatusPubSubType()));
+  command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
+  control_writer_ = dds_->createWriter(control_topic, "control_writer", deadline);
+  status_writer_ = dds_->createWriter(status_topic, "status_writer");
+  swap_reader_ = dds_->createReader(swap_topic, "swap_reader");
+  // Last: its listener may run (the control path) as soon as it exists.
+  dds::StatusMask mask = dds::StatusMask::data_available();
+  mask << dds::StatusMask::requested_deadline_missed() << dds::StatusMask::subscription_matched();
+  state_reader_ = dds_->createReader(state_topic, "state_reader", deadline, &state_listener_, mask);
+}
+
+ControllerNode::~ControllerNode() {
+  stop();
+}
+
+void ControllerNode::start() {
+  stop_.store(false);
+  publishStatus();  // active_since_valid = false until the first state
+  supervisor_ = std::thread([this] { supervise(); });
+}
+
+void ControllerNode::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  stop_.store(true);
+  if (supervisor_.joinable()) supervisor_.join();
+  dds_->shutdown();
+}
+
+// ---- control path ----
+
+void ControllerNode::StateListener::on_data_available(dds::DataReader* reader) {
+  node_->onStates(reader);
+}
+
+void ControllerNode::StateListener::on_requested_deadline_missed(
+    dds::DataReader*, const dds::RequestedDeadlineMissedStatus&) {
+  // Expected whenever the plant pauses or ends; counted, reported at exit.
+  node_->deadline_misses_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void ControllerNode::StateListener::on_subscription_matched(
+    dds::DataReader*, const dds::SubscriptionMatchedStatus& info) {
+  if (info.current_count_change > 0) {
+    spdlog::info("state writer matched ({} now)", info.current_count);
+  } else if (info.current_count_change < 0) {
+    spdlog::info("state writer gone ({} left)", info.current_count);
+  }
+}
+
+void ControllerNode::onStates(dds::DataReader* reader) {
+  // Keep-last 1 history: normally one sample per callback; take everything there is anyway.
+  while (reader->take_next_sample(&state_, &state_info_) == ReturnCode_t::RETCODE_OK) {
+    if (!state_info_.valid_data) continue;
+    handleState(services::systemNowNs());
+  }
+}
+
+void ControllerNode::handleState(int64_t reception_ns) {
+  if (state_.vehicle_id() != config_.vehicle_id) {
+    loop_.countRejectedState();
+    if (vehicle_warning_.allow(services::steadyNowNs())) {
+      spdlog::warn("state seq {} for vehicle {} ignored: this controller is vehicle {} ({} more)",
+                   state_.seq(), state_.vehicle_id(), config_.vehicle_id,
+                   vehicle_warning_.suppressed());
+    }
+    return;
+  }
+  const auto& xs = state_.x();
+  for (int i = 0; i < 12; ++i) {
+    if (!std::isfinite(xs[i])) {
+      loop_.countRejectedState();
+      if (finite_warning_.allow(services::steadyNowNs())) {
+        spdlog::warn("state seq {} rejected: x[{}] ({}) = {} is not finite ({} more rejected)",
+                     state_.seq(), i, kStateNames[i], xs[i], finite_warning_.suppressed());
+      }
+      return;
+    }
+  }
+  const model::State x = Eigen::Map<const model::State>(xs.data());
+  if (!loop_.step(state_.seq(), x, &result_)) {
+    if (failure_warning_.allow(services::steadyNowNs())) {
+      spdlog::warn("no control for state seq {} ({} law): {} ({} more failures)", state_.seq(),
+                   control::toString(result_.kind), result_.error, failure_warning_.suppressed());
+    }
+    return;
+  }
+  command_.state_seq(state_.seq());
+  command_.state_stamp_ns(state_.stamp_ns());
+  command_.state_source_time_ns(services::toNanoseconds(state_info_.source_timestamp));
+  command_.state_reception_time_ns(reception_ns);
+  for (int i = 0; i < 4; ++i) command_.u()[i] = result_.u(i);
+  command_.solve_time_ns(result_.solve_time_ns);
+  command_.controller(toMsg(result_.kind));
+  command_.law_generation(result_.generation);
+  command_.cycle(++cycle_);
+  if (!control_writer_->write(&command_) && write_warning_.allow(services::steadyNowNs())) {
+    spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(),
+                 write_warning_.suppressed());
+  }
+}
+
+// ---- supervisor ----
+
+void ControllerNode::supervise() {
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(config_.controller.status_period_s));
+  auto next_heartbeat = std::chrono::steady_clock::now() + period;
+  while (!stop_.load()) {
+    while (swap_reader_->take_next_sample(&swap_, &swap_info_) == ReturnCode_t::RETCODE_OK) {
+      if (swap_info_.valid_data) handleSwapRequest(swap_);
+    }
+    bool publish = false;
+    const ControlLoopStatus s = loop_.status();
+    if (awaiting_apply_ && s.applied_request_id == pending_request_id_) {
+      awaiting_apply_ = false;
+      last_request_id_ = pending_request_id_;
+      last_request_result_ = msg::REQUEST_APPLIED;
+      last_request_message_ = std::string("applied: ") + control::toString(s.active) +
+                              " (weight generation " + std::to_string(s.generation) +
+                              ") from seq " + std::to_string(s.active_since_seq);
+      spdlog::info("request {} {}", last_request_id_, last_request_message_);
+      publish = true;
+    }
+    if (!since_valid_published_ && s.active_since_valid) {
+      since_valid_published_ = true;
+      spdlog::info("first state seq {} answered by the {} law", s.active_since_seq,
+                   control::toString(s.active));
+      publish = true;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (publish || now >= next_heartbeat) {
+      publishStatus();
+      next_heartbeat = now + period;
+    }
+    std::this_thread::sleep_for(kSupervisorPeriod);
+  }
+}
+
+void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
+  if (request.vehicle_id() != config_.vehicle_id) {
+    spdlog::debug("swap request {} for vehicle {} ignored", request.request_id(),
+                  request.vehicle_id());
+    return;
+  }
+  // A requester resends until it hears back; handle each id once.
+  const uint64_t id = request.request_id();
+  if (id == 0) {
+    // 0 names the initial law in the status; an answer to it would be ambiguous.
+    spdlog::warn("swap request with request_id 0 ignored: request ids must be non-zero");
+    return;
+  }
+  const auto end = recent_requests_.begin() + static_cast<std::ptrdiff_t>(recent_count_);
+  if (std::find(recent_requests_.begin(), end, id) != end) {
+    spdlog::debug("swap request {} repeated; already handled", id);
+    return;
+  }
+  recent_requests_[recent_next_] = id;
+  recent_next_ = (recent_next_ + 1) % recent_requests_.size();
+  recent_count_ = std::min(recent_count_ + 1, recent_requests_.size());
+
+  const std::string name = request.controller().to_string();
+  std::optional<WeightDiagonals> weights;
+  if (request.has_weights()) weights = WeightDiagonals{request.q_diag(), request.r_diag()};
+  const SwapOutcome o = loop_.requestSwap(id, name, weights);
+  last_request_id_ = id;
+  last_request_message_ = o.message;
+  if (o.result == SwapOutcome::Result::kRejected) {
+    // A request still pending stays pending; its APPLIED is reported when it comes.
+    last_request_result_ = msg::REQUEST_REJECTED;
+    spdlog::warn("swap request {} ('{}'{}) rejected: {}", id, name, weights ? ", new weights" : "",
+                 o.message);
+  } else {
+    last_request_result_ = msg::REQUEST_PENDING;
+    awaiting_apply_ = true;
+    pending_request_id_ = id;
+    if (o.superseded) {
+      spdlog::info("swap request {} superseded request {} before it applied", id,
+                   o.superseded_request_id);
+    }
+    spdlog::info("swap request {} ('{}'{}) {}", id, name, weights ? ", new weights" : "",
+                 o.message);
+  }
+  publishStatus();
+}
+
+void ControllerNode::publishStatus() {
+  const ControlLoopStatus s = loop_.status();
+  status_msg_.vehicle_id(config_.vehicle_id);
+  status_msg_.active_controller(control::toString(s.active));
+  status_msg_.law_generation(s.generation);
+  status_msg_.active_since_seq(s.active_since_seq);
+  status_msg_.active_since_valid(s.active_since_valid);
+  status_msg_.q_diag(s.q_diag);
+  status_msg_.r_diag(s.r_diag);
+  status_msg_.last_request_id(last_request_id_);
+  status_msg_.last_request_result(last_request_result_);
+  // string<256>: say so when the message does not fit.
+  constexpr std::size_t kMaxMessage = 256;
+  if (last_request_message_.size() > kMaxMessage) {
+    status_msg_.last_request_message(last_request_message_.substr(0, kMaxMessage - 3) + "...");
+  } else {
+    status_msg_.last_request_message(last_request_message_);
+  }
+  status_msg_.states_received(s.states);
+  status_msg_.controls_published(s.controls);
+  status_msg_.states_rejected(s.states_rejected);
+  status_msg_.solve_failures(s.solve_failures);
+  status_msg_.seq_gaps(s.seq_gaps);
+  status_msg_.swaps_applied(s.swaps_applied);
+  status_msg_.swaps_rejected(s.swaps_rejected);
+  status_msg_.stamp_ns(services::systemNowNs());
+  if (!status_writer_->write(&status_msg_)) {
+    spdlog::warn("cannot write the controller status");
+  }
+  spdlog::debug("status: {} gen {} since {} request {} {}", control::toString(s.active),
+                s.generation, s.active_since_seq, last_request_id_,
+                resultName(last_request_result_));
+}
+
+}  // namespace quad::controller

@@ -1,0 +1,119 @@
+#pragma once
+
+// The quad_controller service's DDS shell around ControlLoop: states in (listener thread, the
+// control path), controls out, swap requests and status on a supervisor thread.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "common/dds_node.h"
+#include "config/system_config.h"
+#include "controller/control_loop.h"
+#include "idl/control_command.h"
+#include "idl/controller_swap.h"
+#include "idl/vehicle_state.h"
+
+namespace quad::controller {
+
+/// At most one message per `period_ns` per kind; counts the ones it suppressed.
+class RateLimit {
+ public:
+  explicit RateLimit(int64_t period_ns = 1'000'000'000) : period_ns_(period_ns) {}
+  /// True if a message may be logged now (steady clock [ns]); then suppressed() is the number
+  /// held back since the last one.
+  bool allow(int64_t now_ns);
+  uint64_t suppressed() const { return reported_suppressed_; }
+
+ private:
+  int64_t period_ns_;
+  int64_t last_ns_ = 0;
+  bool logged_ = false;
+  uint64_t suppressed_ = 0;
+  uint64_t reported_suppressed_ = 0;
+};
+
+class ControllerNode {
+ public:
+  /// Builds both laws of the configured weights (throws std::invalid_argument /
+  /// math::RiccatiError if they cannot be built) and the DDS entities (throws DdsError).
+  ControllerNode(const config::SystemConfig& config, control::ControllerKind initial,
+                 const services::DdsOptions& dds);
+  ~ControllerNode();
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  /// Publishes the start-up status and starts the supervisor thread.
+  void start();
+  /// Stops the supervisor, then every DDS entity (no callback runs after it). Idempotent.
+  void stop();
+
+  ControlLoopStatus status() const { return loop_.status(); }
+  uint64_t deadlineMisses() const { return deadline_misses_.load(std::memory_order_relaxed); }
+
+ private:
+  class StateListener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    explicit StateListener(ControllerNode* node) : node_(node) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
+    void on_requested_deadline_missed(
+        eprosima::fastdds::dds::DataReader* reader,
+        const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
+    void on_subscription_matched(
+        eprosima::fastdds::dds::DataReader* reader,
+        const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override;
+
+   private:
+    ControllerNode* node_;
+  };
+
+  // Control path (the state reader's listener thread).
+  void onStates(eprosima::fastdds::dds::DataReader* reader);
+  void handleState(int64_t reception_ns);
+
+  // Supervisor thread.
+  void supervise();
+  void handleSwapRequest(const msg::SwapRequest& request);
+  void publishStatus();
+
+  const config::SystemConfig config_;
+  ControlLoop loop_;
+
+  // Control path state, preallocated.
+  msg::VehicleState state_;
+  eprosima::fastdds::dds::SampleInfo state_info_;
+  msg::ControlCommand command_;
+  StepResult result_;
+  uint64_t cycle_ = 0;
+  RateLimit vehicle_warning_, finite_warning_, failure_warning_, write_warning_;
+  std::atomic<uint64_t> deadline_misses_{0};
+
+  // Supervisor state.
+  msg::SwapRequest swap_;
+  eprosima::fastdds::dds::SampleInfo swap_info_;
+  msg::ControllerStatus status_msg_;
+  uint64_t last_request_id_ = 0;
+  uint32_t last_request_result_ = msg::REQUEST_NONE;
+  std::string last_request_message_;
+  bool awaiting_apply_ = false;  ///< pending_request_id_ accepted, not yet picked up
+  uint64_t pending_request_id_ = 0;
+  bool since_valid_published_ = false;
+  std::array<uint64_t, 32> recent_requests_{};  ///< ids handled lately (resent requests)
+  std::size_t recent_next_ = 0;
+  std::size_t recent_count_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread supervisor_;
+
+  StateListener state_listener_{this};
+  std::unique_ptr<services::DdsNode> dds_;
+  eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* control_writer_ = nullptr;
+  eprosima::fastdds::dds::DataReader* swap_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
+  bool stopped_ = false;
+};
+
+}  // namespace quad::controller

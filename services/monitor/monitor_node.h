@@ -1,0 +1,66 @@
+#pragma once
+
+// The monitor's DDS shell: four readers (state, control, status, plant report) whose samples are
+// converted to run-log records (common/runlog/runlog.proto) and handed to a sink; the monitor's
+// own requested-deadline-missed events on the state and control readers become MonitorEvent
+// records (kinds kEventDeadlineMissedState / kEventDeadlineMissedControl).
+//
+// Timestamps of every record: monitor_time_ns = the monitor's system clock when it took the
+// sample; source_time_ns / reception_time_ns = the sample's DDS SampleInfo source timestamp
+// (writer's system clock) and reception timestamp (monitor's system clock when the sample reached
+// the reader; the take time if DDS did not fill it).
+//
+// The sink is called from DDS listener threads (and, for a sampled state topic, from the thread
+// calling pollStates()); it must be thread-safe. The monitor is not on the control path: a sink
+// may block briefly.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "common/dds_node.h"
+#include "runlog/runlog.pb.h"
+
+namespace quad::monitor {
+
+using RecordSink = std::function<void(const quad::runlog::pb::Record&)>;
+
+struct MonitorNodeOptions {
+  /// DEADLINE of the state and control readers [s]; 0 = none. Must not be shorter than the
+  /// writers' offered deadline (equal in this system: both come from loop.deadline_s), and must
+  /// be 0 when the writers offer none (lockstep), or the readers would not match.
+  double deadline_s = 0.0;
+  /// true: the state reader has no data listener; pollStates() takes its samples (the monitor's
+  /// substitute for TIME_BASED_FILTER, which Fast DDS 2.9 does not implement).
+  bool poll_states = false;
+  /// Vehicle of a deadline miss on an instance whose first sample has not been seen.
+  uint32_t fallback_vehicle_id = 0;
+};
+
+class MonitorNode {
+ public:
+  /// Joins the domain and creates the readers (profiles state_reader, control_reader,
+  /// status_reader, report_reader). @throws services::DdsError.
+  MonitorNode(const services::DdsOptions& dds, const MonitorNodeOptions& options, RecordSink sink);
+  ~MonitorNode();
+  MonitorNode(const MonitorNode&) = delete;
+  MonitorNode& operator=(const MonitorNode&) = delete;
+
+  /// Takes every state sample available now (keep-last 1 per vehicle). Only with poll_states.
+  void pollStates();
+
+  /// Detaches the listeners and deletes the entities, then hands the deadline misses still
+  /// being summed up (see on_requested_deadline_missed in monitor_node.cc) to the sink from the
+  /// calling thread; no sink call follows. Idempotent.
+  void shutdown();
+
+ private:
+  class Listeners;
+  RecordSink sink_;
+  std::unique_ptr<Listeners> listeners_;  // must outlive node_ (destroyed after it)
+  std::unique_ptr<services::DdsNode> node_;
+  eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
+  bool poll_states_ = false;
+};
+
+}  // namespace quad::monitor

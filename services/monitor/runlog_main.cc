@@ -1,0 +1,345 @@
+// quad_runlog: reads a monitor run log (common/runlog/runlog.proto) offline.
+//   quad_runlog summary LOG      replays the log into MonitorStats: the monitor's own summary
+//   quad_runlog csv LOG OUTDIR   one CSV file per record kind
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/cli.h"
+#include "config/system_config.h"
+#include "monitor/monitor_stats.h"
+#include "runlog/run_log.h"
+
+namespace {
+
+namespace pb = quad::runlog::pb;
+using quad::runlog::RunLogReader;
+
+constexpr const char* kUsage = R"(usage: quad_runlog summary LOG
+       quad_runlog csv LOG OUTDIR
+
+Reads a run log written by quad_monitor (length-delimited quad.runlog.pb.Record messages, see
+common/runlog/runlog.proto).
+
+  summary LOG       replays the log through the monitor's aggregator and prints the same final
+                    summary table and key=value lines as quad_monitor (records_written = records
+                    read). The monitor settings (state_rate_hz, transient_s) come from the config
+                    text in the log's RunInfo. Swaps and transients are recomputed from the
+                    recorded samples; a transient still open at the end is reported as partial.
+  csv LOG OUTDIR    writes OUTDIR/states.csv, controls.csv, loop_samples.csv, status.csv,
+                    plant_reports.csv and events.csv (swap events, transients and monitor
+                    events), each with a header row; OUTDIR is created if missing. Prints
+                    key=value row counts.
+  -h, --help        this text
+
+Times are integers [ns] (monitor_time_ns, source_time_ns, reception_time_ns: system clocks,
+ns since the Unix epoch; stamp_ns: plant steady clock); other numbers use %.17g.
+
+A log whose last record is cut short (monitor killed during a write) is read up to that record;
+a warning on stderr says how many bytes were skipped, and the exit status stays 0.
+
+Exit status: 0 on success, 1 if LOG cannot be read or OUTDIR cannot be written, 2 on bad usage.
+)";
+
+/// Options of the run from the log's RunInfo config text (defaults if absent or unparsable).
+quad::monitor::MonitorStatsOptions optionsFrom(const pb::Record& first) {
+  quad::monitor::MonitorStatsOptions options;
+  std::string text;
+  if (first.has_run_info()) {
+    text = first.run_info().config_text();
+  } else {
+    std::cerr << "quad_runlog: warning: the log does not start with a RunInfo record; using the "
+                 "default monitor settings\n";
+  }
+  try {
+    const auto config = quad::config::parseSystemConfig(text, "RunInfo.config_text");
+    options.state_rate_hz = config.monitor.state_rate_hz;
+    options.transient_s = config.monitor.transient_s;
+  } catch (const quad::config::ConfigError& e) {
+    std::cerr << "quad_runlog: warning: the RunInfo config does not parse, using the default "
+                 "monitor settings:\n"
+              << e.what() << "\n";
+  }
+  return options;
+}
+
+void warnTail(const RunLogReader& reader) {
+  if (reader.truncatedTail()) {
+    std::cerr << "quad_runlog: warning: log ends in a truncated record: " << reader.bytesSkipped()
+              << " bytes skipped (monitor killed?)\n";
+  }
+  if (reader.corruptRecords() > 0) {
+    std::cerr << "quad_runlog: warning: " << reader.corruptRecords()
+              << " corrupt records skipped\n";
+  }
+}
+
+int summary(const std::string& path) {
+  RunLogReader reader(path);
+  pb::Record record;
+  const bool any = reader.next(&record);
+  quad::monitor::MonitorStats stats(optionsFrom(record));
+  if (any) {
+    do {
+      stats.add(record);
+    } while (reader.next(&record));
+  } else {
+    std::cerr << "quad_runlog: warning: '" << path << "' holds no record\n";
+  }
+  stats.finish();
+  warnTail(reader);
+  std::cout << stats.finalSummary() << "\n" << stats.keyValues(reader.recordsRead());
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// CSV
+
+void makeDirectories(const std::string& path) {
+  std::string partial;
+  for (std::size_t i = 0; i <= path.size(); ++i) {
+    if (i == path.size() || path[i] == '/') {
+      if (!partial.empty() && ::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) {
+        throw std::runtime_error("cannot create '" + partial + "': " + std::strerror(errno));
+      }
+    }
+    if (i < path.size()) partial += path[i];
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    throw std::runtime_error("'" + path + "' is not a folder");
+  }
+}
+
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+/// RFC 4180 field: quoted when it holds a comma, quote or line break.
+std::string text(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+const char* controllerName(pb::ControllerType c) {
+  return c == pb::MODIFIED ? "modified" : "classic";
+}
+
+class CsvFile {
+ public:
+  CsvFile(const std::string& dir, const std::string& name, const std::string& header)
+      : path_(dir + "/" + name), f_(path_) {
+    if (!f_) throw std::runtime_error("cannot write '" + path_ + "': " + std::strerror(errno));
+    f_ << header << "\n";
+  }
+  /// Writes one row from comma-joined fields.
+  void row(const std::vector<std::string>& fields) {
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      if (i > 0) f_ << ',';
+      f_ << fields[i];
+    }
+    f_ << '\n';
+    ++rows_;
+  }
+  void close() {
+    f_.flush();
+    if (!f_) throw std::runtime_error("error writing '" + path_ + "'");
+    f_.close();
+  }
+  uint64_t rows() const { return rows_; }
+
+ private:
+  std::string path_;
+  std::ofstream f_;
+  uint64_t rows_ = 0;
+};
+
+template <typename Repeated>
+void appendAll(std::vector<std::string>* fields, const Repeated& values, int n) {
+  for (int i = 0; i < n; ++i) fields->push_back(i < values.size() ? num(values.Get(i)) : "");
+}
+
+std::string header(const std::string& prefix, const char* name, int n, const std::string& rest) {
+  std::string h = prefix;
+  for (int i = 1; i <= n; ++i) h += "," + std::string(name) + std::to_string(i);
+  return h + rest;
+}
+
+int csv(const std::string& path, const std::string& outdir) {
+  RunLogReader reader(path);  // first: a missing log is reported before anything is created
+  makeDirectories(outdir);
+  CsvFile states(outdir, "states.csv",
+                 header("monitor_time_ns,vehicle_id,seq,sim_time_s,stamp_ns", "x", 12, "") +
+                     header("", "u", 4, ",answered_seq,flags,source_time_ns,reception_time_ns"));
+  CsvFile controls(outdir, "controls.csv",
+                   header("monitor_time_ns,vehicle_id,state_seq,state_stamp_ns,"
+                          "state_source_time_ns,state_reception_time_ns",
+                          "u", 4,
+                          ",solve_time_ns,controller,law_generation,cycle,source_time_ns,"
+                          "reception_time_ns"));
+  CsvFile loops(outdir, "loop_samples.csv",
+                "monitor_time_ns,vehicle_id,report_index,seq,loop_latency_ns,control_one_way_ns,"
+                "solve_time_ns,controller,late");
+  CsvFile status(outdir, "status.csv",
+                 header(header("monitor_time_ns,vehicle_id,active_controller,law_generation,"
+                               "active_since_seq,active_since_valid",
+                               "q", 6, ""),
+                        "r", 3,
+                        ",last_request_id,last_request_result,last_request_message,"
+                        "states_received,controls_published,states_rejected,solve_failures,"
+                        "seq_gaps,swaps_applied,swaps_rejected,stamp_ns,source_time_ns,"
+                        "reception_time_ns"));
+  CsvFile reports(outdir, "plant_reports.csv",
+                  "monitor_time_ns,vehicle_id,report_index,samples,cycles,controls_on_time,"
+                  "controls_late,controls_missing,controls_duplicate,controls_rejected,"
+                  "samples_dropped,failsafe_entries,failsafe_cycles,failsafe_active,overruns,"
+                  "deadline_misses,sim_time_s,source_time_ns,reception_time_ns");
+  // type: swap | transient | event. Columns that do not apply to a type are empty.
+  CsvFile events(outdir, "events.csv",
+                 "monitor_time_ns,type,vehicle_id,kind,from_controller,to_controller,since_seq,"
+                 "law_generation,request_id,duration_s,cost,peak_attitude_deviation_rad,samples,"
+                 "count,detail");
+  uint64_t run_infos = 0;
+
+  pb::Record r;
+  std::vector<std::string> f;
+  auto s = [](auto v) { return std::to_string(v); };
+  while (reader.next(&r)) {
+    f.clear();
+    const std::string t = s(r.monitor_time_ns());
+    switch (r.body_case()) {
+      case pb::Record::kRunInfo: ++run_infos; break;
+      case pb::Record::kState: {
+        const auto& m = r.state();
+        f = {t, s(m.vehicle_id()), s(m.seq()), num(m.sim_time_s()), s(m.stamp_ns())};
+        appendAll(&f, m.x(), 12);
+        appendAll(&f, m.u_applied(), 4);
+        f.insert(f.end(), {s(m.answered_seq()), s(m.flags()), s(m.source_time_ns()),
+                           s(m.reception_time_ns())});
+        states.row(f);
+        break;
+      }
+      case pb::Record::kControl: {
+        const auto& m = r.control();
+        f = {t,
+             s(m.vehicle_id()),
+             s(m.state_seq()),
+             s(m.state_stamp_ns()),
+             s(m.state_source_time_ns()),
+             s(m.state_reception_time_ns())};
+        appendAll(&f, m.u(), 4);
+        f.insert(f.end(),
+                 {s(m.solve_time_ns()), controllerName(m.controller()), s(m.law_generation()),
+                  s(m.cycle()), s(m.source_time_ns()), s(m.reception_time_ns())});
+        controls.row(f);
+        break;
+      }
+      case pb::Record::kStatus: {
+        const auto& m = r.status();
+        f = {t,
+             s(m.vehicle_id()),
+             text(m.active_controller()),
+             s(m.law_generation()),
+             s(m.active_since_seq()),
+             m.active_since_valid() ? "1" : "0"};
+        appendAll(&f, m.q_diag(), 6);
+        appendAll(&f, m.r_diag(), 3);
+        f.insert(f.end(), {s(m.last_request_id()), s(m.last_request_result()),
+                           text(m.last_request_message()), s(m.states_received()),
+                           s(m.controls_published()), s(m.states_rejected()), s(m.solve_failures()),
+                           s(m.seq_gaps()), s(m.swaps_applied()), s(m.swaps_rejected()),
+                           s(m.stamp_ns()), s(m.source_time_ns()), s(m.reception_time_ns())});
+        status.row(f);
+        break;
+      }
+      case pb::Record::kPlantReport: {
+        const auto& m = r.plant_report();
+        for (const auto& ls : m.samples()) {
+          loops.row({t, s(m.vehicle_id()), s(m.report_index()), s(ls.seq()),
+                     s(ls.loop_latency_ns()), s(ls.control_one_way_ns()), s(ls.solve_time_ns()),
+                     controllerName(ls.controller()), ls.late() ? "1" : "0"});
+        }
+        reports.row({t, s(m.vehicle_id()), s(m.report_index()), s(m.samples_size()), s(m.cycles()),
+                     s(m.controls_on_time()), s(m.controls_late()), s(m.controls_missing()),
+                     s(m.controls_duplicate()), s(m.controls_rejected()), s(m.samples_dropped()),
+                     s(m.failsafe_entries()), s(m.failsafe_cycles()),
+                     m.failsafe_active() ? "1" : "0", s(m.overruns()), s(m.deadline_misses()),
+                     num(m.sim_time_s()), s(m.source_time_ns()), s(m.reception_time_ns())});
+        break;
+      }
+      case pb::Record::kSwap: {
+        const auto& m = r.swap();
+        events.row({t, "swap", s(m.vehicle_id()), "", text(m.from_controller()),
+                    text(m.to_controller()), s(m.since_seq()), s(m.law_generation()),
+                    s(m.request_id()), "", "", "", "", "", ""});
+        break;
+      }
+      case pb::Record::kTransient: {
+        const auto& m = r.transient();
+        events.row({t, "transient", s(m.vehicle_id()), "", "", text(m.controller()),
+                    s(m.since_seq()), "", "", num(m.duration_s()), num(m.cost()),
+                    num(m.peak_attitude_deviation_rad()), s(m.samples()), "", ""});
+        break;
+      }
+      case pb::Record::kEvent: {
+        const auto& m = r.event();
+        events.row({t, "event", s(m.vehicle_id()), text(m.kind()), "", "", "", "", "", "", "", "",
+                    "", s(m.count()), text(m.detail())});
+        break;
+      }
+      case pb::Record::BODY_NOT_SET: break;
+    }
+  }
+  for (CsvFile* file : {&states, &controls, &loops, &status, &reports, &events}) file->close();
+  warnTail(reader);
+  if (run_infos == 0) std::cerr << "quad_runlog: warning: the log holds no RunInfo record\n";
+  std::cout << "records_read=" << reader.recordsRead() << "\n"
+            << "run_info=" << run_infos << "\n"
+            << "states_rows=" << states.rows() << "\n"
+            << "controls_rows=" << controls.rows() << "\n"
+            << "loop_samples_rows=" << loops.rows() << "\n"
+            << "status_rows=" << status.rows() << "\n"
+            << "plant_reports_rows=" << reports.rows() << "\n"
+            << "events_rows=" << events.rows() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  quad::services::ArgParser args("quad_runlog", kUsage);
+  std::vector<std::string> words;
+  args.positional(&words);
+  args.parse(argc, argv);
+  if (words.empty()) args.fail("missing command: summary or csv");
+  const std::string& command = words[0];
+  if (command == "summary") {
+    if (words.size() != 2) args.fail("usage: quad_runlog summary LOG");
+  } else if (command == "csv") {
+    if (words.size() != 3) args.fail("usage: quad_runlog csv LOG OUTDIR");
+  } else {
+    args.fail("unknown command '" + command + "': use summary or csv");
+  }
+  try {
+    return command == "summary" ? summary(words[1]) : csv(words[1], words[2]);
+  } catch (const std::exception& e) {
+    std::cerr << "quad_runlog: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,194 @@
+#include "plant/plant_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "common/clock.h"
+#include "idl/control_command.h"
+#include "idl/control_commandPubSubTypes.h"
+#include "idl/plant_reportPubSubTypes.h"
+#include "idl/vehicle_statePubSubTypes.h"
+
+namespace quad::plant {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+/// Runs on a DDS thread: converts each sample and classifies it; logs (rate-limited) what was
+/// discarded. Holds no lock of its own.
+class PlantNode::ControlListener : public dds::DataReaderListener {
+ public:
+  explicit ControlListener(PlantCore& core) : core_(core) {}
+
+  void on_data_available(dds::DataReader* reader) override {
+    msg::ControlCommand cmd;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&cmd, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const int64_t steady_now = services::steadyNowNs();
+      const int64_t system_now = services::systemNowNs();
+      ControlSample s;
+      s.vehicle_id = cmd.vehicle_id();
+      s.state_seq = cmd.state_seq();
+      s.state_stamp_ns = cmd.state_stamp_ns();
+      s.u = cmd.u();
+      s.solve_time_ns = cmd.solve_time_ns();
+      const auto controller = static_cast<uint32_t>(cmd.controller());
+      s.controller = controller <= 0xffu ? static_cast<uint8_t>(controller) : uint8_t{0xfe};
+      s.source_time_ns = services::toNanoseconds(info.source_timestamp);
+      report(s, core_.onControl(s, steady_now, system_now), steady_now);
+    }
+  }
+
+  void on_requested_deadline_missed(dds::DataReader*,
+                                    const dds::RequestedDeadlineMissedStatus& status) override {
+    if (status.total_count_change > 0) {
+      core_.addDeadlineMisses(static_cast<uint64_t>(status.total_count_change));
+    }
+  }
+
+ private:
+  void report(const ControlSample& s, const ControlResult& r, int64_t now) {
+    uint64_t suppressed = 0;
+    switch (r.verdict) {
+      case Verdict::kRejectedValue:
+        if (reject_warn_.allow(now, &suppressed)) {
+          const std::string field =
+              r.field >= 0 ? "u" + std::to_string(r.field + 1) : std::string("controller");
+          spdlog::warn(
+              "control answering state {} rejected: {} = {} ({}){}", s.state_seq, field, r.value,
+              rejectRule(r.reason),
+              suppressed > 0 ? fmt::format(" [{} more warnings suppressed]", suppressed) : "");
+        }
+        break;
+      case Verdict::kRejectedFuture:
+        if (future_warn_.allow(now, &suppressed)) {
+          spdlog::warn(
+              "control answering state {} rejected: only states up to {} have been published{}",
+              s.state_seq, r.open_seq,
+              suppressed > 0 ? fmt::format(" [{} more warnings suppressed]", suppressed) : "");
+        }
+        break;
+      case Verdict::kLate:
+        if (late_warn_.allow(now, &suppressed)) {
+          spdlog::warn("late control: answers state {}, plant already at state {}{}", s.state_seq,
+                       r.open_seq,
+                       suppressed > 0 ? fmt::format(" [{} more late controls]", suppressed) : "");
+        }
+        break;
+      case Verdict::kWrongVehicle:
+        if (vehicle_log_.allow(now, &suppressed)) {
+          spdlog::debug("control for vehicle {} ignored ({} more suppressed)", s.vehicle_id,
+                        suppressed);
+        }
+        break;
+      case Verdict::kDuplicate:
+        if (duplicate_log_.allow(now, &suppressed)) {
+          spdlog::debug("duplicate control for state {} discarded ({} more suppressed)",
+                        s.state_seq, suppressed);
+        }
+        break;
+      case Verdict::kOnTime:
+      case Verdict::kIgnored: break;
+    }
+  }
+
+  PlantCore& core_;
+  RateLimiter reject_warn_;
+  RateLimiter future_warn_;
+  RateLimiter late_warn_;
+  RateLimiter vehicle_log_;
+  RateLimiter duplicate_log_;
+};
+
+PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
+    : domain_id_(options.dds.domain_id),
+      vehicle_id_(options.vehicle_id),
+      listener_(std::make_unique<ControlListener>(core)),
+      node_(options.dds, "quad_plant") {
+  auto* state_topic =
+      node_.topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
+  auto* control_topic =
+      node_.topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
+  auto* report_topic =
+      node_.topic(services::kReportTopic, dds::TypeSupport(new msg::PlantReportPubSubType()));
+  state_writer_ = node_.createWriter(state_topic, "state_writer", {options.state_deadline_s},
+                                     nullptr, dds::StatusMask::none());
+  report_writer_ =
+      node_.createWriter(report_topic, "report_writer", {}, nullptr, dds::StatusMask::none());
+  dds::StatusMask mask = dds::StatusMask::data_available();
+  mask << dds::StatusMask::requested_deadline_missed();
+  control_reader_ = node_.createReader(control_topic, "control_reader",
+                                       {options.control_deadline_s}, listener_.get(), mask);
+  state_msg_.vehicle_id(vehicle_id_);
+  report_msg_.vehicle_id(vehicle_id_);
+  report_msg_.samples().reserve(kMaxReportSamples);
+}
+
+PlantNode::~PlantNode() {
+  shutdown();
+}
+
+void PlantNode::shutdown() {
+  node_.shutdown();
+}
+
+bool PlantNode::publishState(const StateOut& state, uint32_t extra_flags) {
+  state_msg_.seq(state.seq);
+  state_msg_.sim_time_s(state.t);
+  for (int i = 0; i < 12; ++i) state_msg_.x()[static_cast<std::size_t>(i)] = state.x(i);
+  for (int i = 0; i < 4; ++i)
+    state_msg_.u_applied()[static_cast<std::size_t>(i)] = state.u_applied(i);
+  state_msg_.answered_seq(state.answered_seq);
+  state_msg_.flags(state.flags | extra_flags);
+  // Stamped last: the loop latency starts when the sample leaves.
+  state_msg_.stamp_ns(services::steadyNowNs());
+  if (state_writer_->write(&state_msg_)) return true;
+  uint64_t suppressed = 0;
+  if (write_fail_warn_.allow(services::steadyNowNs(), &suppressed)) {
+    spdlog::warn("writing state {} failed ({} more failures suppressed)", state.seq, suppressed);
+  }
+  return false;
+}
+
+bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
+  report_msg_.report_index(report_index);
+  auto& samples = report_msg_.samples();
+  samples.resize(batch.count);
+  for (std::size_t i = 0; i < batch.count; ++i) {
+    const LoopSampleData& d = batch.samples[i];
+    msg::LoopSample& m = samples[i];
+    m.seq(d.seq);
+    m.loop_latency_ns(d.loop_latency_ns);
+    m.control_one_way_ns(d.control_one_way_ns);
+    m.solve_time_ns(d.solve_time_ns);
+    m.controller(d.controller);
+    m.late(d.late);
+  }
+  const Counters& c = batch.counters;
+  report_msg_.cycles(c.cycles);
+  report_msg_.controls_on_time(c.controls_on_time);
+  report_msg_.controls_late(c.controls_late);
+  report_msg_.controls_missing(c.controls_missing);
+  report_msg_.controls_duplicate(c.controls_duplicate);
+  report_msg_.controls_rejected(c.controls_rejected);
+  report_msg_.samples_dropped(c.samples_dropped);
+  report_msg_.failsafe_entries(c.failsafe_entries);
+  report_msg_.failsafe_cycles(c.failsafe_cycles);
+  report_msg_.failsafe_active(c.failsafe_active);
+  report_msg_.overruns(c.overruns);
+  report_msg_.deadline_misses(c.deadline_misses);
+  report_msg_.sim_time_s(c.sim_time_s);
+  if (report_writer_->write(&report_msg_)) return true;
+  spdlog::warn("writing plant report {} failed", report_index);
+  return false;
+}
+
+void PlantNode::flushReports(double timeout_s) {
+  const auto seconds = static_cast<int32_t>(timeout_s);
+  const auto nanos = static_cast<uint32_t>((timeout_s - seconds) * 1e9);
+  report_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds, nanos));
+}
+
+}  // namespace quad::plant

@@ -1,0 +1,68 @@
+#pragma once
+
+// The plant's DDS shell: one participant with the VehicleState writer, the ControlCommand reader
+// (its listener hands every sample to PlantCore::onControl and counts requested-deadline misses)
+// and the PlantReport writer. Entities are created in the constructor (DdsError on failure) and
+// deleted by shutdown() or the destructor.
+
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <memory>
+#include <string>
+
+#include "common/dds_node.h"
+#include "idl/plant_report.h"
+#include "idl/vehicle_state.h"
+#include "plant/plant_core.h"
+#include "plant/rate_limit.h"
+
+namespace quad::plant {
+
+struct PlantNodeOptions {
+  services::DdsOptions dds;
+  uint32_t vehicle_id = 1;
+  /// DDS DEADLINE offered by the state writer [s] (<= 0: none). An offer never prevents a match,
+  /// so it is set in both modes: a reader that requests the deadline (the controller does, from
+  /// the shared config, whatever the plant's --mode) still matches a lockstep plant.
+  double state_deadline_s = 0.0;
+  /// DDS DEADLINE requested by the control reader [s] (<= 0: none; lockstep, whose pace is the
+  /// controller's).
+  double control_deadline_s = 0.0;
+};
+
+class PlantNode {
+ public:
+  /// `core` must outlive the node. @throws services::DdsError.
+  PlantNode(const PlantNodeOptions& options, PlantCore& core);
+  ~PlantNode();
+  PlantNode(const PlantNode&) = delete;
+  PlantNode& operator=(const PlantNode&) = delete;
+
+  /// Publishes a state stamped with the steady clock now; `extra_flags` is or-ed into its flags
+  /// (kFlagFinal). Loop thread only. Returns false if the write failed.
+  bool publishState(const StateOut& state, uint32_t extra_flags = 0);
+  /// Publishes one PlantReport. Report thread only.
+  bool publishReport(uint64_t report_index, const ReportBatch& batch);
+  /// Waits up to timeout_s for matched readers to acknowledge the reports.
+  void flushReports(double timeout_s);
+
+  /// Deletes every entity; no listener callback runs afterwards. Safe to call twice.
+  void shutdown();
+
+  int domainId() const { return domain_id_; }
+
+ private:
+  class ControlListener;
+
+  int domain_id_;
+  uint32_t vehicle_id_;
+  std::unique_ptr<ControlListener> listener_;  // outlives node_ (declared first)
+  services::DdsNode node_;
+  eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;
+  eprosima::fastdds::dds::DataReader* control_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* report_writer_ = nullptr;
+  msg::VehicleState state_msg_;  // loop thread
+  msg::PlantReport report_msg_;  // report thread
+  RateLimiter write_fail_warn_;
+};
+
+}  // namespace quad::plant

@@ -1,0 +1,355 @@
+// Process-level tests of quad_plant: the real executable on private DDS domains (91..95), its
+// command line, exit codes, the start timeout, and, against a small in-test controller over real
+// DDS, the lockstep reproduction of sim::simulate, the real-time failsafe and SIGINT handling.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/dds_node.h"
+#include "control/sdre.h"
+#include "idl/control_command.h"
+#include "idl/control_commandPubSubTypes.h"
+#include "idl/vehicle_state.h"
+#include "idl/vehicle_statePubSubTypes.h"
+#include "process_util.h"
+#include "sim/closed_loop.h"
+
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using quad::testing::ChildProcess;
+using quad::testing::readFile;
+using quad::testing::runToCompletion;
+using ::testing::ContainsRegex;
+using ::testing::HasSubstr;
+
+const std::string kPlant = QUAD_PLANT_BIN;
+
+std::string writeConfig(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+/// key=value lines of stdout.
+std::map<std::string, std::string> parseSummary(const std::string& out) {
+  std::map<std::string, std::string> kv;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    const auto eq = line.find('=');
+    if (eq != std::string::npos) kv[line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  return kv;
+}
+
+struct CsvRow {
+  std::vector<double> numbers;  // seq, t, x1..x12, u1..u4, answered_seq
+  std::string controller;
+  int failsafe = -1;
+};
+
+std::vector<CsvRow> readTrajectory(const std::string& path, std::string* header) {
+  std::ifstream f(path);
+  std::getline(f, *header);
+  std::vector<CsvRow> rows;
+  for (std::string line; std::getline(f, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() != 21) break;
+    CsvRow r;
+    for (int i = 0; i < 19; ++i) r.numbers.push_back(std::strtod(cells[i].c_str(), nullptr));
+    r.controller = cells[19];
+    r.failsafe = std::stoi(cells[20]);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+/// A minimal controller on a DDS domain: answers each VehicleState with the classic SDRE law
+/// (computed once per seq; a resent state gets the cached answer, so that the law runs exactly
+/// as in sim::simulate), unless `answer(seq)` says not to. Its control writer offers
+/// `deadline_s` (it must not exceed the plant's requested deadline in real-time mode, or the
+/// QoS are incompatible and nothing matches).
+class TestController : public dds::DataReaderListener {
+ public:
+  TestController(int domain, std::function<bool(uint64_t)> answer, double deadline_s = 0.0)
+      : answer_(std::move(answer)),
+        law_(quad::model::QuadrotorParams{}, quad::control::SdreWeights{},
+             quad::control::AltitudeConfig{}) {
+    node_ = std::make_unique<quad::services::DdsNode>(
+        quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_controller");
+    auto* state_topic = node_->topic(quad::services::kStateTopic,
+                                     dds::TypeSupport(new quad::msg::VehicleStatePubSubType()));
+    auto* control_topic = node_->topic(quad::services::kControlTopic,
+                                       dds::TypeSupport(new quad::msg::ControlCommandPubSubType()));
+    writer_ = node_->createWriter(control_topic, "control_writer", {deadline_s});
+    reader_ = node_->createReader(state_topic, "state_reader", {}, this,
+                                  dds::StatusMask::data_available());
+  }
+  ~TestController() override { node_->shutdown(); }
+
+  void on_data_available(dds::DataReader* reader) override {
+    quad::msg::VehicleState s;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&s, &info) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      ++states_;
+      if (s.flags() & quad::msg::STATE_FLAG_FINAL) final_seen_ = true;
+      if (!answer_(s.seq())) continue;
+      if (!has_last_ || s.seq() != cmd_.state_seq()) {
+        quad::model::State x;
+        for (int i = 0; i < 12; ++i) x(i) = s.x()[static_cast<std::size_t>(i)];
+        const quad::control::ControlOutput out = law_.compute(x);
+        cmd_.vehicle_id(s.vehicle_id());
+        cmd_.state_seq(s.seq());
+        for (int i = 0; i < 4; ++i) cmd_.u()[static_cast<std::size_t>(i)] = out.u(i);
+        cmd_.controller(quad::msg::CONTROLLER_CLASSIC);
+        has_last_ = true;
+      }
+      cmd_.state_stamp_ns(s.stamp_ns());
+      writer_->write(&cmd_);
+    }
+  }
+
+  bool finalSeen() const { return final_seen_; }
+  uint64_t states() const { return states_; }
+
+ private:
+  std::function<bool(uint64_t)> answer_;
+  quad::control::ClassicSdre law_;
+  std::unique_ptr<quad::services::DdsNode> node_;
+  dds::DataWriter* writer_ = nullptr;
+  dds::DataReader* reader_ = nullptr;
+  quad::msg::ControlCommand cmd_;
+  bool has_last_ = false;
+  std::atomic<bool> final_seen_{false};
+  std::atomic<uint64_t> states_{0};
+};
+
+class PlantCli : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = quad::testing::makeTempDir("plant_cli_"); }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::string dir_;
+};
+
+TEST_F(PlantCli, HelpExitsZeroAndMentionsEveryFlag) {
+  const auto r = runToCompletion({kPlant, "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* flag :
+       {"--config", "--mode", "--duration", "--trajectory", "--domain", "--profiles", "--log-level",
+        "--help", "realtime", "lockstep", "failsafe", "m*g", "Exit status"}) {
+    EXPECT_THAT(r.out, HasSubstr(flag));
+  }
+}
+
+TEST_F(PlantCli, BadArgumentsExitTwoNamingTheOffender) {
+  auto r = runToCompletion({kPlant, "--speed", "3"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--speed"));
+
+  r = runToCompletion({kPlant, "--mode", "turbo"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--mode 'turbo'"));
+  EXPECT_THAT(r.err, HasSubstr("realtime, lockstep"));
+
+  r = runToCompletion({kPlant, "--duration", "0.0005"});  // half a step at 1 kHz
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--duration"));
+
+  r = runToCompletion({kPlant, "--domain", "400"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--domain"));
+
+  r = runToCompletion({kPlant, "--trajectory", "/nonexistent-dir/t.csv"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("/nonexistent-dir/t.csv"));
+}
+
+TEST_F(PlantCli, BadConfigExitsTwoNamingTheField) {
+  const std::string bad = writeConfig(dir_, "bad.pb.txt", "plant { failsafe_after_periods: 0 }\n");
+  auto r = runToCompletion({kPlant, "--config", bad, "--domain", "91"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("plant.failsafe_after_periods"));
+
+  const std::string unknown = writeConfig(dir_, "unknown.pb.txt", "plant { speed: 3 }\n");
+  r = runToCompletion({kPlant, "--config", unknown, "--domain", "91"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("speed"));
+
+  r = runToCompletion({kPlant, "--config", dir_ + "/missing.pb.txt"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("missing.pb.txt"));
+}
+
+TEST_F(PlantCli, RealtimeStartWithoutControllerExitsOneWithinTheTimeout) {
+  const std::string cfg = writeConfig(dir_, "t.pb.txt", "plant { start_timeout_s: 0.5 }\n");
+  const auto start = std::chrono::steady_clock::now();
+  const auto r =
+      runToCompletion({kPlant, "--config", cfg, "--domain", "92"}, {}, std::chrono::seconds(20));
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  EXPECT_FALSE(r.timed_out);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_LT(elapsed, std::chrono::seconds(10));
+  EXPECT_GE(elapsed, std::chrono::milliseconds(500));
+  EXPECT_THAT(r.err, HasSubstr("domain 92"));
+  EXPECT_THAT(r.err, HasSubstr("start_timeout_s = 0.5 s"));
+  EXPECT_TRUE(r.out.empty()) << r.out;  // no summary: the loop never ran
+}
+
+TEST_F(PlantCli, LockstepReproducesTheOfflineRunExactly) {
+  // GIVEN a controller answering every state with the classic law
+  TestController controller(93, [](uint64_t) { return true; });
+  const std::string csv = dir_ + "/lockstep.csv";
+  const long steps = 200;
+  // WHEN the plant flies 0.2 s in lockstep
+  const auto r = runToCompletion(
+      {kPlant, "--mode", "lockstep", "--duration", "0.2", "--trajectory", csv, "--domain", "93"},
+      {}, std::chrono::seconds(60));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // THEN the trajectory is simulate()'s, bit for bit, the final state's answer included
+  const quad::model::Quadrotor plant(quad::model::QuadrotorParams{},
+                                     quad::model::ActuatorModel::kIdeal);
+  quad::control::ClassicSdre law(quad::model::QuadrotorParams{}, quad::control::SdreWeights{},
+                                 quad::control::AltitudeConfig{});
+  const quad::sim::Trajectory expected =
+      quad::sim::simulate(plant, law, quad::model::paperInitialState(), 1.0 / 1000.0, steps);
+  std::string header;
+  const auto rows = readTrajectory(csv, &header);
+  EXPECT_EQ(header,
+            "seq,t,x1,x2,x3,x4,x5,x6,x7,x8,x9,x10,x11,x12,u1,u2,u3,u4,answered_seq,controller,"
+            "failsafe");
+  ASSERT_EQ(rows.size(), expected.x.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    SCOPED_TRACE("row " + std::to_string(k));
+    ASSERT_EQ(rows[k].numbers[0], static_cast<double>(k));
+    ASSERT_EQ(rows[k].numbers[1], expected.t[k]);
+    for (int i = 0; i < 12; ++i) ASSERT_EQ(rows[k].numbers[2 + i], expected.x[k](i));
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(rows[k].numbers[14 + i], expected.u[k](i));
+    ASSERT_EQ(rows[k].numbers[18], static_cast<double>(k));
+    ASSERT_EQ(rows[k].controller, "classic");
+    ASSERT_EQ(rows[k].failsafe, 0);
+  }
+  const auto kv = parseSummary(r.out);
+  EXPECT_EQ(kv.at("mode"), "lockstep");
+  EXPECT_EQ(kv.at("cycles"), "200");
+  EXPECT_EQ(kv.at("controls_on_time"), "201");
+  EXPECT_EQ(kv.at("controls_missing"), "0");
+  EXPECT_EQ(kv.at("failsafe_entries"), "0");
+  EXPECT_EQ(std::stod(kv.at("sim_time_s")), 0.2);
+  EXPECT_EQ(std::stod(kv.at("final_attitude_norm")), expected.x.back().segment<6>(6).norm());
+  EXPECT_GT(std::stod(kv.at("loop_latency_max_us")), 0.0);
+  EXPECT_TRUE(controller.finalSeen());
+}
+
+TEST_F(PlantCli, LockstepGivesUpWhenAStateStaysUnanswered) {
+  // GIVEN a controller that stops answering at state 50 and a 0.3 s lockstep timeout
+  TestController controller(96, [](uint64_t seq) { return seq < 50; });
+  const std::string cfg = writeConfig(
+      dir_, "ls.pb.txt",
+      "plant { mode: PLANT_LOCKSTEP lockstep_timeout_s: 0.3 lockstep_resend_ms: 20 }\n");
+  const std::string csv = dir_ + "/ls.csv";
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = runToCompletion({kPlant, "--config", cfg, "--trajectory", csv, "--domain", "96"},
+                                 {}, std::chrono::seconds(60));
+  // THEN it exits 1 naming the state, the timeout and the domain, with what it flew written out
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+  EXPECT_THAT(r.err, HasSubstr("no control answering state 50"));
+  EXPECT_THAT(r.err, HasSubstr("lockstep_timeout_s = 0.3 s"));
+  EXPECT_THAT(r.err, HasSubstr("domain 96"));
+  const auto kv = parseSummary(r.out);
+  EXPECT_EQ(kv.at("cycles"), "50");
+  EXPECT_EQ(kv.at("controls_on_time"), "50");
+  // The state was resent while waiting; each copy reached the controller.
+  EXPECT_GT(controller.states(), 55u);
+  std::string header;
+  EXPECT_EQ(readTrajectory(csv, &header).size(), 51u);
+  EXPECT_TRUE(controller.finalSeen());
+}
+
+TEST_F(PlantCli, RealtimeEntersAndLeavesTheFailsafeWhenTheControllerPauses) {
+  // GIVEN a 200 Hz loop with the failsafe after 10 periods, and a controller that does not answer
+  // states 40..79
+  TestController controller(
+      94, [](uint64_t seq) { return seq < 40 || seq >= 80; }, /*deadline_s=*/5.0 / 200);
+  const std::string cfg =
+      writeConfig(dir_, "rt.pb.txt",
+                  "loop { rate_hz: 200 }\nplant { duration_s: 0.75 failsafe_after_periods: 10 }\n");
+  const std::string csv = dir_ + "/rt.csv";
+  const auto r = runToCompletion({kPlant, "--config", cfg, "--trajectory", csv, "--domain", "94"},
+                                 {}, std::chrono::seconds(60));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // THEN the failsafe starts at the 10th unanswered state (49, or earlier if an answer before 40
+  // came late on a loaded machine) and ends at the first on-time answer (80, or soon after)
+  EXPECT_THAT(r.err, ContainsRegex("failsafe entered at seq 4[0-9] \\(no valid control for 10 "
+                                   "periods\\)"));
+  EXPECT_THAT(r.err, ContainsRegex("failsafe left at seq 8[0-9]"));
+  const auto kv = parseSummary(r.out);
+  EXPECT_EQ(kv.at("mode"), "realtime");
+  EXPECT_EQ(kv.at("cycles"), "150");
+  EXPECT_GE(std::stoi(kv.at("failsafe_entries")), 1);
+  EXPECT_GE(std::stoi(kv.at("failsafe_exits")), 1);
+  EXPECT_GE(std::stoi(kv.at("controls_missing")), 40);
+  EXPECT_EQ(std::stoi(kv.at("controls_on_time")) + std::stoi(kv.at("controls_missing")), 150);
+  std::string header;
+  const auto rows = readTrajectory(csv, &header);
+  ASSERT_EQ(rows.size(), 151u);
+  EXPECT_EQ(rows[49].failsafe, 1);
+  EXPECT_EQ(rows[49].numbers[14], 0.5 * 9.81);  // hover thrust m*g
+  EXPECT_EQ(rows[49].numbers[15], 0.0);
+  EXPECT_EQ(rows[49].controller, "none");
+  EXPECT_EQ(rows[49].numbers[18], -1.0);
+  EXPECT_EQ(rows[39].failsafe, 0);
+  EXPECT_LE(rows[39].numbers[18], 39.0);  // answered, or held from an earlier answer
+  EXPECT_EQ(rows[95].failsafe, 0);
+  EXPECT_EQ(rows[95].controller, "classic");
+  EXPECT_TRUE(controller.finalSeen());
+}
+
+TEST_F(PlantCli, SigintEndsAnUnboundedRunCleanly) {
+  TestController controller(
+      95, [](uint64_t) { return true; }, /*deadline_s=*/5.0 / 1000);
+  const std::string csv = dir_ + "/sigint.csv";
+  ChildProcess plant;
+  plant.start({kPlant, "--duration", "0", "--trajectory", csv, "--domain", "95"}, {}, dir_ + "/out",
+              dir_ + "/err");
+  ASSERT_TRUE(
+      quad::testing::waitForFileContains(dir_ + "/err", "loop starts", std::chrono::seconds(20)))
+      << readFile(dir_ + "/err");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  plant.signal(SIGINT);
+  const auto status = plant.waitFor(std::chrono::seconds(10));
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(*status, 0) << readFile(dir_ + "/err");
+  const auto kv = parseSummary(readFile(dir_ + "/out"));
+  ASSERT_TRUE(kv.count("cycles")) << readFile(dir_ + "/out");
+  const long cycles = std::stol(kv.at("cycles"));
+  EXPECT_GT(cycles, 50);
+  std::string header;
+  const auto rows = readTrajectory(csv, &header);
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(cycles) + 1);  // states 0..cycles
+  EXPECT_EQ(rows.back().numbers[0], static_cast<double>(cycles));
+  EXPECT_THAT(readFile(dir_ + "/err"), HasSubstr("stopped by SIGINT"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(controller.finalSeen());
+}
+
+}  // namespace

@@ -1,0 +1,427 @@
+// PlantCore without a network: control classification, zero-order hold, failsafe, reports, the
+// trajectory CSV, and that a lockstep run reproduces sim::simulate bit for bit.
+#include "plant/plant_core.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "control/sdre.h"
+#include "plant/trajectory_writer.h"
+#include "sim/closed_loop.h"
+
+namespace quad::plant {
+namespace {
+
+class RowCollector : public TrajectorySink {
+ public:
+  void append(const TrajectoryRow& row) override { rows.push_back(row); }
+  std::vector<TrajectoryRow> rows;
+};
+
+PlantCoreOptions realtimeOptions(unsigned failsafe_after = 20) {
+  PlantCoreOptions o;
+  o.vehicle_id = 7;
+  o.dt_s = 1e-3;
+  o.failsafe_after_periods = failsafe_after;
+  return o;
+}
+
+ControlSample control(uint64_t seq, double u1 = 5.0, double u2 = 0.1) {
+  ControlSample c;
+  c.vehicle_id = 7;
+  c.state_seq = seq;
+  c.state_stamp_ns = 1000;
+  c.u = {u1, u2, -0.2, 0.05};
+  c.solve_time_ns = 42;
+  c.controller = kControllerModified;
+  c.source_time_ns = 5000;
+  return c;
+}
+
+Verdict deliver(PlantCore& core, const ControlSample& c) {
+  return core.onControl(c, /*steady_now_ns=*/1500, /*system_now_ns=*/5300).verdict;
+}
+
+TEST(PlantCoreClassification, OnTimeDuplicateLateAndFutureFollowTheOpenCycle) {
+  // GIVEN a plant at state 0
+  PlantCore core(realtimeOptions());
+  // THEN an answer to 0 is on time, a second one a duplicate, an answer to 1 from the future
+  EXPECT_EQ(deliver(core, control(0)), Verdict::kOnTime);
+  EXPECT_TRUE(core.hasAnswer());
+  EXPECT_EQ(deliver(core, control(0)), Verdict::kDuplicate);
+  EXPECT_EQ(deliver(core, control(1)), Verdict::kRejectedFuture);
+  // WHEN it steps to 1, 2, 3 without answers to 1 and 2
+  core.step();
+  core.step();
+  core.step();
+  // THEN answers to 1 and 2 are late (even out of order), repeated ones duplicates
+  EXPECT_EQ(deliver(core, control(2)), Verdict::kLate);
+  EXPECT_EQ(deliver(core, control(1)), Verdict::kLate);
+  EXPECT_EQ(deliver(core, control(1)), Verdict::kDuplicate);
+  EXPECT_EQ(deliver(core, control(0)), Verdict::kDuplicate);
+  EXPECT_EQ(deliver(core, control(3)), Verdict::kOnTime);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.controls_on_time, 1u);  // counted when applied: only 0 so far
+  EXPECT_EQ(c.controls_late, 2u);
+  EXPECT_EQ(c.controls_duplicate, 3u);
+  EXPECT_EQ(c.controls_rejected, 1u);
+  EXPECT_EQ(c.controls_missing, 2u);
+  EXPECT_EQ(c.cycles, 3u);
+}
+
+TEST(PlantCoreClassification, RejectsBadValuesNamingTheEntryAndIgnoresOtherVehicles) {
+  PlantCore core(realtimeOptions());
+  ControlSample nan = control(0);
+  nan.u[1] = std::numeric_limits<double>::quiet_NaN();
+  ControlResult r = core.onControl(nan, 0, 0);
+  EXPECT_EQ(r.verdict, Verdict::kRejectedValue);
+  EXPECT_EQ(r.field, 1);
+  EXPECT_EQ(r.reason, RejectReason::kNotFinite);
+
+  r = core.onControl(control(0, -0.5), 0, 0);
+  EXPECT_EQ(r.verdict, Verdict::kRejectedValue);
+  EXPECT_EQ(r.field, 0);
+  EXPECT_EQ(r.reason, RejectReason::kNegativeThrust);
+
+  ControlSample big = control(0);
+  big.u[2] = -2e6;
+  r = core.onControl(big, 0, 0);
+  EXPECT_EQ(r.reason, RejectReason::kTooLarge);
+  EXPECT_EQ(r.field, 2);
+  EXPECT_EQ(r.value, -2e6);
+
+  ControlSample law = control(0);
+  law.controller = 9;
+  EXPECT_EQ(core.onControl(law, 0, 0).reason, RejectReason::kUnknownController);
+
+  ControlSample other = control(0);
+  other.vehicle_id = 8;
+  EXPECT_EQ(deliver(core, other), Verdict::kWrongVehicle);
+
+  // None of them answered state 0: a valid control still does.
+  EXPECT_FALSE(core.hasAnswer());
+  EXPECT_EQ(deliver(core, control(0)), Verdict::kOnTime);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.controls_rejected, 4u);
+  EXPECT_EQ(c.wrong_vehicle, 1u);
+  EXPECT_STREQ(rejectRule(RejectReason::kNegativeThrust), "the collective thrust must be >= 0 [N]");
+}
+
+TEST(PlantCoreStep, HoldsThePreviousInputWhenAControlIsMissing) {
+  PlantCore core(realtimeOptions());
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  ASSERT_EQ(deliver(core, control(0, 5.0, 0.1)), Verdict::kOnTime);
+  const model::State x0 = core.state().x;
+  const StepEvents first = core.step();
+  EXPECT_TRUE(first.on_time);
+  // The state follows the model with the received input.
+  const model::Input u0(5.0, 0.1, -0.2, 0.05);
+  EXPECT_EQ(core.state().x, core.model().step(x0, core.model().actuate(u0), 1e-3));
+  EXPECT_EQ(core.state().seq, 1u);
+  EXPECT_EQ(core.state().u_applied, u0);
+  EXPECT_EQ(core.state().answered_seq, 0u);
+
+  // No answer to 1: the input answering 0 is held.
+  const StepEvents second = core.step();
+  EXPECT_FALSE(second.on_time);
+  EXPECT_EQ(second.missing_run, 1u);
+  EXPECT_EQ(second.held_answered_seq, 0);
+  ASSERT_EQ(rows.rows.size(), 2u);
+  EXPECT_EQ(rows.rows[1].u, u0);
+  EXPECT_EQ(rows.rows[1].answered_seq, 0);
+  EXPECT_EQ(rows.rows[1].controller, kControllerModified);
+  EXPECT_FALSE(rows.rows[1].failsafe);
+  EXPECT_DOUBLE_EQ(core.state().t, 2e-3);
+  EXPECT_EQ(core.counters().controls_missing, 1u);
+}
+
+TEST(PlantCoreFailsafe, HoversAfterKMissingPeriodsAndLeavesAtTheFirstOnTimeControl) {
+  // GIVEN failsafe_after_periods = 3 and a control for state 0
+  PlantCore core(realtimeOptions(3));
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0));
+  core.step();  // 0 -> 1 on time
+  // WHEN states 1, 2, 3 get no answer
+  EXPECT_FALSE(core.step().failsafe_entered);  // 1: held
+  EXPECT_FALSE(core.step().failsafe_entered);  // 2: held
+  const StepEvents entered = core.step();      // 3: third missing period
+  // THEN the failsafe starts at seq 3 with hover thrust and zero torques
+  EXPECT_TRUE(entered.failsafe_entered);
+  EXPECT_EQ(entered.seq, 3u);
+  EXPECT_EQ(entered.missing_run, 3u);
+  const model::Input hover(0.5 * 9.81, 0, 0, 0);
+  EXPECT_EQ(rows.rows[3].u, hover);
+  EXPECT_TRUE(rows.rows[3].failsafe);
+  EXPECT_EQ(rows.rows[3].answered_seq, -1);
+  EXPECT_EQ(rows.rows[3].controller, kControllerNone);
+  EXPECT_TRUE(core.state().flags & kFlagFailsafe);
+  EXPECT_EQ(core.state().answered_seq, 0u);  // the last answered seq
+  core.step();                               // 4: still failsafe
+  EXPECT_TRUE(core.counters().failsafe_active);
+  // A late answer does not end it; an on-time one does.
+  EXPECT_EQ(deliver(core, control(4)), Verdict::kLate);
+  EXPECT_EQ(deliver(core, control(5, 6.0)), Verdict::kOnTime);
+  const StepEvents left = core.step();
+  EXPECT_TRUE(left.failsafe_left);
+  EXPECT_EQ(left.seq, 5u);
+  EXPECT_EQ(left.failsafe_run, 2u);
+  EXPECT_FALSE(core.state().flags & kFlagFailsafe);
+  EXPECT_EQ(rows.rows[5].u(0), 6.0);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.failsafe_entries, 1u);
+  EXPECT_EQ(c.failsafe_exits, 1u);
+  EXPECT_EQ(c.failsafe_cycles, 2u);
+  EXPECT_EQ(c.controls_missing, 4u);
+  EXPECT_EQ(c.controls_on_time, 2u);
+  EXPECT_FALSE(c.failsafe_active);
+}
+
+TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
+  PlantCore core(realtimeOptions(1000));
+  deliver(core, control(0));
+  LoopSampleData first;
+  {
+    const ReportBatch b = core.takeReport();
+    ASSERT_EQ(b.count, 1u);
+    first = b.samples[0];
+  }
+  EXPECT_EQ(first.seq, 0u);
+  EXPECT_EQ(first.loop_latency_ns, 500);     // 1500 - echoed stamp 1000
+  EXPECT_EQ(first.control_one_way_ns, 300);  // 5300 - source time 5000
+  EXPECT_EQ(first.solve_time_ns, 42);
+  EXPECT_EQ(first.controller, kControllerModified);
+  EXPECT_FALSE(first.late);
+  EXPECT_EQ(core.takeReport().count, 0u);
+
+  // 600 answered cycles between two reports: 512 carried, 88 dropped (counted).
+  for (uint64_t n = 0; n < 600; ++n) {
+    core.step();
+    ASSERT_EQ(deliver(core, control(n + 1)), Verdict::kOnTime);
+  }
+  const ReportBatch b = core.takeReport();
+  EXPECT_EQ(b.count, kMaxReportSamples);
+  EXPECT_EQ(b.counters.samples_dropped, 88u);
+  EXPECT_EQ(b.samples[511].seq, 512u);
+  EXPECT_EQ(core.latency().count, 601u);
+  EXPECT_EQ(core.latency().p50_ns, 500);
+}
+
+TEST(PlantCoreRealtime, IgnoresControlsOnceTheFinalStateIsPublished) {
+  PlantCoreOptions o = realtimeOptions();
+  o.steps = 2;
+  PlantCore core(o);
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0));
+  core.step();
+  deliver(core, control(1, 7.0));
+  core.step();
+  EXPECT_EQ(core.state().seq, 2u);
+  EXPECT_EQ(deliver(core, control(2)), Verdict::kIgnored);
+  EXPECT_FALSE(core.finish());
+  ASSERT_EQ(rows.rows.size(), 3u);    // states 0, 1, 2
+  EXPECT_EQ(rows.rows[2].u(0), 7.0);  // the held input
+  EXPECT_EQ(rows.rows[2].answered_seq, 1);
+  EXPECT_EQ(core.counters().controls_on_time, 2u);
+}
+
+TEST(PlantCoreWait, WakesWhenAnotherThreadDeliversTheAnswer) {
+  PlantCore core(realtimeOptions());
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(core.waitForAnswer(start + std::chrono::milliseconds(20)));
+  std::thread listener([&core] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    deliver(core, control(0));
+  });
+  EXPECT_TRUE(core.waitForAnswer(std::chrono::steady_clock::now() + std::chrono::seconds(10)));
+  listener.join();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+// The three threads of the service at once: a "listener" answering the newest state (sometimes
+// twice, sometimes not at all), the loop stepping, a reporter draining the samples. Every
+// control is classified exactly once and every answered cycle reported or counted as dropped.
+TEST(PlantCoreThreads, ListenerLoopAndReporterKeepTheCountsConsistent) {
+  PlantCoreOptions o = realtimeOptions(1000000);
+  const uint64_t steps = 3000;
+  o.steps = static_cast<long>(steps);
+  PlantCore core(o);
+  std::atomic<uint64_t> published{0};
+  std::atomic<bool> done{false};
+  std::map<Verdict, uint64_t> verdicts;
+  uint64_t delivered = 0;
+  std::thread listener([&] {
+    uint64_t last = UINT64_MAX;
+    while (!done.load()) {
+      const uint64_t s = published.load();
+      if (s == last) {
+        std::this_thread::yield();
+        continue;
+      }
+      last = s;
+      if (s % 7 == 3) continue;  // no answer
+      const int copies = s % 5 == 1 ? 2 : 1;
+      for (int i = 0; i < copies; ++i) {
+        ++verdicts[deliver(core, control(s))];
+        ++delivered;
+      }
+      if (s > 2 && s % 11 == 0) {  // an old state, answered again (duplicate) or for the first time
+        ++verdicts[deliver(core, control(s - 2))];
+        ++delivered;
+      }
+    }
+  });
+  uint64_t reported = 0;
+  std::thread reporter([&] {
+    while (!done.load()) {
+      reported += core.takeReport().count;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  for (uint64_t n = 0; n < steps; ++n) {
+    core.waitForAnswer(std::chrono::steady_clock::now() + std::chrono::microseconds(300));
+    core.step();
+    published.store(core.state().seq);
+  }
+  core.finish();
+  done.store(true);
+  listener.join();
+  reporter.join();
+  reported += core.takeReport().count;
+
+  const Counters c = core.counters();
+  EXPECT_EQ(c.cycles, steps);
+  EXPECT_EQ(c.controls_on_time + c.controls_missing, steps);
+  EXPECT_EQ(c.controls_on_time, verdicts[Verdict::kOnTime]);
+  EXPECT_EQ(c.controls_late, verdicts[Verdict::kLate]);
+  EXPECT_EQ(c.controls_duplicate, verdicts[Verdict::kDuplicate]);
+  EXPECT_EQ(verdicts[Verdict::kRejectedFuture] + verdicts[Verdict::kRejectedValue], 0u);
+  uint64_t classified = 0;
+  for (const auto& [v, count] : verdicts) classified += count;
+  EXPECT_EQ(classified, delivered);
+  EXPECT_GT(c.controls_duplicate, 0u);
+  EXPECT_GT(c.controls_missing, steps / 10);
+  EXPECT_EQ(reported + c.samples_dropped, c.controls_on_time + c.controls_late);
+  EXPECT_EQ(core.latency().count, c.controls_on_time + c.controls_late);
+}
+
+// A lockstep run fed by the same controller gives exactly simulate()'s trajectory: same inputs,
+// same actuate/step calls, same order, and the final state's answer in the last row.
+TEST(PlantCoreLockstep, ReproducesSimulateBitForBit) {
+  const model::QuadrotorParams params;
+  for (const auto actuator : {model::ActuatorModel::kIdeal, model::ActuatorModel::kRotor}) {
+    SCOPED_TRACE(actuator == model::ActuatorModel::kIdeal ? "ideal" : "rotor");
+    const long steps = 300;
+    const double dt = 1e-3;
+    const model::State x0 = model::paperInitialState();
+    control::ClassicSdre offline_law(params, control::SdreWeights{}, control::AltitudeConfig{});
+    const model::Quadrotor plant(params, actuator);
+    const sim::Trajectory expected = sim::simulate(plant, offline_law, x0, dt, steps);
+
+    PlantCoreOptions o;
+    o.vehicle_id = 1;
+    o.params = params;
+    o.actuator = actuator;
+    o.dt_s = dt;
+    o.x0 = x0;
+    o.lockstep = true;
+    o.steps = steps;
+    PlantCore core(o);
+    RowCollector rows;
+    core.setTrajectorySink(&rows);
+    control::ClassicSdre law(params, control::SdreWeights{}, control::AltitudeConfig{});
+    auto answer = [&] {
+      const control::ControlOutput out = law.compute(core.state().x);
+      ControlSample c;
+      c.vehicle_id = 1;
+      c.state_seq = core.state().seq;
+      c.u = {out.u(0), out.u(1), out.u(2), out.u(3)};
+      c.controller = kControllerClassic;
+      ASSERT_EQ(core.onControl(c, 0, 0).verdict, Verdict::kOnTime);
+    };
+    answer();
+    while (core.state().seq < static_cast<uint64_t>(steps)) {
+      core.step();
+      EXPECT_TRUE(core.state().flags & kFlagLockstep);
+      answer();
+    }
+    EXPECT_TRUE(core.finish());
+
+    ASSERT_EQ(rows.rows.size(), expected.x.size());
+    for (std::size_t k = 0; k < rows.rows.size(); ++k) {
+      ASSERT_EQ(rows.rows[k].x, expected.x[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].u, expected.u[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].t, expected.t[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].answered_seq, static_cast<int64_t>(k));
+    }
+    const Counters c = core.counters();
+    EXPECT_EQ(c.cycles, static_cast<uint64_t>(steps));
+    EXPECT_EQ(c.controls_on_time, static_cast<uint64_t>(steps) + 1);  // the final one too
+    EXPECT_EQ(c.controls_missing, 0u);
+    EXPECT_EQ(c.failsafe_entries, 0u);
+  }
+}
+
+TEST(TrajectoryWriter, WritesTheHeaderAndRoundTrippableRows) {
+  const std::string path = ::testing::TempDir() + "plant_core_test_traj.csv";
+  for (const uint64_t expected_rows : {uint64_t{2}, uint64_t{0}}) {
+    SCOPED_TRACE(expected_rows == 0 ? "streamed" : "buffered");
+    {
+      TrajectoryWriter w(path, expected_rows);
+      EXPECT_EQ(w.buffered(), expected_rows > 0);
+      TrajectoryRow r;
+      r.seq = 0;
+      r.t = 0.0;
+      r.x = model::paperInitialState();
+      r.u = model::Input(4.905, 0.1, 1.0 / 3.0, -2e-9);
+      r.answered_seq = 0;
+      r.controller = kControllerClassic;
+      w.append(r);
+      r.seq = 1;
+      r.t = 1e-3;
+      r.answered_seq = -1;
+      r.controller = kControllerNone;
+      r.failsafe = true;
+      w.append(r);
+      w.append(r);  // one more than announced: still written
+      w.close();
+      EXPECT_EQ(w.rows(), 3u);
+    }
+    std::ifstream f(path);
+    std::string header, line0, line1;
+    std::getline(f, header);
+    std::getline(f, line0);
+    std::getline(f, line1);
+    EXPECT_EQ(header,
+              "seq,t,x1,x2,x3,x4,x5,x6,x7,x8,x9,x10,x11,x12,u1,u2,u3,u4,answered_seq,controller,"
+              "failsafe");
+    std::vector<std::string> cells;
+    std::stringstream ss(line0);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 21u);
+    EXPECT_EQ(std::stod(cells[8]), model::paperInitialState()(6));  // x7, %.17g round-trips
+    EXPECT_EQ(std::stod(cells[16]), 1.0 / 3.0);
+    EXPECT_EQ(cells[18], "0");
+    EXPECT_EQ(cells[19], "classic");
+    EXPECT_EQ(cells[20], "0");
+    EXPECT_NE(line1.find(",-1,none,1"), std::string::npos) << line1;
+  }
+  std::remove(path.c_str());
+  EXPECT_THROW(TrajectoryWriter("/nonexistent-dir/x.csv", 0), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace quad::plant
