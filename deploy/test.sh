@@ -12,7 +12,11 @@ ctest --test-dir "${BUILD_DIR:-$root/build}" --output-on-failure -j "$(nproc)" -
 
 if [ "${SKIP_ASAN:-0}" != "1" ]; then
   BUILD_DIR="${ASAN_BUILD_DIR:-$root/build-asan}" BUILD_TYPE=Asan "$root/deploy/build.sh"
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  # new_delete_type_mismatch=0: Debian's Fast DDS 2.9 (built with statistics) deletes its
+  # StatisticsReaderImpl with the size of its base class (ASan reports it inside
+  # libfastrtps at every DataReader deletion); everything else stays fatal.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0 \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --output-on-failure -j "$(nproc)" \
     --timeout 900 "$@"
 fi

@@ -1,6 +1,7 @@
 # One line per test binary: quad_add_gtest(<name> SRC <files...> LIBS <targets...>
-# [LABELS <labels...>] [RUN_SERIAL]).
-# Labels: "unit" (in-process, no DDS), "process" (real executables as child processes).
+# [LABELS <label>] [RUN_SERIAL]).
+# Labels: "unit" (in-process, no DDS), "process" (real executables as child processes), "dds"
+# (the whole system over real Fast DDS; serial).
 include(GoogleTest)
 
 function(quad_add_gtest name)
@@ -15,7 +16,13 @@ function(quad_add_gtest name)
   if(ARG_RUN_SERIAL)
     set(serial TRUE)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial}
+  # One label per binary: gtest_discover_tests flattens a list value into separate property
+  # arguments, which set_tests_properties then misreads.
+  list(LENGTH ARG_LABELS label_count)
+  if(label_count GREATER 1)
+    message(FATAL_ERROR "quad_add_gtest(${name}): one label only, got ${ARG_LABELS}")
+  endif()
+  gtest_discover_tests(${name} PROPERTIES RUN_SERIAL ${serial} LABELS ${ARG_LABELS}
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 

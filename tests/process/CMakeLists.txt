@@ -12,7 +12,7 @@ add_dependencies(plant_cli_test quad_plant)
 # The whole system over real Fast DDS (label dds). RUN_SERIAL: the real-time tests measure a
 # 1 kHz loop and must not share the two cores with the rest of the suite.
 quad_add_gtest(system_test SRC system_test.cc
-               LIBS quad_sim quad_control quad_config LABELS process dds RUN_SERIAL)
+               LIBS quad_sim quad_control quad_config LABELS dds RUN_SERIAL)
 target_compile_definitions(system_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"

@@ -236,8 +236,8 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   EXPECT_GE(number(plant_kv, "cycles"), 10000);
   EXPECT_EQ(number(plant_kv, "controls_duplicate"), 0);
   // A control later than one period is possible on this shared 2-core VM (the latency benchmark
-  // measures about 2 per 1000 cycles when idle), but must stay rare: at most 1 % of the cycles.
-  EXPECT_LE(number(plant_kv, "controls_missing"), 100) << diagnostics();
+  // measures 2-4 per 1000 cycles in Release, 10-15 under ASan), but must stay rare: at most 3 %.
+  EXPECT_LE(number(plant_kv, "controls_missing"), 300) << diagnostics();
   EXPECT_LT(number(plant_kv, "final_attitude_norm"), 0.1);
   const auto mon_kv = parseKeyValues(file("monitor.out"));
   EXPECT_GT(number(mon_kv, "loop_latency_p50_us_classic"), 0.0) << file("monitor.out");
