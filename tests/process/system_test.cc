@@ -335,18 +335,27 @@ TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns)
   second.signal(SIGINT);
   ASSERT_EQ(second.waitFor(20s), std::optional<int>(0));
   const auto kv = parseKeyValues(file("plant.out"));
-  EXPECT_EQ(number(kv, "failsafe_entries"), 1);
-  EXPECT_EQ(number(kv, "failsafe_exits"), 1);
+  // While the new controller is being discovered its first controls can be interrupted again
+  // (seen once: a 0.3 s gap right after the first answer), so the plant may enter the failsafe
+  // more than once; it must leave it every time and fly the end of the run under control.
+  EXPECT_GE(number(kv, "failsafe_entries"), 1);
+  EXPECT_EQ(number(kv, "failsafe_exits"), number(kv, "failsafe_entries")) << file("plant.err");
   EXPECT_GT(number(kv, "failsafe_cycles"), 0);
   // Failsafe rows in the trajectory hold hover thrust with no controller.
   bool saw_failsafe = false;
-  for (const auto& r : readTrajectory(dir_ + "/trajectory.csv")) {
+  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  for (const auto& r : rows) {
     if (r.failsafe == 1) {
       saw_failsafe = true;
       EXPECT_EQ(r.controller, "none");
     }
   }
   EXPECT_TRUE(saw_failsafe);
+  ASSERT_GT(rows.size(), 500u);
+  for (std::size_t k = rows.size() - 500; k < rows.size(); ++k) {
+    ASSERT_EQ(rows[k].failsafe, 0) << "still in the failsafe at seq " << rows[k].seq;
+    ASSERT_EQ(rows[k].controller, "classic");
+  }
 }
 
 // GIVEN a monitor logging a real-time flight WHEN it is killed with SIGKILL THEN its run log is
