@@ -9,7 +9,8 @@
 # Environment: CONFIG (default deploy/config/system.pb.txt), QUAD_DDS_DOMAIN (default 0),
 # OUT_DIR, BUILD_DIR, SKIP_BUILD=1 (use an existing build), DURATION_S (flight time [s], default:
 # the config's plant.duration_s), SWAP_AT_S (default 3), SWAP_BACK_AT_S (default 3; "none" = no
-# swap back). Each service's summary ends with its CPU use (cpu_percent_of_one_core).
+# swap back), CHRT (a command prefix for every service, e.g. "taskset -c 1" or "chrt -f 20").
+# Each service's summary ends with its CPU use (cpu_percent_of_one_core).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "common/clock.h"
+#include "common/request_result.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swapPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
@@ -30,28 +31,7 @@ msg::ControllerType toMsg(control::ControllerKind kind) {
                                                    : msg::CONTROLLER_MODIFIED;
 }
 
-const char* resultName(uint32_t result) {
-  switch (result) {
-    case msg::REQUEST_PENDING: return "pending";
-    case msg::REQUEST_APPLIED: return "applied";
-    case msg::REQUEST_REJECTED: return "rejected";
-    default: return "none";
-  }
-}
-
 }  // namespace
-
-bool RateLimit::allow(int64_t now_ns) {
-  if (logged_ && now_ns - last_ns_ < period_ns_) {
-    ++suppressed_;
-    return false;
-  }
-  logged_ = true;
-  last_ns_ = now_ns;
-  reported_suppressed_ = suppressed_;
-  suppressed_ = 0;
-  return true;
-}
 
 ControllerNode::ControllerNode(const config::SystemConfig& config, control::ControllerKind initial,
                                const services::DdsOptions& dds)
@@ -128,10 +108,10 @@ void ControllerNode::onStates(dds::DataReader* reader) {
 void ControllerNode::handleState(int64_t reception_ns) {
   if (state_.vehicle_id() != config_.vehicle_id) {
     loop_.countRejectedState();
-    if (vehicle_warning_.allow(services::steadyNowNs())) {
+    uint64_t suppressed = 0;
+    if (vehicle_warning_.allow(services::steadyNowNs(), &suppressed)) {
       spdlog::warn("state seq {} for vehicle {} ignored: this controller is vehicle {} ({} more)",
-                   state_.seq(), state_.vehicle_id(), config_.vehicle_id,
-                   vehicle_warning_.suppressed());
+                   state_.seq(), state_.vehicle_id(), config_.vehicle_id, suppressed);
     }
     return;
   }
@@ -139,18 +119,20 @@ void ControllerNode::handleState(int64_t reception_ns) {
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {
       loop_.countRejectedState();
-      if (finite_warning_.allow(services::steadyNowNs())) {
+      uint64_t suppressed = 0;
+      if (finite_warning_.allow(services::steadyNowNs(), &suppressed)) {
         spdlog::warn("state seq {} rejected: x[{}] ({}) = {} is not finite ({} more rejected)",
-                     state_.seq(), i, kStateNames[i], xs[i], finite_warning_.suppressed());
+                     state_.seq(), i, kStateNames[i], xs[i], suppressed);
       }
       return;
     }
   }
   const model::State x = Eigen::Map<const model::State>(xs.data());
   if (!loop_.step(state_.seq(), x, &result_)) {
-    if (failure_warning_.allow(services::steadyNowNs())) {
+    uint64_t suppressed = 0;
+    if (failure_warning_.allow(services::steadyNowNs(), &suppressed)) {
       spdlog::warn("no control for state seq {} ({} law): {} ({} more failures)", state_.seq(),
-                   control::toString(result_.kind), result_.error, failure_warning_.suppressed());
+                   control::toString(result_.kind), result_.error, suppressed);
     }
     return;
   }
@@ -163,9 +145,10 @@ void ControllerNode::handleState(int64_t reception_ns) {
   command_.controller(toMsg(result_.kind));
   command_.law_generation(result_.generation);
   command_.cycle(++cycle_);
-  if (!control_writer_->write(&command_) && write_warning_.allow(services::steadyNowNs())) {
-    spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(),
-                 write_warning_.suppressed());
+  uint64_t suppressed = 0;
+  if (!control_writer_->write(&command_) &&
+      write_warning_.allow(services::steadyNowNs(), &suppressed)) {
+    spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(), suppressed);
   }
 }
 
@@ -284,7 +267,7 @@ void ControllerNode::publishStatus() {
   }
   spdlog::debug("status: {} gen {} since {} request {} {}", control::toString(s.active),
                 s.generation, s.active_since_seq, last_request_id_,
-                resultName(last_request_result_));
+                services::requestResultName(last_request_result_));
 }
 
 }  // namespace quad::controller

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/dds_node.h"
+#include "common/rate_limit.h"
 #include "config/system_config.h"
 #include "controller/control_loop.h"
 #include "idl/control_command.h"
@@ -18,23 +19,6 @@
 #include "idl/vehicle_state.h"
 
 namespace quad::controller {
-
-/// At most one message per `period_ns` per kind; counts the ones it suppressed.
-class RateLimit {
- public:
-  explicit RateLimit(int64_t period_ns = 1'000'000'000) : period_ns_(period_ns) {}
-  /// True if a message may be logged now (steady clock [ns]); then suppressed() is the number
-  /// held back since the last one.
-  bool allow(int64_t now_ns);
-  uint64_t suppressed() const { return reported_suppressed_; }
-
- private:
-  int64_t period_ns_;
-  int64_t last_ns_ = 0;
-  bool logged_ = false;
-  uint64_t suppressed_ = 0;
-  uint64_t reported_suppressed_ = 0;
-};
 
 class ControllerNode {
  public:
@@ -88,7 +72,7 @@ class ControllerNode {
   msg::ControlCommand command_;
   StepResult result_;
   uint64_t cycle_ = 0;
-  RateLimit vehicle_warning_, finite_warning_, failure_warning_, write_warning_;
+  services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_;
   std::atomic<uint64_t> deadline_misses_{0};
 
   // Supervisor state.

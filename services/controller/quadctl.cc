@@ -23,6 +23,7 @@
 #include "common/cli.h"
 #include "common/clock.h"
 #include "common/dds_node.h"
+#include "common/request_result.h"
 #include "common/shutdown.h"
 #include "config/system_config.h"
 #include "idl/controller_swap.h"
@@ -61,15 +62,6 @@ Exit status: 0 done, 1 no answer within the timeout (or a runtime failure), 2 ba
 )";
 }
 
-const char* resultName(uint32_t result) {
-  switch (result) {
-    case quad::msg::REQUEST_PENDING: return "pending";
-    case quad::msg::REQUEST_APPLIED: return "applied";
-    case quad::msg::REQUEST_REJECTED: return "rejected";
-    default: return "none";
-  }
-}
-
 std::string joinDoubles(const double* v, std::size_t n) {
   std::string out;
   char buf[32];
@@ -90,7 +82,8 @@ void printStatus(const quad::msg::ControllerStatus& s) {
   std::printf("q_diag=%s\n", joinDoubles(s.q_diag().data(), 6).c_str());
   std::printf("r_diag=%s\n", joinDoubles(s.r_diag().data(), 3).c_str());
   std::printf("last_request_id=%llu\n", u(s.last_request_id()));
-  std::printf("last_request_result=%s\n", resultName(s.last_request_result()));
+  std::printf("last_request_result=%s\n",
+              quad::services::requestResultName(s.last_request_result()));
   std::printf("last_request_message=%s\n", s.last_request_message().c_str());
   std::printf("states_received=%llu\n", u(s.states_received()));
   std::printf("controls_published=%llu\n", u(s.controls_published()));

@@ -127,7 +127,7 @@ const quad::services::ResourceUsage g_usage;  // CPU since start, printed in the
 
 void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
                   const quad::plant::Counters& c) {
-  const quad::plant::LatencySummary lat = core.latency();
+  const quad::stats::Summary lat = core.latency();
   const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   std::printf("mode=%s\n", cfg.plant.mode == PlantMode::kLockstep ? "lockstep" : "realtime");
   std::printf("cycles=%llu\n", static_cast<unsigned long long>(c.cycles));
@@ -141,9 +141,9 @@ void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
   std::printf("failsafe_cycles=%llu\n", static_cast<unsigned long long>(c.failsafe_cycles));
   std::printf("overruns=%llu\n", static_cast<unsigned long long>(c.overruns));
   std::printf("deadline_misses=%llu\n", static_cast<unsigned long long>(c.deadline_misses));
-  std::printf("loop_latency_p50_us=%.3f\n", us(lat.p50_ns));
-  std::printf("loop_latency_p99_us=%.3f\n", us(lat.p99_ns));
-  std::printf("loop_latency_max_us=%.3f\n", us(lat.max_ns));
+  std::printf("loop_latency_p50_us=%.3f\n", us(lat.p50));
+  std::printf("loop_latency_p99_us=%.3f\n", us(lat.p99));
+  std::printf("loop_latency_max_us=%.3f\n", us(lat.max));
   std::printf("final_attitude_norm=%.17g\n", core.state().x.segment<6>(6).norm());
   std::printf("sim_time_s=%.17g\n", core.state().t);
   g_usage.print(stdout);

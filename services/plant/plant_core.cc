@@ -335,16 +335,9 @@ ReportBatch PlantCore::takeReport() {
   return batch;
 }
 
-LatencySummary PlantCore::latency() const {
+stats::Summary PlantCore::latency() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  LatencySummary s;
-  s.count = latency_.count();
-  if (s.count > 0) {
-    s.p50_ns = latency_.percentile(50.0);
-    s.p99_ns = latency_.percentile(99.0);
-    s.max_ns = latency_.max();
-  }
-  return s;
+  return stats::summarize(latency_);
 }
 
 }  // namespace quad::plant

@@ -180,13 +180,6 @@ struct ReportBatch {
   Counters counters;
 };
 
-struct LatencySummary {
-  uint64_t count = 0;
-  int64_t p50_ns = 0;
-  int64_t p99_ns = 0;
-  int64_t max_ns = 0;
-};
-
 class PlantCore {
  public:
   /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, a non-finite x0
@@ -235,7 +228,7 @@ class PlantCore {
 
   // ---- any thread -------------------------------------------------------------------------
   Counters counters() const;
-  LatencySummary latency() const;
+  stats::Summary latency() const;
   /// Hover input [m g, 0, 0, 0] used in the failsafe.
   model::Input failsafeInput() const;
 

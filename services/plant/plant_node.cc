@@ -95,11 +95,11 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
   }
 
   PlantCore& core_;
-  RateLimiter reject_warn_;
-  RateLimiter future_warn_;
-  RateLimiter late_warn_;
-  RateLimiter vehicle_log_;
-  RateLimiter duplicate_log_;
+  services::RateLimiter reject_warn_;
+  services::RateLimiter future_warn_;
+  services::RateLimiter late_warn_;
+  services::RateLimiter vehicle_log_;
+  services::RateLimiter duplicate_log_;
 };
 
 PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)

@@ -13,7 +13,7 @@
 #include "idl/plant_report.h"
 #include "idl/vehicle_state.h"
 #include "plant/plant_core.h"
-#include "plant/rate_limit.h"
+#include "common/rate_limit.h"
 
 namespace quad::plant {
 
@@ -62,7 +62,7 @@ class PlantNode {
   eprosima::fastdds::dds::DataWriter* report_writer_ = nullptr;
   msg::VehicleState state_msg_;  // loop thread
   msg::PlantReport report_msg_;  // report thread
-  RateLimiter write_fail_warn_;
+  services::RateLimiter write_fail_warn_;
 };
 
 }  // namespace quad::plant

@@ -14,7 +14,7 @@
 
 #include "common/clock.h"
 #include "common/shutdown.h"
-#include "plant/rate_limit.h"
+#include "common/rate_limit.h"
 
 namespace quad::plant {
 
@@ -265,8 +265,8 @@ class Loop {
   PlantNode& node_;
   const int64_t period_ns_;
   const uint64_t steps_;
-  RateLimiter missing_warn_;
-  RateLimiter overrun_warn_;
+  services::RateLimiter missing_warn_;
+  services::RateLimiter overrun_warn_;
 };
 
 }  // namespace

@@ -216,7 +216,7 @@ TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
   EXPECT_EQ(b.counters.samples_dropped, 88u);
   EXPECT_EQ(b.samples[511].seq, 512u);
   EXPECT_EQ(core.latency().count, 601u);
-  EXPECT_EQ(core.latency().p50_ns, 500);
+  EXPECT_EQ(core.latency().p50, 500);
 }
 
 TEST(PlantCoreRealtime, IgnoresControlsOnceTheFinalStateIsPublished) {

@@ -4,10 +4,11 @@
 #include <cstdint>
 #include <limits>
 
-namespace quad::plant {
+namespace quad::services {
 
-/// At most one message per period for one kind of event, from any thread, lock-free. The calls
-/// refused in between are counted and handed to the next allowed one.
+/// At most one log message per period for one kind of event, from any thread, lock-free (the
+/// services log their warnings through it, never once per cycle). The calls refused in between
+/// are counted and handed to the next allowed one.
 class RateLimiter {
  public:
   explicit RateLimiter(int64_t period_ns = 1'000'000'000) : period_ns_(period_ns) {}
@@ -31,4 +32,4 @@ class RateLimiter {
   std::atomic<uint64_t> suppressed_{0};
 };
 
-}  // namespace quad::plant
+}  // namespace quad::services
