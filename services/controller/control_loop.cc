@@ -92,6 +92,18 @@ std::unique_ptr<ControlLoop::LawSet> ControlLoop::buildLawSet(uint32_t generatio
 
 bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
   bump(states_);
+  if (have_answer_ && seq == last_seq_ && x == last_x_) {
+    // A resend of the cycle just answered (its control was lost or is still on its way): the
+    // same answer again, with no solve, so the classic warm start and the swap boundary stay
+    // those of the one cycle it is.
+    *out = last_result_;
+    out->switched = false;
+    out->repeated = true;
+    bump(repeats_);
+    bump(controls_);
+    return true;
+  }
+  have_answer_ = false;
   if (have_seq_ && seq > last_seq_ + 1) bump(seq_gaps_, seq - last_seq_ - 1);
   // A lower seq is a new plant run: the classic warm start belongs to the old flight.
   if (have_seq_ && seq < last_seq_) active_->law->reset();
@@ -135,10 +147,14 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
     // Not expected from the laws; still never let it escape into the middleware's thread.
     copyError(e.what(), out);
   }
+  out->repeated = false;
   if (out->error[0] != '\0') {
     bump(failures_);
     return false;
   }
+  last_x_ = x;
+  last_result_ = *out;
+  have_answer_ = true;
   bump(controls_);
   return true;
 }
@@ -287,6 +303,7 @@ ControlLoopStatus ControlLoop::status() const {
   s.states = states_.load(std::memory_order_relaxed);
   s.states_rejected = rejected_.load(std::memory_order_relaxed);
   s.controls = controls_.load(std::memory_order_relaxed);
+  s.repeats = repeats_.load(std::memory_order_relaxed);
   s.solve_failures = failures_.load(std::memory_order_relaxed);
   s.seq_gaps = seq_gaps_.load(std::memory_order_relaxed);
   s.swaps_applied = swaps_applied_.load(std::memory_order_relaxed);

@@ -51,6 +51,9 @@ struct StepResult {
   uint32_t generation = 0;  ///< weight-set generation of that law (0 = initial)
   uint64_t request_id = 0;  ///< swap request that installed the law (0 = the initial law)
   bool switched = false;    ///< this cycle picked up a swap (the first one of the new law)
+  /// The state repeated the last one stepped (same seq, bit-identical x: the plant resent it);
+  /// u, kind, generation, solve_time_ns and diagnostics are that step's, nothing was solved.
+  bool repeated = false;
   control::ControlDiagnostics diagnostics;
   /// Why step() returned false (the law's exception message, truncated); empty otherwise.
   char error[192] = {};
@@ -82,7 +85,8 @@ struct ControlLoopStatus {
   // Counters since construction.
   uint64_t states = 0;           ///< states stepped plus states rejected (every state received)
   uint64_t states_rejected = 0;  ///< countRejectedState() calls
-  uint64_t controls = 0;         ///< steps that produced a control
+  uint64_t controls = 0;         ///< steps that produced a control (repeats included)
+  uint64_t repeats = 0;          ///< of those, resent states answered again without a solve
   uint64_t solve_failures = 0;   ///< steps whose law threw (no control)
   uint64_t seq_gaps = 0;         ///< states missed: sum of (seq - previous seq - 1) over jumps
   uint64_t swaps_applied = 0;    ///< swaps picked up by the control path
@@ -105,7 +109,11 @@ class ControlLoop {
 
   /// One cycle for state x_seq: picks up a pending swap (if any) first, then computes the control
   /// with the active law. Seq jumps forward count as gaps (seq - previous - 1 states missed); a
-  /// repeated or smaller seq (a resent state, a restarted plant) is stepped normally.
+  /// smaller seq (a restarted plant) is stepped normally.
+  /// A resent state (the same seq as the last successful step with a bit-identical x) is not a
+  /// new cycle: it gets that step's result again (out->repeated, nothing solved, no swap picked
+  /// up), so every cycle is answered by exactly one solve and one law, however often the plant
+  /// resends it.
   /// @return false (solve failure counted, out->error set, no control to publish) if the law threw
   ///         (non-finite state, no acceptable Riccati solution).
   bool step(uint64_t seq, const model::State& x, StepResult* out);
@@ -158,6 +166,9 @@ class ControlLoop {
   bool have_seq_ = false;
   uint64_t last_seq_ = 0;
   bool since_valid_ = false;
+  bool have_answer_ = false;  ///< last_x_/last_result_ hold the last successful step
+  model::State last_x_ = model::State::Zero();
+  StepResult last_result_;
 
   // Published by the control path, read by status().
   std::atomic<uint32_t> record_version_{0};
@@ -170,6 +181,7 @@ class ControlLoop {
   std::atomic<uint64_t> states_{0};
   std::atomic<uint64_t> rejected_{0};
   std::atomic<uint64_t> controls_{0};
+  std::atomic<uint64_t> repeats_{0};
   std::atomic<uint64_t> failures_{0};
   std::atomic<uint64_t> seq_gaps_{0};
   std::atomic<uint64_t> swaps_applied_{0};

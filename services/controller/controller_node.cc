@@ -144,7 +144,9 @@ void ControllerNode::handleState(int64_t reception_ns) {
   command_.solve_time_ns(result_.solve_time_ns);
   command_.controller(toMsg(result_.kind));
   command_.law_generation(result_.generation);
-  command_.cycle(++cycle_);
+  // A resent state gets the same answer with the same cycle number: one cycle, sent again.
+  if (!result_.repeated) ++cycle_;
+  command_.cycle(cycle_);
   uint64_t suppressed = 0;
   if (!control_writer_->write(&command_) &&
       write_warning_.allow(services::steadyNowNs(), &suppressed)) {

@@ -70,8 +70,11 @@ on-time control the plant applies hover thrust and zero torques, u = [m*g, 0, 0,
 States flown in the failsafe carry STATE_FLAG_FAILSAFE. The last state carries STATE_FLAG_FINAL.
 
 Output: logs on stderr; at the end a key=value summary on stdout: mode, cycles (steps taken),
-controls_on_time, controls_late, controls_missing, controls_duplicate, controls_rejected,
-failsafe_entries, failsafe_exits, failsafe_cycles, overruns (woke > 1 period late),
+controls_on_time, controls_late, controls_missing, controls_duplicate (an answer to a state
+already answered: the controller answers every resent state again, so up to states_resent are
+expected), controls_rejected, states_resent (states published again while waiting for their
+answer: the first state every 10 ms until it is answered, and in lockstep any state after
+plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, failsafe_cycles, overruns (woke > 1 period late),
 deadline_misses (DDS requested deadline on the control reader), loop_latency_p50_us,
 loop_latency_p99_us, loop_latency_max_us (state published -> its control received, plant
 steady clock), final_attitude_norm (|x7..x12| of the last state), sim_time_s.
@@ -136,6 +139,7 @@ void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
   std::printf("controls_missing=%llu\n", static_cast<unsigned long long>(c.controls_missing));
   std::printf("controls_duplicate=%llu\n", static_cast<unsigned long long>(c.controls_duplicate));
   std::printf("controls_rejected=%llu\n", static_cast<unsigned long long>(c.controls_rejected));
+  std::printf("states_resent=%llu\n", static_cast<unsigned long long>(c.states_resent));
   std::printf("failsafe_entries=%llu\n", static_cast<unsigned long long>(c.failsafe_entries));
   std::printf("failsafe_exits=%llu\n", static_cast<unsigned long long>(c.failsafe_exits));
   std::printf("failsafe_cycles=%llu\n", static_cast<unsigned long long>(c.failsafe_cycles));

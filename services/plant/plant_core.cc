@@ -312,6 +312,11 @@ void PlantCore::noteOverrun() {
   ++counters_.overruns;
 }
 
+void PlantCore::noteResend() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++counters_.states_resent;
+}
+
 Counters PlantCore::countersLocked() const {
   Counters c = counters_;
   c.failsafe_active = failsafe_;

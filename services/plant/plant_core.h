@@ -109,7 +109,8 @@ struct Counters {
   uint64_t controls_on_time = 0;  ///< applied (plus, in lockstep, the final state's answer)
   uint64_t controls_late = 0;
   uint64_t controls_missing = 0;  ///< steps without an on-time control (held or failsafe input)
-  uint64_t controls_duplicate = 0;
+  uint64_t controls_duplicate = 0;  ///< answers to a state already answered (see states_resent)
+  uint64_t states_resent = 0;  ///< states published again while waiting for their answer
   uint64_t controls_rejected = 0;  ///< bad values or future seqs
   uint64_t wrong_vehicle = 0;
   uint64_t samples_dropped = 0;  ///< loop samples beyond kMaxReportSamples per report
@@ -218,6 +219,8 @@ class PlantCore {
   /// else the held input. Returns whether that answer was taken.
   bool finish();
   void noteOverrun();
+  /// The open state was published again (its answer may then arrive twice).
+  void noteResend();
   /// Rows go here (may be null: no trajectory). Set before the first step().
   void setTrajectorySink(TrajectorySink* sink) { sink_ = sink; }
 

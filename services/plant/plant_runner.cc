@@ -115,6 +115,7 @@ WaitResult waitForAnswer(PlantCore& core, PlantNode& node, uint32_t extra_flags,
     if (now >= deadline) return WaitResult::kTimeout;
     if (now >= next_resend) {
       node.publishState(core.state(), extra_flags);
+      core.noteResend();
       next_resend = std::max(next_resend + resend_ns, now + 1);
     }
     now = steadyNowNs();

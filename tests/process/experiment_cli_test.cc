@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -34,12 +35,23 @@ RunResult run(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
+// A fresh directory, removed with its contents when the test program exits.
 std::string tempDir() {
+  struct Dirs {
+    std::vector<std::string> paths;
+    ~Dirs() {
+      std::error_code ec;
+      for (const auto& p : paths) std::filesystem::remove_all(p, ec);
+    }
+  };
+  static Dirs dirs;
   std::string tmpl = ::testing::TempDir() + "sdre_experiment_XXXXXX";
   std::vector<char> buf(tmpl.begin(), tmpl.end());
   buf.push_back('\0');
   const char* dir = ::mkdtemp(buf.data());
-  return dir != nullptr ? std::string(dir) : std::string();
+  if (dir == nullptr) return std::string();
+  dirs.paths.emplace_back(dir);
+  return dirs.paths.back();
 }
 
 std::vector<std::vector<double>> readCsv(const std::string& path, std::string* header) {

@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -97,6 +99,16 @@ class SystemTest : public ::testing::Test {
     config_ = dir_ + "/system.pb.txt";
     std::ofstream(config_) << config_text;
   }
+  // A passing test leaves nothing behind; a failing one keeps its outputs for a look.
+  void TearDown() override {
+    if (dir_.empty()) return;
+    if (HasFailure()) {
+      std::printf("outputs kept in %s\n", dir_.c_str());
+      return;
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
 
   std::vector<std::string> common() const {
     return {"--config", config_, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE};
@@ -154,10 +166,24 @@ class SystemTest : public ::testing::Test {
   std::string config_;
 };
 
-std::string lockstepConfig(const std::string& controller, double duration_s, bool paced) {
+// Every cycle was solved exactly once: the controller solved `cycles` states (what it answered
+// again for a resent state is a repeat, not a solve), and every second answer the plant saw is
+// accounted for by a state it resent.
+void expectEachCycleSolvedOnce(const std::map<std::string, std::string>& plant_kv,
+                               const std::map<std::string, std::string>& controller_kv,
+                               long cycles) {
+  EXPECT_EQ(number(controller_kv, "controls_published") - number(controller_kv, "states_repeated"),
+            static_cast<double>(cycles));
+  EXPECT_LE(number(plant_kv, "controls_duplicate"), number(plant_kv, "states_resent"));
+  EXPECT_LE(number(controller_kv, "states_repeated"), number(plant_kv, "states_resent"));
+}
+
+std::string lockstepConfig(const std::string& controller, double duration_s, bool paced,
+                           double resend_ms = 50) {
   std::ostringstream c;
   c << "plant { mode: PLANT_LOCKSTEP duration_s: " << duration_s
-    << " lockstep_paced: " << (paced ? "true" : "false") << " }\n"
+    << " lockstep_paced: " << (paced ? "true" : "false") << " lockstep_resend_ms: " << resend_ms
+    << " }\n"
     << "controller { initial_controller: " << controller << " }\n";
   return c.str();
 }
@@ -196,7 +222,9 @@ void expectLockstepMatchesOffline(SystemTest* t, ChildProcess* plant, ChildProce
 }
 
 TEST_F(SystemTest, LockstepClassicOverDdsMatchesOfflineRunTo1e9) {
-  setUpRun(61, lockstepConfig("CONTROLLER_CLASSIC", 5.0, false));
+  // Resend after 1 ms (the shortest allowed) so that slow round trips make the plant resend:
+  // the classic law's warm start must still see each cycle once, or the run drifts from offline.
+  setUpRun(61, lockstepConfig("CONTROLLER_CLASSIC", 5.0, false, 1));
   ChildProcess controller, plant;
   startController(&controller);
   startPlant(&plant);
@@ -204,7 +232,7 @@ TEST_F(SystemTest, LockstepClassicOverDdsMatchesOfflineRunTo1e9) {
                                dir_);
   const auto kv = parseKeyValues(file("plant.out"));
   EXPECT_EQ(number(kv, "controls_missing"), 0) << diagnostics();
-  EXPECT_EQ(number(kv, "controls_duplicate"), 0);
+  expectEachCycleSolvedOnce(kv, parseKeyValues(file("controller.out")), 5001);
 }
 
 TEST_F(SystemTest, LockstepModifiedOverDdsMatchesOfflineRunTo1e9) {
@@ -234,7 +262,7 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   const auto plant_kv = parseKeyValues(file("plant.out"));
   EXPECT_EQ(number(plant_kv, "failsafe_entries"), 0) << diagnostics();
   EXPECT_GE(number(plant_kv, "cycles"), 10000);
-  EXPECT_EQ(number(plant_kv, "controls_duplicate"), 0);
+  EXPECT_LE(number(plant_kv, "controls_duplicate"), number(plant_kv, "states_resent"));
   // A control later than one period is possible on this shared 2-core VM (the latency benchmark
   // measures 2-4 per 1000 cycles in Release, 10-15 under ASan), but must stay rare: at most 3 %.
   EXPECT_LE(number(plant_kv, "controls_missing"), 300) << diagnostics();
@@ -280,9 +308,9 @@ TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
   }
   const auto kv = parseKeyValues(file("plant.out"));
   EXPECT_EQ(number(kv, "controls_missing"), 0);
-  EXPECT_EQ(number(kv, "controls_duplicate"), 0);
   EXPECT_EQ(number(kv, "controls_late"), 0);
   const auto ctl = parseKeyValues(file("controller.out"));
+  expectEachCycleSolvedOnce(kv, ctl, 6001);
   EXPECT_EQ(number(ctl, "swaps_applied"), 2);
   const auto mon = parseKeyValues(file("monitor.out"));
   EXPECT_EQ(number(mon, "swap_events"), 2) << file("monitor.out");

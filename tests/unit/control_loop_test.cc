@@ -286,7 +286,58 @@ TEST(ControlLoop, CountsSeqGapsAsMissedStatesAndAnswersResentStates) {
   const ControlLoopStatus s = loop.status();
   EXPECT_EQ(s.seq_gaps, 3u);  // 2, 3, 4 missed; the repeat of 5 and the restart at 2 are not gaps
   EXPECT_EQ(s.controls, 7u);
+  EXPECT_EQ(s.repeats, 1u);  // the second 5
   EXPECT_EQ(s.states, 7u);
+}
+
+// GIVEN a state answered at seq n WHEN the plant resends it THEN the answer is the same one, not
+// solved again (the classic warm start advances once per cycle), and a swap requested in between
+// takes effect at the next new seq, not on the resend.
+TEST(ControlLoop, AResentStateGetsTheSameAnswerWithoutASolveAndNoSwap) {
+  ControlLoop loop = makeLoop(ControllerKind::kClassic);
+  Flight flight(&loop);
+  StepResult answered;
+  for (int k = 0; k < 5; ++k) answered = flight.step();
+  const uint64_t n = flight.seq() - 1;
+  const model::State x_n = flight.lastState();
+  StepResult first;
+  // Re-step n as the plant would resend it: the state it already answered.
+  ASSERT_TRUE(loop.step(n, x_n, &first));
+  EXPECT_TRUE(first.repeated);
+  EXPECT_EQ(first.u, answered.u);
+  EXPECT_EQ(first.solve_time_ns, answered.solve_time_ns);
+  ASSERT_EQ(loop.requestSwap(7, "modified", std::nullopt).result, SwapOutcome::Result::kPending);
+  StepResult again;
+  ASSERT_TRUE(loop.step(n, x_n, &again));
+  EXPECT_TRUE(again.repeated);
+  EXPECT_FALSE(again.switched);
+  EXPECT_EQ(again.kind, ControllerKind::kClassic);
+  EXPECT_EQ(again.u, first.u);
+  EXPECT_EQ(again.solve_time_ns, first.solve_time_ns);
+  ControlLoopStatus s = loop.status();
+  EXPECT_EQ(s.repeats, 2u);
+  EXPECT_EQ(s.controls, 7u);
+  EXPECT_EQ(s.swaps_applied, 0u);
+  // The next cycle is new: solved by the law the swap installs.
+  const StepResult next = flight.step();
+  EXPECT_FALSE(next.repeated);
+  EXPECT_TRUE(next.switched);
+  EXPECT_EQ(next.kind, ControllerKind::kModified);
+  EXPECT_EQ(loop.status().active_since_seq, n + 1);
+}
+
+// GIVEN the last answered seq WHEN a state with that seq but other values arrives (a restarted
+// plant) THEN it is solved, not answered from the last result.
+TEST(ControlLoop, TheSameSeqWithAnotherStateIsSolved) {
+  ControlLoop loop = makeLoop(ControllerKind::kModified);
+  model::State x = model::paperInitialState();
+  StepResult a, b;
+  ASSERT_TRUE(loop.step(0, x, &a));
+  x(6) += 0.1;
+  ASSERT_TRUE(loop.step(0, x, &b));
+  EXPECT_FALSE(b.repeated);
+  EXPECT_NE(a.u, b.u);
+  EXPECT_EQ(loop.status().repeats, 0u);
 }
 
 TEST(ControlLoop, ALawThatThrowsCountsASolveFailureAndPublishesNothing) {
