@@ -125,11 +125,8 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
   MonitorConfig out{};
   v.closed("monitor.window_s", m.window_s(), 0.1, 3600.0);
   out.window_s = m.window_s();
-  if (v.closed("monitor.state_rate_hz", m.state_rate_hz(), 0.0, kMaxRate)) {
-    v.require("monitor.state_rate_hz", m.state_rate_hz(),
-              m.state_rate_hz() == 0.0 || m.state_rate_hz() >= 0.01, "0 (every sample) or >= 0.01");
-  }
-  out.state_rate_hz = m.state_rate_hz();
+  v.closed("monitor.every_nth_cycle", m.every_nth_cycle(), 1.0, 1000000.0);
+  out.every_nth_cycle = m.every_nth_cycle();
   v.closed("monitor.flush_period_ms", m.flush_period_ms(), 10.0, 500.0);
   out.flush_period_s = m.flush_period_ms() * kMsToS;
   v.openClosed("monitor.transient_s", m.transient_s(), 0.0, 60.0);

@@ -57,7 +57,7 @@ struct ControllerConfig {
 
 struct MonitorConfig {
   double window_s;        ///< statistics window [s], in [0.1, 3600]
-  double state_rate_hz;   ///< state-topic polling rate [Hz], 0 = every sample
+  uint32_t every_nth_cycle;  ///< the monitor receives the loop topics of every N-th cycle, >= 1
   double flush_period_s;  ///< run-log flush period [s]
   double transient_s;     ///< transient measured after each controller switch [s], in (0, 60]
 };

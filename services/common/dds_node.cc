@@ -1,5 +1,7 @@
 #include "common/dds_node.h"
 
+#include "common/every_nth_filter.h"
+
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
@@ -86,6 +88,14 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(
     throw DdsError("cannot create the DDS participant on domain " +
                    std::to_string(options.domain_id));
   }
+  // Before any writer exists: a writer filters for a filtered reader only if its own
+  // participant knows the filter class.
+  if (participant_->register_content_filter_factory(kEveryNthFilterClass,
+                                                    everyNthFilterFactory()) !=
+      ReturnCode_t::RETCODE_OK) {
+    shutdown();
+    throw DdsError(std::string("cannot register the content filter ") + kEveryNthFilterClass);
+  }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -147,7 +157,24 @@ dds::DataWriter* DdsNode::createWriter(dds::Topic* topic, const std::string& pro
   return w;
 }
 
-dds::DataReader* DdsNode::createReader(dds::Topic* topic, const std::string& profile,
+dds::TopicDescription* DdsNode::everyNthCycle(dds::Topic* topic, uint64_t n) {
+  if (n < 1 || n > kMaxEveryNth) {
+    throw DdsError("every-n-th-cycle filter on " + topic->get_name() + ": n = " +
+                   std::to_string(n) + " must be in [1, " + std::to_string(kMaxEveryNth) + "]");
+  }
+  if (n == 1) return topic;
+  const std::string name = topic->get_name() + "/every_" + std::to_string(n);
+  if (auto* existing = participant_->lookup_topicdescription(name)) return existing;
+  dds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
+      name, topic, std::to_string(n), {}, kEveryNthFilterClass);
+  if (cft == nullptr) {
+    throw DdsError("cannot create the filtered topic " + name + " (filter " +
+                   kEveryNthFilterClass + " accepts vehicle_state and control_command only)");
+  }
+  return cft;
+}
+
+dds::DataReader* DdsNode::createReader(dds::TopicDescription* topic, const std::string& profile,
                                        Deadline deadline, dds::DataReaderListener* listener,
                                        const dds::StatusMask& mask) {
   dds::DataReaderQos qos;

@@ -11,6 +11,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <cstdint>
@@ -80,12 +81,19 @@ class DdsNode {
       eprosima::fastdds::dds::DataWriterListener* listener = nullptr,
       const eprosima::fastdds::dds::StatusMask& mask =
           eprosima::fastdds::dds::StatusMask::all());
+  /// `topic` may be a Topic or a filtered view of one (everyNthCycle).
   eprosima::fastdds::dds::DataReader* createReader(
-      eprosima::fastdds::dds::Topic* topic, const std::string& profile, Deadline deadline = {},
+      eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile, Deadline deadline = {},
       eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
       const eprosima::fastdds::dds::StatusMask& mask =
           eprosima::fastdds::dds::StatusMask::all());
 
+  /// A view of `topic` (quad/vehicle_state or quad/control_command) that passes the samples of
+  /// every n-th cycle only (common/every_nth_filter.h), filtered by the writers, which then send
+  /// a reader of it one sample in n; n = 1 returns `topic` itself. Throws DdsError (n out of
+  /// [1, kMaxEveryNth], another type).
+  eprosima::fastdds::dds::TopicDescription* everyNthCycle(eprosima::fastdds::dds::Topic* topic,
+                                                          uint64_t n);
   /// Removes the listeners and deletes every entity; called by the destructor. After it, no
   /// listener callback runs. Safe to call twice.
   void shutdown();

@@ -49,13 +49,19 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
   auto* status_topic =
       dds_->topic(services::kStatusTopic, dds::TypeSupport(new msg::ControllerStatusPubSubType()));
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
-  control_writer_ = dds_->createWriter(control_topic, "control_writer", deadline);
+  // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.
+  // The state reader requests none: Fast DDS 2.9 restarts a reader's deadline timer on every
+  // sample, a wake-up of its event thread per cycle on the control path (README, "Latency
+  // benchmark"); a silent plant shows in the plant's and the monitor's figures.
+  control_writer_ = dds_->createWriter(control_topic, "control_writer", deadline,
+                                       &control_listener_,
+                                       dds::StatusMask::offered_deadline_missed());
   status_writer_ = dds_->createWriter(status_topic, "status_writer");
   swap_reader_ = dds_->createReader(swap_topic, "swap_reader");
   // Last: its listener may run (the control path) as soon as it exists.
   dds::StatusMask mask = dds::StatusMask::data_available();
-  mask << dds::StatusMask::requested_deadline_missed() << dds::StatusMask::subscription_matched();
-  state_reader_ = dds_->createReader(state_topic, "state_reader", deadline, &state_listener_, mask);
+  mask << dds::StatusMask::subscription_matched();
+  state_reader_ = dds_->createReader(state_topic, "state_reader", {}, &state_listener_, mask);
 }
 
 ControllerNode::~ControllerNode() {
@@ -82,10 +88,12 @@ void ControllerNode::StateListener::on_data_available(dds::DataReader* reader) {
   node_->onStates(reader);
 }
 
-void ControllerNode::StateListener::on_requested_deadline_missed(
-    dds::DataReader*, const dds::RequestedDeadlineMissedStatus&) {
-  // Expected whenever the plant pauses or ends; counted, reported at exit.
-  node_->deadline_misses_.fetch_add(1, std::memory_order_relaxed);
+void ControllerNode::ControlWriterListener::on_offered_deadline_missed(
+    dds::DataWriter*, const dds::OfferedDeadlineMissedStatus& status) {
+  if (status.total_count_change > 0 && node_->plant_flying_.load(std::memory_order_relaxed)) {
+    node_->deadline_misses_.fetch_add(static_cast<uint64_t>(status.total_count_change),
+                                      std::memory_order_relaxed);
+  }
 }
 
 void ControllerNode::StateListener::on_subscription_matched(
@@ -115,6 +123,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
     return;
   }
+  plant_flying_.store((state_.flags() & msg::STATE_FLAG_FINAL) == 0, std::memory_order_relaxed);
   const auto& xs = state_.x();
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {

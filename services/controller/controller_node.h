@@ -43,12 +43,21 @@ class ControllerNode {
    public:
     explicit StateListener(ControllerNode* node) : node_(node) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
-    void on_requested_deadline_missed(
-        eprosima::fastdds::dds::DataReader* reader,
-        const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
     void on_subscription_matched(
         eprosima::fastdds::dds::DataReader* reader,
         const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override;
+
+   private:
+    ControllerNode* node_;
+  };
+  // Counts the control writer's offered-deadline misses while a plant is flying (between its
+  // first state and its final one): periods of loop.deadline_s without a control published.
+  class ControlWriterListener : public eprosima::fastdds::dds::DataWriterListener {
+   public:
+    explicit ControlWriterListener(ControllerNode* node) : node_(node) {}
+    void on_offered_deadline_missed(
+        eprosima::fastdds::dds::DataWriter* writer,
+        const eprosima::fastdds::dds::OfferedDeadlineMissedStatus& status) override;
 
    private:
     ControllerNode* node_;
@@ -74,6 +83,7 @@ class ControllerNode {
   uint64_t cycle_ = 0;
   services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_;
   std::atomic<uint64_t> deadline_misses_{0};
+  std::atomic<bool> plant_flying_{false};  ///< a state arrived and it was not the final one
 
   // Supervisor state.
   msg::SwapRequest swap_;
@@ -92,6 +102,7 @@ class ControllerNode {
   std::thread supervisor_;
 
   StateListener state_listener_{this};
+  ControlWriterListener control_listener_{this};
   std::unique_ptr<services::DdsNode> dds_;
   eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* control_writer_ = nullptr;

@@ -51,7 +51,8 @@ it. One summary line per monitor.window_s is logged (stderr); the final summary 
   --config FILE     system configuration, protobuf text format (schema
                     common/config/system.proto, example deploy/config/system.pb.txt); default:
                     built-in defaults. Used: vehicle_id, loop (DDS deadline of the state and
-                    control readers, real-time mode only), plant.mode, monitor.*
+                    control readers, times monitor.every_nth_cycle, real-time mode only),
+                    plant.mode, monitor.*
   --log FILE        run log to write (length-delimited quad.runlog.pb.Record, see
                     common/runlog/runlog.proto); default ./monitor.qlog. An existing file is
                     truncated. Flushed every monitor.flush_period_ms: a killed monitor loses at
@@ -59,10 +60,13 @@ it. One summary line per monitor.window_s is logged (stderr); the final summary 
 )") +
     quad::services::kCommonFlagsHelp +
     R"(
-State topic rate: monitor.state_rate_hz = 0 reads every state sample (gaps in seq count as lost
-samples). With a rate > 0 the monitor polls a keep-last-1 reader (take) at that rate instead:
-Fast DDS 2.9 does not implement the TIME_BASED_FILTER QoS. Gaps are then expected and not
-counted. The loop is never slowed either way (best-effort topics).
+Loop topic rate: the monitor receives the state and the control of every N-th cycle only,
+N = monitor.every_nth_cycle (default 10: 100 Hz at loop.rate_hz 1000; 1 = every sample), through
+a DDS content filter that the plant's and the controller's writers evaluate, so the loop sends
+the monitor one sample in N (Fast DDS 2.9 does not implement TIME_BASED_FILTER). The loop
+latency and control one-way latency of every cycle come from the plant's reports; solve times,
+state one-way latencies and swap transients come from the sampled cycles. A seq missing among
+the multiples of N counts as a lost sample.
 
 Clocks: loop latency (plant steady clock) and solve time (controller steady clock) are valid
 across machines. The one-way latencies subtract two hosts' system clocks and are labelled
@@ -200,7 +204,7 @@ int run(int argc, char** argv) {
     return 1;
   }
   quad::monitor::MonitorStatsOptions stats_options;
-  stats_options.state_rate_hz = mon.state_rate_hz;
+  stats_options.every_nth_cycle = mon.every_nth_cycle;
   stats_options.transient_s = mon.transient_s;
   MonitorStats stats(stats_options);
   Recorder recorder(writer.get(), &stats);
@@ -221,7 +225,7 @@ int run(int argc, char** argv) {
   quad::monitor::MonitorNodeOptions node_options;
   // In lockstep the pace is the controller's, so a deadline miss would mean nothing.
   node_options.deadline_s = realtime ? config.loop.deadline_s : 0.0;
-  node_options.poll_states = mon.state_rate_hz > 0.0;
+  node_options.every_nth_cycle = mon.every_nth_cycle;
   node_options.fallback_vehicle_id = config.vehicle_id;
   std::unique_ptr<quad::monitor::MonitorNode> node;
   try {
@@ -232,11 +236,9 @@ int run(int argc, char** argv) {
     return 1;
   }
   spdlog::info(
-      "monitoring domain {} into '{}' (window {} s, state topic {}, deadline {}, flush every {} "
-      "s)",
-      dds.domain_id, log_path, mon.window_s,
-      node_options.poll_states ? "polled at " + std::to_string(mon.state_rate_hz) + " Hz"
-                               : std::string("every sample"),
+      "monitoring domain {} into '{}' (window {} s, state and control of every {}-th cycle, "
+      "deadline {}, flush every {} s)",
+      dds.domain_id, log_path, mon.window_s, mon.every_nth_cycle,
       node_options.deadline_s > 0.0 ? std::to_string(node_options.deadline_s) + " s"
                                     : std::string("none (lockstep)"),
       mon.flush_period_s);
@@ -246,19 +248,9 @@ int run(int argc, char** argv) {
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(mon.window_s));
   const auto flush = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(mon.flush_period_s));
-  const auto poll = node_options.poll_states
-                        ? std::chrono::duration_cast<Clock::duration>(
-                              std::chrono::duration<double>(1.0 / mon.state_rate_hz))
-                        : Clock::duration::max();
   auto next_window = Clock::now() + window;
-  auto next_poll = Clock::now();
   while (!quad::services::Shutdown::requested()) {
     auto now = Clock::now();
-    if (node_options.poll_states && now >= next_poll) {
-      node->pollStates();
-      next_poll += poll;
-      if (next_poll < now) next_poll = now + poll;  // fell behind: do not burst
-    }
     if (now >= next_window) {
       spdlog::info("{}", recorder.windowLine());
       next_window += window;
@@ -267,8 +259,7 @@ int run(int argc, char** argv) {
     recorder.flushIfDue();
     now = Clock::now();
     // Half the period: a record is then at most 1.5 flush periods old when it reaches the file.
-    auto wake = std::min(next_window, now + flush / 2);
-    if (node_options.poll_states) wake = std::min(wake, next_poll);
+    const auto wake = std::min(next_window, now + flush / 2);
     if (wake > now) quad::services::Shutdown::waitFor(wake - now);
   }
 

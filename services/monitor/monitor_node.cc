@@ -128,8 +128,7 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
 }
 
 /// Takes the samples of one reader, converts them and passes them on. Its members serve one
-/// thread at a time: DDS serializes on_data_available per reader, and a polled reader has no
-/// data listener. The instance -> vehicle map is also read by the deadline callback (locked).
+/// thread at a time: DDS serializes on_data_available per reader. The instance -> vehicle map is also read by the deadline callback (locked).
 template <typename Msg>
 class TopicListener : public dds::DataReaderListener {
  public:
@@ -247,7 +246,8 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
     : sink_(std::move(sink)),
       listeners_(std::make_unique<Listeners>(&sink_, options.fallback_vehicle_id)),
       node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor")) {
-  const services::Deadline deadline{options.deadline_s};
+  const services::Deadline deadline{options.deadline_s *
+                                    static_cast<double>(options.every_nth_cycle)};
   auto* state_topic =
       node_->topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
   auto* control_topic =
@@ -258,29 +258,21 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
       node_->topic(services::kReportTopic, dds::TypeSupport(new msg::PlantReportPubSubType()));
   const dds::StatusMask data_and_deadline = dds::StatusMask::data_available()
                                             << dds::StatusMask::requested_deadline_missed();
-  state_reader_ = node_->createReader(
-      state_topic, "state_reader", deadline, &listeners_->state,
-      options.poll_states ? dds::StatusMask::requested_deadline_missed() : data_and_deadline);
-  node_->createReader(control_topic, "control_reader", deadline, &listeners_->control,
-                      data_and_deadline);
+  node_->createReader(node_->everyNthCycle(state_topic, options.every_nth_cycle), "state_reader",
+                      deadline, &listeners_->state, data_and_deadline);
+  node_->createReader(node_->everyNthCycle(control_topic, options.every_nth_cycle),
+                      "control_reader", deadline, &listeners_->control, data_and_deadline);
   node_->createReader(status_topic, "status_reader", {}, &listeners_->status,
                       dds::StatusMask::data_available());
   node_->createReader(report_topic, "report_reader", {}, &listeners_->report,
                       dds::StatusMask::data_available());
-  poll_states_ = options.poll_states;
 }
 
 MonitorNode::~MonitorNode() {
   shutdown();
 }
 
-void MonitorNode::pollStates() {
-  if (!poll_states_ || state_reader_ == nullptr) return;
-  listeners_->state.drain(state_reader_);
-}
-
 void MonitorNode::shutdown() {
-  state_reader_ = nullptr;
   if (!node_) return;
   node_->shutdown();
   node_.reset();

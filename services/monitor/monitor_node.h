@@ -10,8 +10,7 @@
 // (writer's system clock) and reception timestamp (monitor's system clock when the sample reached
 // the reader; the take time if DDS did not fill it).
 //
-// The sink is called from DDS listener threads (and, for a sampled state topic, from the thread
-// calling pollStates()); it must be thread-safe. The monitor is not on the control path: a sink
+// The sink is called from DDS listener threads; it must be thread-safe. The monitor is not on the control path: a sink
 // may block briefly.
 
 #include <cstdint>
@@ -30,9 +29,10 @@ struct MonitorNodeOptions {
   /// writers' offered deadline (equal in this system: both come from loop.deadline_s), and must
   /// be 0 when the writers offer none (lockstep), or the readers would not match.
   double deadline_s = 0.0;
-  /// true: the state reader has no data listener; pollStates() takes its samples (the monitor's
-  /// substitute for TIME_BASED_FILTER, which Fast DDS 2.9 does not implement).
-  bool poll_states = false;
+  /// The state and control readers receive the cycles whose seq is a multiple of this (>= 1),
+  /// filtered by the writers (services/common/every_nth_filter.h). Their deadline is then
+  /// deadline_s * every_nth_cycle (a sample every N periods).
+  uint64_t every_nth_cycle = 1;
   /// Vehicle of a deadline miss on an instance whose first sample has not been seen.
   uint32_t fallback_vehicle_id = 0;
 };
@@ -46,9 +46,6 @@ class MonitorNode {
   MonitorNode(const MonitorNode&) = delete;
   MonitorNode& operator=(const MonitorNode&) = delete;
 
-  /// Takes every state sample available now (keep-last 1 per vehicle). Only with poll_states.
-  void pollStates();
-
   /// Detaches the listeners and deletes the entities, then hands the deadline misses still
   /// being summed up (see on_requested_deadline_missed in monitor_node.cc) to the sink from the
   /// calling thread; no sink call follows. Idempotent.
@@ -59,8 +56,6 @@ class MonitorNode {
   RecordSink sink_;
   std::unique_ptr<Listeners> listeners_;  // must outlive node_ (destroyed after it)
   std::unique_ptr<services::DdsNode> node_;
-  eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
-  bool poll_states_ = false;
 };
 
 }  // namespace quad::monitor

@@ -75,7 +75,6 @@ Counters& Counters::operator+=(const Counters& o) {
   deadline_missed_outside_loop += o.deadline_missed_outside_loop;
   plant_deadline_misses += o.plant_deadline_misses;
   lost_states += o.lost_states;
-  state_gaps_sampled += o.state_gaps_sampled;
   lost_controls += o.lost_controls;
   stale_controls_monitor += o.stale_controls_monitor;
   plant_controls_late += o.plant_controls_late;
@@ -95,7 +94,6 @@ Counters Counters::operator-(const Counters& o) const {
   d.deadline_missed_outside_loop = deadline_missed_outside_loop - o.deadline_missed_outside_loop;
   d.plant_deadline_misses = plant_deadline_misses - o.plant_deadline_misses;
   d.lost_states = lost_states - o.lost_states;
-  d.state_gaps_sampled = state_gaps_sampled - o.state_gaps_sampled;
   d.lost_controls = lost_controls - o.lost_controls;
   d.stale_controls_monitor = stale_controls_monitor - o.stale_controls_monitor;
   d.plant_controls_late = plant_controls_late - o.plant_controls_late;
@@ -195,8 +193,8 @@ MonitorStats::MonitorStats(const MonitorStatsOptions& options) : options_(option
   if (!(options.transient_s > 0.0) || !std::isfinite(options.transient_s)) {
     throw std::invalid_argument("MonitorStats: transient_s must be finite and > 0 [s]");
   }
-  if (!(options.state_rate_hz >= 0.0) || !std::isfinite(options.state_rate_hz)) {
-    throw std::invalid_argument("MonitorStats: state_rate_hz must be finite and >= 0 [Hz]");
+  if (options.every_nth_cycle < 1) {
+    throw std::invalid_argument("MonitorStats: every_nth_cycle must be >= 1");
   }
 }
 
@@ -263,12 +261,7 @@ void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
     if (seq == v.last_state_seq) {
       ++(v.loop_started ? v.counters.duplicate_states : v.counters.state_repeats_before_loop);
     } else if (seq > v.last_state_seq) {
-      const uint64_t gap = seq - v.last_state_seq - 1;
-      if (options_.state_rate_hz > 0.0) {
-        v.counters.state_gaps_sampled += gap;
-      } else {
-        v.counters.lost_states += gap;
-      }
+      v.counters.lost_states += missedBetween(v.last_state_seq, seq);
     } else {
       // A best-effort reader drops older samples of one writer: a lower seq is a new plant run.
       v.newest_state_seq = seq;
@@ -316,7 +309,7 @@ void MonitorStats::onControl(const pb::ControlRecord& c) {
     if (seq == v.last_control_seq) {
       ++v.counters.duplicate_controls;
     } else if (seq > v.last_control_seq) {
-      v.counters.lost_controls += seq - v.last_control_seq - 1;
+      v.counters.lost_controls += missedBetween(v.last_control_seq, seq);
     }
     // seq < last: a new controller or plant run; resynchronize silently.
   }
@@ -685,17 +678,16 @@ std::string MonitorStats::finalSummary() const {
     std::snprintf(buf, sizeof buf,
                   "vehicle %u\n"
                   "  deadline_misses   %llu (monitor state reader %llu, monitor control reader "
-                  "%llu, plant control reader %llu; %llu while the loop was not running, not "
+                  "%llu, plant state writer (offered) %llu; %llu while the loop was not running, not "
                   "counted)\n",
                   id, u(k.deadlineMisses()), u(k.deadline_missed_state),
                   u(k.deadline_missed_control), u(k.plant_deadline_misses),
                   u(k.deadline_missed_outside_loop));
     out += buf;
     std::snprintf(buf, sizeof buf,
-                  "  lost_samples      %llu (state seq gaps %llu, control state_seq gaps %llu; "
-                  "%llu gaps of the rate-limited state topic, expected, not counted)\n",
+                  "  lost_samples      %llu (states %llu, controls %llu, of every %llu-th cycle)\n",
                   u(k.lostSamples()), u(k.lost_states), u(k.lost_controls),
-                  u(k.state_gaps_sampled));
+                  u(options_.every_nth_cycle));
     out += buf;
     std::snprintf(buf, sizeof buf,
                   "  stale_controls    %llu (older than the newest state at the monitor %llu, "

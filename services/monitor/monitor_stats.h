@@ -72,9 +72,9 @@ inline constexpr const char* kEventDeadlineMissedState = "deadline_missed_state"
 inline constexpr const char* kEventDeadlineMissedControl = "deadline_missed_control";
 
 struct MonitorStatsOptions {
-  /// monitor.state_rate_hz: > 0 means the state topic is sampled, so its seq gaps are expected
-  /// and not counted as lost samples.
-  double state_rate_hz = 0.0;
+  /// monitor.every_nth_cycle: the state and control samples are those of the cycles whose seq is a
+  /// multiple of N (>= 1); only the multiples missing between two received seqs are lost.
+  uint64_t every_nth_cycle = 1;
   /// monitor.transient_s: simulated time measured after each swap [s], > 0.
   double transient_s = 1.0;
 };
@@ -87,10 +87,10 @@ struct Counters {
   /// Monitor deadline misses before the first control or after the final state (not a fault:
   /// the loop was not running).
   uint64_t deadline_missed_outside_loop = 0;
-  uint64_t plant_deadline_misses = 0;
-  uint64_t lost_states = 0;             ///< gaps in state seq (full-rate state topic only)
-  uint64_t state_gaps_sampled = 0;      ///< gaps on a rate-limited state topic (expected)
-  uint64_t lost_controls = 0;           ///< gaps in control state_seq
+  uint64_t plant_deadline_misses = 0;  ///< plant's state writer: no state within the deadline
+  /// States that should have come (seq a multiple of every_nth_cycle) but did not.
+  uint64_t lost_states = 0;
+  uint64_t lost_controls = 0;  ///< same for controls (by state_seq)
   uint64_t stale_controls_monitor = 0;  ///< answered a state older than the newest one seen
   uint64_t plant_controls_late = 0;
   uint64_t failsafe_entries = 0;  ///< plant's
@@ -203,6 +203,11 @@ class MonitorStats {
   void onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns);
   void onPlantReport(const pb::PlantReportRecord& r);
   void onEvent(const pb::MonitorEvent& e);
+  /// Multiples of every_nth_cycle strictly between seqs a < b: the samples missing between them.
+  uint64_t missedBetween(uint64_t a, uint64_t b) const {
+    const uint64_t n = options_.every_nth_cycle;
+    return (b - 1) / n - a / n;
+  }
   void feedTransient(Vehicle& v, uint64_t seq, double t, const double* x_i, const double* u_i,
                      int64_t monitor_time_ns);
   void closeTransient(Vehicle& v, bool complete, int64_t monitor_time_ns);

@@ -32,7 +32,7 @@ common/runlog/runlog.proto).
 
   summary LOG       replays the log through the monitor's aggregator and prints the same final
                     summary table and key=value lines as quad_monitor (records_written = records
-                    read). The monitor settings (state_rate_hz, transient_s) come from the config
+                    read). The monitor settings (every_nth_cycle, transient_s) come from the config
                     text in the log's RunInfo. Swaps and transients are recomputed from the
                     recorded samples; a transient still open at the end is reported as partial.
   csv LOG OUTDIR    writes OUTDIR/states.csv, controls.csv, loop_samples.csv, status.csv,
@@ -62,7 +62,7 @@ quad::monitor::MonitorStatsOptions optionsFrom(const pb::Record& first) {
   }
   try {
     const auto config = quad::config::parseSystemConfig(text, "RunInfo.config_text");
-    options.state_rate_hz = config.monitor.state_rate_hz;
+    options.every_nth_cycle = config.monitor.every_nth_cycle;
     options.transient_s = config.monitor.transient_s;
   } catch (const quad::config::ConfigError& e) {
     std::cerr << "quad_runlog: warning: the RunInfo config does not parse, using the default "

@@ -75,7 +75,8 @@ already answered: the controller answers every resent state again, so up to stat
 expected), controls_rejected, states_resent (states published again while waiting for their
 answer: the first state every 10 ms until it is answered, and in lockstep any state after
 plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, failsafe_cycles, overruns (woke > 1 period late),
-deadline_misses (DDS requested deadline on the control reader), loop_latency_p50_us,
+deadline_misses (DDS offered deadline missed by the state writer: no state published within
+loop.deadline_periods periods; real time only), loop_latency_p50_us,
 loop_latency_p99_us, loop_latency_max_us (state published -> its control received, plant
 steady clock), final_attitude_norm (|x7..x12| of the last state), sim_time_s.
 
@@ -227,7 +228,7 @@ int main(int argc, char** argv) {
     node_options.dds = dds;
     node_options.vehicle_id = cfg.vehicle_id;
     node_options.state_deadline_s = cfg.loop.deadline_s;
-    node_options.control_deadline_s = lockstep ? 0.0 : cfg.loop.deadline_s;
+    node_options.count_deadline_misses = !lockstep;
     quad::plant::PlantNode node(node_options, *core);
     spdlog::info(
         "{} plant, vehicle {}, {} Hz, {} on DDS domain {}; waiting up to {} s for the "

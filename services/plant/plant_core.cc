@@ -200,6 +200,9 @@ StepEvents PlantCore::step() {
     std::lock_guard<std::mutex> lock(mutex_);
     const uint64_t n = open_seq_;
     ev.seq = n;
+    // The loop runs from the first step: from here on, a silent writer is a deadline miss (the
+    // start-up resends of state 0 are 10 ms apart, longer than the deadline).
+    if (n == 0 && !stopped_) counting_deadlines_.store(true, std::memory_order_relaxed);
     if (slot_.valid && slot_.seq == n) {
       taken = slot_;
       ev.on_time = true;

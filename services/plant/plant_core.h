@@ -193,8 +193,8 @@ class PlantCore {
   /// Classifies a received control (steady_now_ns / system_now_ns: plant clocks at reception)
   /// and, for on-time and late ones, records a loop sample. Never allocates.
   ControlResult onControl(const ControlSample& c, int64_t steady_now_ns, int64_t system_now_ns);
-  /// Counted only while the run lasts (not after finish() or the final real-time state), so that
-  /// the silence after the end does not count.
+  /// Counted only while the run lasts (from the first step() to finish() or the final real-time
+  /// state), so that the silence before the first control and after the end does not count.
   void addDeadlineMisses(uint64_t n) {
     if (counting_deadlines_.load(std::memory_order_relaxed)) {
       deadline_misses_.fetch_add(n, std::memory_order_relaxed);
@@ -284,7 +284,7 @@ class PlantCore {
   std::size_t sample_count_ = 0;
 
   std::atomic<uint64_t> deadline_misses_{0};
-  std::atomic<bool> counting_deadlines_{true};
+  std::atomic<bool> counting_deadlines_{false};  ///< from the first step() to the end
 };
 
 }  // namespace quad::plant

@@ -17,6 +17,22 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 /// Runs on a DDS thread: converts each sample and classifies it; logs (rate-limited) what was
 /// discarded. Holds no lock of its own.
+// Counts the state writer's offered-deadline misses: the plant itself published no state within
+// loop.deadline_s (it stalled).
+class PlantNode::StateWriterListener : public dds::DataWriterListener {
+ public:
+  explicit StateWriterListener(PlantCore& core) : core_(core) {}
+  void on_offered_deadline_missed(dds::DataWriter*,
+                                  const dds::OfferedDeadlineMissedStatus& status) override {
+    if (status.total_count_change > 0) {
+      core_.addDeadlineMisses(static_cast<uint64_t>(status.total_count_change));
+    }
+  }
+
+ private:
+  PlantCore& core_;
+};
+
 class PlantNode::ControlListener : public dds::DataReaderListener {
  public:
   explicit ControlListener(PlantCore& core) : core_(core) {}
@@ -38,13 +54,6 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
       s.controller = controller <= 0xffu ? static_cast<uint8_t>(controller) : uint8_t{0xfe};
       s.source_time_ns = services::toNanoseconds(info.source_timestamp);
       report(s, core_.onControl(s, steady_now, system_now), steady_now);
-    }
-  }
-
-  void on_requested_deadline_missed(dds::DataReader*,
-                                    const dds::RequestedDeadlineMissedStatus& status) override {
-    if (status.total_count_change > 0) {
-      core_.addDeadlineMisses(static_cast<uint64_t>(status.total_count_change));
     }
   }
 
@@ -106,6 +115,7 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
     : domain_id_(options.dds.domain_id),
       vehicle_id_(options.vehicle_id),
       listener_(std::make_unique<ControlListener>(core)),
+      state_listener_(std::make_unique<StateWriterListener>(core)),
       node_(options.dds, "quad_plant") {
   auto* state_topic =
       node_.topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
@@ -113,14 +123,15 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
       node_.topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
   auto* report_topic =
       node_.topic(services::kReportTopic, dds::TypeSupport(new msg::PlantReportPubSubType()));
-  state_writer_ = node_.createWriter(state_topic, "state_writer", {options.state_deadline_s},
-                                     nullptr, dds::StatusMask::none());
+  state_writer_ = node_.createWriter(
+      state_topic, "state_writer", {options.state_deadline_s},
+      options.count_deadline_misses ? state_listener_.get() : nullptr,
+      options.count_deadline_misses ? dds::StatusMask::offered_deadline_missed()
+                                    : dds::StatusMask::none());
   report_writer_ =
       node_.createWriter(report_topic, "report_writer", {}, nullptr, dds::StatusMask::none());
-  dds::StatusMask mask = dds::StatusMask::data_available();
-  mask << dds::StatusMask::requested_deadline_missed();
-  control_reader_ = node_.createReader(control_topic, "control_reader",
-                                       {options.control_deadline_s}, listener_.get(), mask);
+  control_reader_ = node_.createReader(control_topic, "control_reader", {}, listener_.get(),
+                                       dds::StatusMask::data_available());
   state_msg_.vehicle_id(vehicle_id_);
   report_msg_.vehicle_id(vehicle_id_);
   report_msg_.samples().reserve(kMaxReportSamples);

@@ -1,10 +1,11 @@
 #pragma once
 
-// The plant's DDS shell: one participant with the VehicleState writer, the ControlCommand reader
-// (its listener hands every sample to PlantCore::onControl and counts requested-deadline misses)
-// and the PlantReport writer. Entities are created in the constructor (DdsError on failure) and
+// The plant's DDS shell: one participant with the VehicleState writer (which offers the loop's
+// DDS DEADLINE and counts its offered-deadline misses), the ControlCommand reader (its listener
+// hands every sample to PlantCore::onControl) and the PlantReport writer. Entities are created in the constructor (DdsError on failure) and
 // deleted by shutdown() or the destructor.
 
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <memory>
 #include <string>
@@ -21,12 +22,16 @@ struct PlantNodeOptions {
   services::DdsOptions dds;
   uint32_t vehicle_id = 1;
   /// DDS DEADLINE offered by the state writer [s] (<= 0: none). An offer never prevents a match,
-  /// so it is set in both modes: a reader that requests the deadline (the controller does, from
-  /// the shared config, whatever the plant's --mode) still matches a lockstep plant.
+  /// so it is set in both modes: a reader that requests the deadline (the monitor does, from the
+  /// shared config, whatever the plant's --mode) still matches a lockstep plant.
   double state_deadline_s = 0.0;
-  /// DDS DEADLINE requested by the control reader [s] (<= 0: none; lockstep, whose pace is the
-  /// controller's).
-  double control_deadline_s = 0.0;
+  /// Whether the state writer's offered-deadline misses count (PlantCore::addDeadlineMisses):
+  /// real time only; in lockstep the pace is the controller's.
+  bool count_deadline_misses = false;
+  // The control reader requests no DEADLINE: the plant classifies every period's control itself
+  // (missing = a one-period deadline), and Fast DDS 2.9 restarts a deadline timer on every
+  // sample received, which costs the loop a wake-up of its event thread per cycle (README,
+  // "Latency benchmark").
 };
 
 class PlantNode {
@@ -52,10 +57,12 @@ class PlantNode {
 
  private:
   class ControlListener;
+  class StateWriterListener;
 
   int domain_id_;
   uint32_t vehicle_id_;
   std::unique_ptr<ControlListener> listener_;  // outlives node_ (declared first)
+  std::unique_ptr<StateWriterListener> state_listener_;  // likewise
   services::DdsNode node_;
   eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;
   eprosima::fastdds::dds::DataReader* control_reader_ = nullptr;

@@ -1,12 +1,14 @@
 #include "plant/plant_runner.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 #include <time.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <condition_variable>
 #include <mutex>
 #include <sstream>
@@ -195,6 +197,12 @@ class Loop {
 
   RunResult runRealtime() {
     RunResult result;
+    // The kernel may defer a sleeping thread's wake-up by its timer slack (50 us by default) to
+    // batch timers; the loop period is 1 ms, so ask for none. Measured on this project's VM
+    // (README, "Latency benchmark"): wake-up lateness p50 86 -> 37 us, p99 684 -> 63 us.
+    if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
+      spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
+    }
     int64_t next = steadyNowNs();
     while (true) {
       // Boundary of cycle n: step with its input, then publish state n+1.

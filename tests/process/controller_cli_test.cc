@@ -205,8 +205,7 @@ class TestPlant {
                                      dds::TypeSupport(new quad::msg::VehicleStatePubSubType()));
     auto* control_topic = node_->topic(quad::services::kControlTopic,
                                        dds::TypeSupport(new quad::msg::ControlCommandPubSubType()));
-    // The controller requests a 5 ms deadline (the default config's); a writer must offer one
-    // at least as tight or the QoS are incompatible and nothing matches.
+    // Offers the default config's 5 ms deadline, as the plant does (the controller requests none).
     writer_ = node_->createWriter(state_topic, "state_writer", {0.005});
     reader_ = node_->createReader(control_topic, "control_reader");
     thread_ = std::thread([this] { run(); });

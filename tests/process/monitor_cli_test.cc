@@ -253,7 +253,7 @@ TEST_F(MonitorCli, RunLogOfAKilledMonitorIsReadable) {
 TEST_F(MonitorCli, SigintPrintsTheFinalSummaryAndExitsZero) {
   const std::string log = dir_ + "/stopped.qlog";
   const std::string config = dir_ + "/mon.pb.txt";
-  std::ofstream(config) << "monitor { window_s: 0.2 state_rate_hz: 50 }\n";
+  std::ofstream(config) << "monitor { window_s: 0.2 every_nth_cycle: 20 }\n";
   ChildProcess monitor;
   monitor.start({kMonitor, "--domain", kDomain, "--config", config, "--log", log}, {},
                 dir_ + "/mon.out", dir_ + "/mon.err");
@@ -271,7 +271,7 @@ TEST_F(MonitorCli, SigintPrintsTheFinalSummaryAndExitsZero) {
     EXPECT_EQ(kv.count(key), 1u) << key << "\n" << out;
   }
   EXPECT_EQ(kv["records_written"], "1");  // the RunInfo
-  EXPECT_THAT(readFile(dir_ + "/mon.err"), HasSubstr("polled at 50"));
+  EXPECT_THAT(readFile(dir_ + "/mon.err"), HasSubstr("state and control of every 20-th cycle"));
   // The log's RunInfo carries the config text, so the replay uses the same settings.
   const auto r = runToCompletion({kRunlog, "summary", log}, {}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.err;

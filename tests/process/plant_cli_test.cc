@@ -81,8 +81,7 @@ std::vector<CsvRow> readTrajectory(const std::string& path, std::string* header)
 /// A minimal controller on a DDS domain: answers each VehicleState with the classic SDRE law
 /// (computed once per seq; a resent state gets the cached answer, so that the law runs exactly
 /// as in sim::simulate), unless `answer(seq)` says not to. Its control writer offers
-/// `deadline_s` (it must not exceed the plant's requested deadline in real-time mode, or the
-/// QoS are incompatible and nothing matches).
+/// `deadline_s` (0: none), as the controller does.
 class TestController : public dds::DataReaderListener {
  public:
   TestController(int domain, std::function<bool(uint64_t)> answer, double deadline_s = 0.0)

@@ -269,7 +269,12 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   EXPECT_LT(number(plant_kv, "final_attitude_norm"), 0.1);
   const auto mon_kv = parseKeyValues(file("monitor.out"));
   EXPECT_GT(number(mon_kv, "loop_latency_p50_us_classic"), 0.0) << file("monitor.out");
-  EXPECT_GT(number(mon_kv, "records_written"), 10000);
+  // The monitor (default every_nth_cycle 10) logged the state and control of one cycle in ten,
+  // not every one: about 2 * cycles / 10 records, plus ~10 reports and ~1 status per second.
+  const double sampled = 2.0 * number(plant_kv, "cycles") / 10.0;
+  EXPECT_GT(number(mon_kv, "records_written"), 0.9 * sampled) << file("monitor.out");
+  EXPECT_LT(number(mon_kv, "records_written"), sampled + 1000.0) << file("monitor.out");
+  EXPECT_LE(number(mon_kv, "lost_samples"), 0.03 * sampled) << file("monitor.out");
 }
 
 // GIVEN a paced lockstep flight WHEN the controller is swapped classic -> modified -> classic
@@ -389,7 +394,10 @@ TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns)
 // GIVEN a monitor logging a real-time flight WHEN it is killed with SIGKILL THEN its run log is
 // still readable, into the summary and into CSV.
 TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
-  setUpRun(67, "plant { mode: PLANT_REALTIME duration_s: 4 }\nmonitor { flush_period_ms: 100 }\n");
+  // Every sample logged (every_nth_cycle 1): the log must hold all but the last flush period.
+  setUpRun(67,
+           "plant { mode: PLANT_REALTIME duration_s: 4 }\n"
+           "monitor { flush_period_ms: 100 every_nth_cycle: 1 }\n");
   ChildProcess monitor, controller, plant;
   startMonitor(&monitor);
   startController(&controller);

@@ -195,31 +195,31 @@ TEST(MonitorStats, OneWayAndSolveTimesComeFromTheRecordTimestamps) {
   EXPECT_THAT(stats.keyValues(0), HasSubstr("solve_time_p50_us_modified=25.0\n"));
 }
 
-TEST(MonitorStats, StateGapsAreLostSamplesOnlyAtFullRate) {
-  // GIVEN states 0, 1, 2, 5 (a gap of 2), a repeated 5, and controls answering 0, 1, 4 (gap 2)
-  auto feed = [](MonitorStats& s) {
-    for (uint64_t seq : {0, 1, 2}) s.add(state(1, seq, 0.001 * static_cast<double>(seq)));
-    for (uint64_t seq : {0, 1}) s.add(control(1, seq, pb::CLASSIC));
-    for (uint64_t seq : {5, 5}) s.add(state(1, seq, 0.001 * static_cast<double>(seq)));
-    s.add(control(1, 4, pb::CLASSIC));
-  };
+TEST(MonitorStats, LostSamplesAreTheMissingMultiplesOfEveryNthCycle) {
+  // GIVEN every sample (N = 1): states 3, 4 and controls 2, 3 missing
   MonitorStats full;
-  feed(full);
-  MonitorStatsOptions sampled_options;
-  sampled_options.state_rate_hz = 100.0;
-  MonitorStats sampled(sampled_options);
-  feed(sampled);
-
-  // THEN at full rate both gaps are lost samples; on a sampled state topic only the control gap
+  for (uint64_t seq : {0, 1, 2}) full.add(state(1, seq, 0.001 * static_cast<double>(seq)));
+  for (uint64_t seq : {0, 1}) full.add(control(1, seq, pb::CLASSIC));
+  for (uint64_t seq : {5, 5}) full.add(state(1, seq, 0.001 * static_cast<double>(seq)));
+  full.add(control(1, 4, pb::CLASSIC));
   const Counters f = full.counters(1);
   EXPECT_EQ(f.lost_states, 2u);
   EXPECT_EQ(f.lost_controls, 2u);
   EXPECT_EQ(f.lostSamples(), 4u);
   EXPECT_EQ(f.duplicate_states, 1u);
+
+  // GIVEN the cycles of every 10th seq: 0, 10, 20 received, 30 and 40 not, then 50; controls
+  // 0, 10 then 40 (20 and 30 missing)
+  MonitorStatsOptions every_10;
+  every_10.every_nth_cycle = 10;
+  MonitorStats sampled(every_10);
+  for (uint64_t seq : {0, 10, 20, 50}) sampled.add(state(1, seq, 0.001 * static_cast<double>(seq)));
+  for (uint64_t seq : {0, 10, 40}) sampled.add(control(1, seq, pb::CLASSIC));
+  // THEN the 9 filtered seqs between two multiples are not lost; the missing multiples are
   const Counters s = sampled.counters(1);
-  EXPECT_EQ(s.lost_states, 0u);
-  EXPECT_EQ(s.state_gaps_sampled, 2u);
-  EXPECT_EQ(s.lostSamples(), 2u);
+  EXPECT_EQ(s.lost_states, 2u);
+  EXPECT_EQ(s.lost_controls, 2u);
+  EXPECT_EQ(s.lostSamples(), 4u);
 }
 
 TEST(MonitorStats, InitialStateRepeatsBeforeTheFirstControlAreNoDuplicates) {
@@ -503,7 +503,7 @@ TEST(MonitorStats, RejectsInvalidOptions) {
   bad.transient_s = 0.0;
   EXPECT_THROW(MonitorStats{bad}, std::invalid_argument);
   bad.transient_s = 1.0;
-  bad.state_rate_hz = -1.0;
+  bad.every_nth_cycle = 0;
   EXPECT_THROW(MonitorStats{bad}, std::invalid_argument);
 }
 

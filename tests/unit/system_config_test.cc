@@ -105,7 +105,7 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_DOUBLE_EQ(cfg.controller.status_period_s, 1.0);
 
   EXPECT_EQ(cfg.monitor.window_s, 1.0);
-  EXPECT_EQ(cfg.monitor.state_rate_hz, 0.0);
+  EXPECT_EQ(cfg.monitor.every_nth_cycle, 10u);
   EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.2);
   EXPECT_EQ(cfg.monitor.transient_s, 1.0);
 }
@@ -217,7 +217,7 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "plant { duration_s: 0 failsafe_after_periods: 1 start_timeout_s: 1e-6 "
       "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 }\n"
       "controller { status_period_ms: 10 }\n"
-      "monitor { window_s: 0.1 state_rate_hz: 0 flush_period_ms: 10 transient_s: 1e-6 }\n",
+      "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 }\n",
       kSource);
   EXPECT_EQ(lo.vehicle_id, 0u);
   const SystemConfig hi = parseSystemConfig(
@@ -226,7 +226,7 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
       "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 }\n"
       "controller { status_period_ms: 60000 }\n"
-      "monitor { window_s: 3600 state_rate_hz: 10000 flush_period_ms: 500 transient_s: 60 }\n",
+      "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
@@ -345,12 +345,12 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
   expectAll({
       {"monitor { window_s: 0.05 }", "sys.pb.txt: monitor.window_s = 0.05: must be in [0.1, 3600]"},
       {"monitor { window_s: 3601 }", "monitor.window_s = 3601: must be in [0.1, 3600]"},
-      {"monitor { state_rate_hz: -1 }", "monitor.state_rate_hz = -1: must be in [0, 10000]"},
-      {"monitor { state_rate_hz: 10001 }", "monitor.state_rate_hz = 10001: must be in [0, 10000]"},
+      {"monitor { every_nth_cycle: 0 }", "monitor.every_nth_cycle = 0: must be in [1, 1000000]"},
+      {"monitor { every_nth_cycle: 1000001 }",
+       "monitor.every_nth_cycle = 1000001: must be in [1, 1000000]"},
       {"monitor { flush_period_ms: 5 }", "monitor.flush_period_ms = 5: must be in [10, 500]"},
       {"monitor { flush_period_ms: 501 }", "monitor.flush_period_ms = 501: must be in [10, 500]"},
-      {"monitor { state_rate_hz: 0.001 }",
-       "monitor.state_rate_hz = 0.001: must be 0 (every sample) or >= 0.01"},
+      {"monitor { state_rate_hz: 50 }", "state_rate_hz"},  // replaced by every_nth_cycle
       {"plant { report_period_ms: 500 }",
        "plant.report_period_ms = 500: must be <= 400 / loop.rate_hz * 1000 (at most 400 loop "
        "samples per report)"},
@@ -383,7 +383,6 @@ TEST(SystemConfig, RejectsNaNAndInfinityInEveryKindOfField) {
       {"controller { status_period_ms: nan }",
        "controller.status_period_ms = nan: must be in [10, 60000]"},
       {"monitor { window_s: nan }", "monitor.window_s = nan: must be in [0.1, 3600]"},
-      {"monitor { state_rate_hz: inf }", "monitor.state_rate_hz = inf: must be in [0, 10000]"},
       {"monitor { flush_period_ms: nan }", "monitor.flush_period_ms = nan: must be in [10, 500]"},
       {"monitor { transient_s: nan }", "monitor.transient_s = nan: must be in (0, 60]"},
   });
