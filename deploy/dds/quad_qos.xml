@@ -15,10 +15,26 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-    <!-- Default transports (shared memory within a host, UDPv4 between hosts). For a network
-         without multicast, add initial peers or a discovery server here. -->
+    <!-- One transport, UDPv4, within a host (loopback) and between hosts. Fast DDS's builtin
+         transports (shared memory + UDPv4) made every writer send each sample through both to a
+         reader on the same host, which took the first copy and dropped the second: 10 s runs of
+         the three services at 1 kHz on this project's 2-core VM, three rounds interleaved, gave
+         CPU plant / controller 17.8-20.0 / 16.8-17.8 % and loop latency p50 174-210 us with the
+         builtin pair, 9.8-12.5 / 7.5-10.0 % and 84-122 us with UDPv4 alone, 11.2-14.6 /
+         9.2-11.0 % and 110-136 us with shared memory alone (README, "Latency benchmark").
+         Shared memory alone cannot reach another host; to try it on one host, replace udp by a
+         transport_descriptor of type SHM here. For a network without multicast, add initial
+         peers or a discovery server. -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="quad_participant" is_default_profile="true">
       <rtps>
+        <userTransports><transport_id>udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <name>quad_sdre</name>
         <builtin>
           <discovery_config>
@@ -42,7 +58,9 @@
          counted by the receiver (sequence gap), never retransmitted late. Data sharing is off:
          on this project's 2-core VM, 10 s runs of deploy/bench_latency.sh with it on gave loop
          latency p50 189 us and CPU 20 / 16 / 13 % (plant / controller / monitor), against
-         171 / 150 us and 17 / 14 / 11 % with it off. -->
+         171 / 150 us and 17 / 14 / 11 % with it off (both with the builtin transports and a
+         full-rate monitor). The DEADLINE is set in code from loop.deadline_periods, on the
+         writers and on the monitor's readers only (common/config/system.proto, LoopTiming). -->
     <data_writer profile_name="state_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

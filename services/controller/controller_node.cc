@@ -24,7 +24,12 @@ namespace {
 constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "z",   "zdot",
                                          "phi", "phidot", "theta", "thetadot", "psi", "psidot"};
 
-constexpr auto kSupervisorPeriod = std::chrono::milliseconds(2);
+// The supervisor sleeps until a swap request arrives, stop() wakes it, or the heartbeat is due;
+// it polls the control path only while it waits for something the control path will do: a
+// request to be applied (every 2 ms, the delay of the APPLIED status) or the first state (20 ms).
+// An idle controller thus wakes at the heartbeat, not 500 times a second.
+constexpr auto kApplyPollPeriod = std::chrono::milliseconds(2);
+constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
 
 msg::ControllerType toMsg(control::ControllerKind kind) {
   return kind == control::ControllerKind::kClassic ? msg::CONTROLLER_CLASSIC
@@ -70,6 +75,10 @@ ControllerNode::~ControllerNode() {
 
 void ControllerNode::start() {
   stop_.store(false);
+  auto& swap_condition = swap_reader_->get_statuscondition();
+  swap_condition.set_enabled_statuses(dds::StatusMask::data_available());
+  waitset_.attach_condition(swap_condition);
+  waitset_.attach_condition(wake_);
   publishStatus();  // active_since_valid = false until the first state
   supervisor_ = std::thread([this] { supervise(); });
 }
@@ -78,6 +87,7 @@ void ControllerNode::stop() {
   if (stopped_) return;
   stopped_ = true;
   stop_.store(true);
+  wake_.set_trigger_value(true);
   if (supervisor_.joinable()) supervisor_.join();
   dds_->shutdown();
 }
@@ -196,7 +206,20 @@ void ControllerNode::supervise() {
       publishStatus();
       next_heartbeat = now + period;
     }
-    std::this_thread::sleep_for(kSupervisorPeriod);
+    auto wait = std::chrono::duration_cast<std::chrono::nanoseconds>(next_heartbeat - now);
+    if (awaiting_apply_) {
+      wait = kApplyPollPeriod;
+    } else if (!since_valid_published_) {
+      wait = std::min<std::chrono::nanoseconds>(wait, kFirstStatePollPeriod);
+    }
+    if (wait.count() > 0) {
+      // Returns on a swap request, on stop() or at the timeout; which one does not matter.
+      dds::ConditionSeq active;
+      const int64_t ns = wait.count();
+      const eprosima::fastrtps::Duration_t timeout(static_cast<int32_t>(ns / 1'000'000'000),
+                                                   static_cast<uint32_t>(ns % 1'000'000'000));
+      (void)waitset_.wait(active, timeout);
+    }
   }
 }
 

@@ -10,6 +10,9 @@
 #include <string>
 #include <thread>
 
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+
 #include "common/dds_node.h"
 #include "common/rate_limit.h"
 #include "config/system_config.h"
@@ -99,6 +102,8 @@ class ControllerNode {
   std::size_t recent_next_ = 0;
   std::size_t recent_count_ = 0;
   std::atomic<bool> stop_{false};
+  eprosima::fastdds::dds::WaitSet waitset_;       ///< swap requests and wake_
+  eprosima::fastdds::dds::GuardCondition wake_;   ///< stop()
   std::thread supervisor_;
 
   StateListener state_listener_{this};
