@@ -1,3 +1,7 @@
 add_executable(sdre_bench sdre_bench.cc)
 quad_warnings(sdre_bench)
 target_link_libraries(sdre_bench PRIVATE quad_control quad_model quad_math benchmark::benchmark)
+
+# The machine's wake-up lateness floor under the plant's loop (deploy/bench_latency.sh prints it).
+add_executable(wakeup_latency wakeup_latency.cc)
+quad_warnings(wakeup_latency)

@@ -84,6 +84,8 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
               "<= 400 / loop.rate_hz * 1000 (at most 400 loop samples per report)");
   }
   out.report_period_s = report_period_ms * kMsToS;
+  v.closed("plant.loop_thread_priority", p.loop_thread_priority(), 0.0, 99.0);
+  out.loop_thread_priority = static_cast<int>(std::min<uint32_t>(p.loop_thread_priority(), 99));
   return out;
 }
 
@@ -118,6 +120,9 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   out.altitude = detail::convertAltitude(c.altitude(), "controller.altitude", v);
   v.closed("controller.status_period_ms", c.status_period_ms(), 10.0, 60000.0);
   out.status_period_s = c.status_period_ms() * kMsToS;
+  v.closed("controller.control_thread_priority", c.control_thread_priority(), 0.0, 99.0);
+  out.control_thread_priority =
+      static_cast<int>(std::min<uint32_t>(c.control_thread_priority(), 99));
   return out;
 }
 

@@ -44,6 +44,7 @@ struct PlantConfig {
   double lockstep_resend_s;         ///< lockstep: resend the state after this long [s]
   bool lockstep_paced;              ///< lockstep: never step faster than rate_hz
   double report_period_s;           ///< PlantReport period [s]
+  int loop_thread_priority;         ///< real-time loop thread SCHED_FIFO priority, 0 = normal
 };
 
 struct ControllerConfig {
@@ -53,6 +54,7 @@ struct ControllerConfig {
   std::array<double, 3> r_diag;           ///< diagonal of R (a single configured r repeated)
   quad::control::AltitudeConfig altitude;
   double status_period_s;  ///< ControllerStatus heartbeat period [s]
+  int control_thread_priority;  ///< control-path thread SCHED_FIFO priority, 0 = normal
 };
 
 struct MonitorConfig {

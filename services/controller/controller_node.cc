@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "common/clock.h"
+#include "common/realtime.h"
 #include "common/request_result.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swapPubSubTypes.h"
@@ -116,6 +117,22 @@ void ControllerNode::StateListener::on_subscription_matched(
 }
 
 void ControllerNode::onStates(dds::DataReader* reader) {
+  if (config_.controller.control_thread_priority > 0) {
+    // Whichever middleware thread delivers states runs the control path: raise it once.
+    thread_local bool raised = false;
+    if (!raised) {
+      raised = true;
+      const int priority = config_.controller.control_thread_priority;
+      const std::string error = services::setCurrentThreadFifoPriority(priority);
+      if (error.empty()) {
+        spdlog::info("control path thread runs SCHED_FIFO at priority {}", priority);
+      } else {
+        spdlog::warn("controller.control_thread_priority = {}: cannot run the control path "
+                     "SCHED_FIFO ({}); it runs at normal priority",
+                     priority, error);
+      }
+    }
+  }
   // Keep-last 1 history: normally one sample per callback; take everything there is anyway.
   while (reader->take_next_sample(&state_, &state_info_) == ReturnCode_t::RETCODE_OK) {
     if (!state_info_.valid_data) continue;

@@ -17,6 +17,7 @@
 #include "common/clock.h"
 #include "common/shutdown.h"
 #include "common/rate_limit.h"
+#include "common/realtime.h"
 
 namespace quad::plant {
 
@@ -202,6 +203,16 @@ class Loop {
     // (README, "Latency benchmark"): wake-up lateness p50 86 -> 37 us, p99 684 -> 63 us.
     if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
       spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
+    }
+    if (const int priority = cfg_.plant.loop_thread_priority; priority > 0) {
+      const std::string error = services::setCurrentThreadFifoPriority(priority);
+      if (error.empty()) {
+        spdlog::info("loop thread runs SCHED_FIFO at priority {}", priority);
+      } else {
+        spdlog::warn("plant.loop_thread_priority = {}: cannot run the loop thread SCHED_FIFO ({}); "
+                     "it runs at normal priority",
+                     priority, error);
+      }
     }
     int64_t next = steadyNowNs();
     while (true) {

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -395,8 +396,10 @@ TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns)
 // still readable, into the summary and into CSV.
 TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   // Every sample logged (every_nth_cycle 1): the log must hold all but the last flush period.
+  // The loop and control threads also ask for SCHED_FIFO here (granted or refused, said so).
   setUpRun(67,
-           "plant { mode: PLANT_REALTIME duration_s: 4 }\n"
+           "plant { mode: PLANT_REALTIME duration_s: 4 loop_thread_priority: 1 }\n"
+           "controller { control_thread_priority: 1 }\n"
            "monitor { flush_period_ms: 100 every_nth_cycle: 1 }\n");
   ChildProcess monitor, controller, plant;
   startMonitor(&monitor);
@@ -422,6 +425,9 @@ TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   std::string line;
   while (std::getline(states, line)) ++lines;
   EXPECT_GT(lines, 1500);
+  const std::regex fifo("(runs SCHED_FIFO at priority 1|cannot run the .* SCHED_FIFO)");
+  EXPECT_TRUE(std::regex_search(file("plant.err"), fifo)) << file("plant.err");
+  EXPECT_TRUE(std::regex_search(file("controller.err"), fifo)) << file("controller.err");
 }
 
 }  // namespace

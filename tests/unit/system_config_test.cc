@@ -215,8 +215,9 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "vehicle_id: 0\n"
       "loop { rate_hz: 1 deadline_periods: 1 }\n"
       "plant { duration_s: 0 failsafe_after_periods: 1 start_timeout_s: 1e-6 "
-      "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 }\n"
-      "controller { status_period_ms: 10 }\n"
+      "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 "
+      "loop_thread_priority: 0 }\n"
+      "controller { status_period_ms: 10 control_thread_priority: 0 }\n"
       "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 }\n",
       kSource);
   EXPECT_EQ(lo.vehicle_id, 0u);
@@ -224,12 +225,15 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "vehicle_id: 2147483647\n"
       "loop { rate_hz: 10000 deadline_periods: 1000 }\n"
       "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
-      "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 }\n"
-      "controller { status_period_ms: 60000 }\n"
+      "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 "
+      "loop_thread_priority: 99 }\n"
+      "controller { status_period_ms: 60000 control_thread_priority: 99 }\n"
       "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
+  EXPECT_EQ(hi.plant.loop_thread_priority, 99);
+  EXPECT_EQ(hi.controller.control_thread_priority, 99);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -345,6 +349,10 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
   expectAll({
       {"monitor { window_s: 0.05 }", "sys.pb.txt: monitor.window_s = 0.05: must be in [0.1, 3600]"},
       {"monitor { window_s: 3601 }", "monitor.window_s = 3601: must be in [0.1, 3600]"},
+      {"plant { loop_thread_priority: 100 }",
+       "plant.loop_thread_priority = 100: must be in [0, 99]"},
+      {"controller { control_thread_priority: 100 }",
+       "controller.control_thread_priority = 100: must be in [0, 99]"},
       {"monitor { every_nth_cycle: 0 }", "monitor.every_nth_cycle = 0: must be in [1, 1000000]"},
       {"monitor { every_nth_cycle: 1000001 }",
        "monitor.every_nth_cycle = 1000001: must be in [1, 1000000]"},

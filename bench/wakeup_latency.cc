@@ -1,0 +1,104 @@
+// wakeup_latency: how late this machine wakes a thread that sleeps to an absolute deadline on
+// CLOCK_MONOTONIC every period, which is what the plant's real-time loop does. The machine's own
+// floor under the plant's overruns and the DDS deadline misses of deploy/bench_latency.sh: a
+// wake-up later than the deadline (5 periods by default) is a deadline miss no middleware
+// setting can remove.
+//
+// usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] [--slack-ns N]
+//   defaults: 10 s, 1000 us, 5 periods, timer slack 1 ns (the plant's; the kernel default is
+//   50000 ns). Prints key=value lines: wakeups, lateness_p50_us, lateness_p99_us,
+//   lateness_max_us, later_than_1_period, later_than_deadline.
+#include <sys/prctl.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace {
+
+int64_t nowNs() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+[[noreturn]] void usage(const char* why) {
+  std::fprintf(stderr,
+               "wakeup_latency: %s\nusage: wakeup_latency [--seconds S in (0, 3600]] "
+               "[--period-us P in [50, 1000000]] [--deadline-periods D in [1, 1000]] "
+               "[--slack-ns N in [1, 1000000]]\n",
+               why);
+  std::exit(2);
+}
+
+double parse(const char* flag, const char* text, double lo, double hi) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text, &end);
+  if (errno != 0 || end == text || *end != '\0' || !(v >= lo && v <= hi)) {
+    usage((std::string(flag) + " " + text + ": out of range or not a number").c_str());
+  }
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double seconds = 10, period_us = 1000, deadline_periods = 5, slack_ns = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf("usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] "
+                  "[--slack-ns N]\n(defaults 10 s, 1000 us, 5, 1 ns)\n");
+      return 0;
+    }
+    if (i + 1 >= argc) usage(("missing value after " + a).c_str());
+    const char* v = argv[++i];
+    if (a == "--seconds") seconds = parse("--seconds", v, 1e-3, 3600);
+    else if (a == "--period-us") period_us = parse("--period-us", v, 50, 1e6);
+    else if (a == "--deadline-periods") deadline_periods = parse("--deadline-periods", v, 1, 1000);
+    else if (a == "--slack-ns") slack_ns = parse("--slack-ns", v, 1, 1e6);
+    else usage(("unknown argument '" + a + "'").c_str());
+  }
+  if (prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(slack_ns), 0UL, 0UL, 0UL) != 0) {
+    std::fprintf(stderr, "wakeup_latency: cannot set the timer slack: %s\n", std::strerror(errno));
+    return 1;
+  }
+  const int64_t period = static_cast<int64_t>(period_us * 1e3);
+  const auto n = static_cast<std::size_t>(seconds * 1e6 / period_us);
+  std::vector<int64_t> late;
+  late.reserve(n);
+  int64_t next = nowNs();
+  for (std::size_t i = 0; i < n; ++i) {
+    next += period;
+    const timespec ts{static_cast<time_t>(next / 1'000'000'000),
+                      static_cast<long>(next % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    const int64_t l = nowNs() - next;
+    late.push_back(l);
+    if (l > period) next = nowNs();  // behind: hold the rate, as the plant does
+  }
+  std::vector<int64_t> sorted = late;
+  std::sort(sorted.begin(), sorted.end());
+  const auto count_over = [&](double limit_ns) {
+    return std::count_if(late.begin(), late.end(),
+                         [&](int64_t l) { return static_cast<double>(l) > limit_ns; });
+  };
+  std::printf("wakeups=%zu\n", sorted.size());
+  std::printf("timer_slack_ns=%.0f\n", slack_ns);
+  std::printf("lateness_p50_us=%.1f\n", static_cast<double>(sorted[sorted.size() / 2]) * 1e-3);
+  std::printf("lateness_p99_us=%.1f\n",
+              static_cast<double>(sorted[sorted.size() * 99 / 100]) * 1e-3);
+  std::printf("lateness_max_us=%.1f\n", static_cast<double>(sorted.back()) * 1e-3);
+  std::printf("later_than_1_period=%ld\n", static_cast<long>(count_over(static_cast<double>(period))));
+  std::printf("later_than_deadline=%ld\n",
+              static_cast<long>(count_over(deadline_periods * static_cast<double>(period))));
+  return 0;
+}
