@@ -17,13 +17,12 @@
   <profiles>
     <!-- One transport, UDPv4, within a host (loopback) and between hosts. Fast DDS's builtin
          transports (shared memory + UDPv4) made every writer send each sample through both to a
-         reader on the same host, which took the first copy and dropped the second: 10 s runs of
-         the three services at 1 kHz on this project's 2-core VM, three rounds interleaved, gave
-         CPU plant / controller 17.8-20.0 / 16.8-17.8 % and loop latency p50 174-210 us with the
-         builtin pair, 9.8-12.5 / 7.5-10.0 % and 84-122 us with UDPv4 alone, 11.2-14.6 /
-         9.2-11.0 % and 110-136 us with shared memory alone (README, "Latency benchmark").
-         Shared memory alone cannot reach another host; to try it on one host, replace udp by a
-         transport_descriptor of type SHM here. For a network without multicast, add initial
+         reader on the same host, which took the first copy and dropped the second. 10 s runs of
+         deploy/bench_latency.sh on this project's 2-core VM, one each: CPU plant / controller
+         13.2 / 10.1 % and loop latency p50 110 us with the builtin pair, 9.5 / 6.5 % and 85 us
+         with UDPv4 alone, 9.2 / 6.7 % and 95 us with shared memory alone (README, "The
+         distributed system"). Shared memory alone cannot reach another host; to try it on one
+         host, make the descriptor below type SHM. For a network without multicast, add initial
          peers or a discovery server. -->
     <transport_descriptors>
       <transport_descriptor>
