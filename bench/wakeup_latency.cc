@@ -97,7 +97,8 @@ int main(int argc, char** argv) {
   std::printf("lateness_p99_us=%.1f\n",
               static_cast<double>(sorted[sorted.size() * 99 / 100]) * 1e-3);
   std::printf("lateness_max_us=%.1f\n", static_cast<double>(sorted.back()) * 1e-3);
-  std::printf("later_than_1_period=%ld\n", static_cast<long>(count_over(static_cast<double>(period))));
+  std::printf("later_than_1_period=%ld\n",
+              static_cast<long>(count_over(static_cast<double>(period))));
   std::printf("later_than_deadline=%ld\n",
               static_cast<long>(count_over(deadline_periods * static_cast<double>(period))));
   return 0;

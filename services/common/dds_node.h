@@ -83,7 +83,8 @@ class DdsNode {
           eprosima::fastdds::dds::StatusMask::all());
   /// `topic` may be a Topic or a filtered view of one (everyNthCycle).
   eprosima::fastdds::dds::DataReader* createReader(
-      eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile, Deadline deadline = {},
+      eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile,
+      Deadline deadline = {},
       eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
       const eprosima::fastdds::dds::StatusMask& mask =
           eprosima::fastdds::dds::StatusMask::all());

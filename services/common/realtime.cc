@@ -10,17 +10,20 @@ namespace quad::services {
 
 std::string setCurrentThreadFifoPriority(int priority) {
   if (priority == 0) return {};
-  if (priority < sched_get_priority_min(SCHED_FIFO) || priority > sched_get_priority_max(SCHED_FIFO)) {
-    return "SCHED_FIFO priority " + std::to_string(priority) + " outside [" +
-           std::to_string(sched_get_priority_min(SCHED_FIFO)) + ", " +
-           std::to_string(sched_get_priority_max(SCHED_FIFO)) + "]";
+  const int lo = sched_get_priority_min(SCHED_FIFO);
+  const int hi = sched_get_priority_max(SCHED_FIFO);
+  if (priority < lo || priority > hi) {
+    return "SCHED_FIFO priority " + std::to_string(priority) + " outside [" + std::to_string(lo) +
+           ", " + std::to_string(hi) + "]";
   }
   sched_param param{};
   param.sched_priority = priority;
   const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
   if (rc == 0) return {};
   std::string why = std::strerror(rc);
-  if (rc == EPERM) why += ": needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of at least the priority";
+  if (rc == EPERM) {
+    why += ": needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of at least the priority";
+  }
   return why;
 }
 

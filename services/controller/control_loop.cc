@@ -104,11 +104,7 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
     return true;
   }
   have_answer_ = false;
-  if (have_seq_ && seq > last_seq_ + 1) bump(seq_gaps_, seq - last_seq_ - 1);
-  // A lower seq is a new plant run: the classic warm start belongs to the old flight.
-  if (have_seq_ && seq < last_seq_) active_->law->reset();
-  have_seq_ = true;
-  last_seq_ = seq;
+  noteSeq(seq);
 
   // The one read of the handover pointer this cycle. acq_rel: acquire the LawSet the supervisor
   // built; release so that the supervisor, seeing nullptr in its own exchange, knows every use of
@@ -159,9 +155,21 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
   return true;
 }
 
-void ControlLoop::countRejectedState() {
+void ControlLoop::noteSeq(uint64_t seq) {
+  if (have_seq_ && seq > last_seq_ + 1) bump(seq_gaps_, seq - last_seq_ - 1);
+  // A lower seq is a new plant run: the classic warm start belongs to the old flight.
+  if (have_seq_ && seq < last_seq_) active_->law->reset();
+  have_seq_ = true;
+  last_seq_ = seq;
+}
+
+void ControlLoop::countRejectedState(std::optional<uint64_t> seq) {
   bump(states_);
   bump(rejected_);
+  if (seq) {
+    have_answer_ = false;  // whatever comes next is answered afresh
+    noteSeq(*seq);
+  }
 }
 
 // A seqlock without fences (ThreadSanitizer does not model atomic_thread_fence): the field

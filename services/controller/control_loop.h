@@ -118,8 +118,10 @@ class ControlLoop {
   ///         (non-finite state, no acceptable Riccati solution).
   bool step(uint64_t seq, const model::State& x, StepResult* out);
 
-  /// Counts a state that was received but not stepped (wrong vehicle, non-finite values).
-  void countRejectedState();
+  /// Counts a state that was received but not stepped. `seq` is given for a state of this
+  /// controller's vehicle (rejected for non-finite values): it did arrive, so the seqs around it
+  /// are no gap. Without it (another vehicle's state) the seq tracking is untouched.
+  void countRejectedState(std::optional<uint64_t> seq = std::nullopt);
 
   // ---- supervisor path ----
 
@@ -140,6 +142,9 @@ class ControlLoop {
   struct Selection;
 
   std::unique_ptr<LawSet> buildLawSet(uint32_t generation, const WeightDiagonals& weights) const;
+  /// Control path: a state of seq arrived. Counts a forward jump as a gap and resets the classic
+  /// warm start on a lower seq (a new plant run).
+  void noteSeq(uint64_t seq);
   /// Frees the LawSets nobody can reach any more (supervisor mutex held).
   void collectLawSets(uint32_t recorded_generation);
 

@@ -57,8 +57,8 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
   // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.
   // The state reader requests none: Fast DDS 2.9 restarts a reader's deadline timer on every
-  // sample, a wake-up of its event thread per cycle on the control path (README, "Latency
-  // benchmark"); a silent plant shows in the plant's and the monitor's figures.
+  // sample, a wake-up of its event thread per cycle on the control path (README, "The
+  // distributed system"); a silent plant shows in the plant's and the monitor's figures.
   control_writer_ = dds_->createWriter(control_topic, "control_writer", deadline,
                                        &control_listener_,
                                        dds::StatusMask::offered_deadline_missed());
@@ -154,7 +154,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
   const auto& xs = state_.x();
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {
-      loop_.countRejectedState();
+      loop_.countRejectedState(state_.seq());
       uint64_t suppressed = 0;
       if (finite_warning_.allow(services::steadyNowNs(), &suppressed)) {
         spdlog::warn("state seq {} rejected: x[{}] ({}) = {} is not finite ({} more rejected)",

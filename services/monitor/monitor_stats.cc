@@ -678,8 +678,8 @@ std::string MonitorStats::finalSummary() const {
     std::snprintf(buf, sizeof buf,
                   "vehicle %u\n"
                   "  deadline_misses   %llu (monitor state reader %llu, monitor control reader "
-                  "%llu, plant state writer (offered) %llu; %llu while the loop was not running, not "
-                  "counted)\n",
+                  "%llu, plant state writer (offered) %llu; %llu while the loop was not "
+                  "running, not counted)\n",
                   id, u(k.deadlineMisses()), u(k.deadline_missed_state),
                   u(k.deadline_missed_control), u(k.plant_deadline_misses),
                   u(k.deadline_missed_outside_loop));

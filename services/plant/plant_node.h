@@ -31,7 +31,7 @@ struct PlantNodeOptions {
   // The control reader requests no DEADLINE: the plant classifies every period's control itself
   // (missing = a one-period deadline), and Fast DDS 2.9 restarts a deadline timer on every
   // sample received, which costs the loop a wake-up of its event thread per cycle (README,
-  // "Latency benchmark").
+  // "The distributed system").
 };
 
 class PlantNode {

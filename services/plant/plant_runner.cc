@@ -199,8 +199,8 @@ class Loop {
   RunResult runRealtime() {
     RunResult result;
     // The kernel may defer a sleeping thread's wake-up by its timer slack (50 us by default) to
-    // batch timers; the loop period is 1 ms, so ask for none. Measured on this project's VM
-    // (README, "Latency benchmark"): wake-up lateness p50 86 -> 37 us, p99 684 -> 63 us.
+    // batch timers; the loop period is 1 ms, so ask for none. bench/wakeup_latency on this
+    // project's VM: wake-up lateness p50 86 us with --slack-ns 50000, 37-59 us with 1.
     if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
       spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
     }

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -115,16 +117,21 @@ class SystemTest : public ::testing::Test {
     return {"--config", config_, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE};
   }
 
-  void startPlant(ChildProcess* p, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {QUAD_PLANT_BIN};
+  // prefix: a command the service runs under (e.g. ip netns exec NS).
+  void startPlant(ChildProcess* p, const std::vector<std::string>& extra = {},
+                  const std::vector<std::string>& prefix = {}) {
+    std::vector<std::string> argv = prefix;
+    argv.push_back(QUAD_PLANT_BIN);
     for (const auto& a : common()) argv.push_back(a);
     argv.push_back("--trajectory");
     argv.push_back(dir_ + "/trajectory.csv");
     for (const auto& a : extra) argv.push_back(a);
     p->start(argv, {}, dir_ + "/plant.out", dir_ + "/plant.err");
   }
-  void startController(ChildProcess* p, const std::string& tag = "controller") {
-    std::vector<std::string> argv = {QUAD_CONTROLLER_BIN};
+  void startController(ChildProcess* p, const std::string& tag = "controller",
+                       const std::vector<std::string>& prefix = {}) {
+    std::vector<std::string> argv = prefix;
+    argv.push_back(QUAD_CONTROLLER_BIN);
     for (const auto& a : common()) argv.push_back(a);
     p->start(argv, {}, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
   }
@@ -390,6 +397,58 @@ TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns)
     ASSERT_EQ(rows[k].failsafe, 0) << "still in the failsafe at seq " << rows[k].seq;
     ASSERT_EQ(rows[k].controller, "classic");
   }
+}
+
+// Two "hosts" on this machine: network namespaces joined by a veth pair, each with its own
+// loopback and no shared memory transport between them (the profile is UDPv4 only).
+class TwoHosts {
+ public:
+  TwoHosts() {
+    const std::string id = std::to_string(::getpid() % 100000);
+    a_ = "quad_a" + id;
+    b_ = "quad_b" + id;
+    const std::string va = "vqa" + id, vb = "vqb" + id;
+    ok_ = run("ip netns add " + a_) && run("ip netns add " + b_) &&
+          run("ip link add " + va + " type veth peer name " + vb) &&
+          run("ip link set " + va + " netns " + a_) && run("ip link set " + vb + " netns " + b_) &&
+          run("ip -n " + a_ + " addr add 10.97.0.1/24 dev " + va) &&
+          run("ip -n " + b_ + " addr add 10.97.0.2/24 dev " + vb) &&
+          run("ip -n " + a_ + " link set " + va + " up") &&
+          run("ip -n " + b_ + " link set " + vb + " up") &&
+          run("ip -n " + a_ + " link set lo up") && run("ip -n " + b_ + " link set lo up") &&
+          // Discovery is multicast: route it through the veth.
+          run("ip -n " + a_ + " route add 224.0.0.0/4 dev " + va) &&
+          run("ip -n " + b_ + " route add 224.0.0.0/4 dev " + vb);
+  }
+  ~TwoHosts() {
+    run("ip netns del " + a_ + " 2>/dev/null");  // also removes the veth pair
+    run("ip netns del " + b_ + " 2>/dev/null");
+  }
+  bool ok() const { return ok_; }
+  std::vector<std::string> onA() const { return {"ip", "netns", "exec", a_}; }
+  std::vector<std::string> onB() const { return {"ip", "netns", "exec", b_}; }
+
+ private:
+  static bool run(const std::string& command) { return std::system(command.c_str()) == 0; }
+  std::string a_, b_;
+  bool ok_ = false;
+};
+
+// GIVEN the plant on one "host" and the controller on another (network namespaces over a veth
+// pair: no shared loopback, no shared memory) WHEN the paper's scenario is flown in lockstep THEN
+// it equals the offline run to 1e-9, as on one host.
+TEST_F(SystemTest, LockstepAcrossTwoHostsOverVethMatchesOffline) {
+  if (::geteuid() != 0) GTEST_SKIP() << "ip netns needs root";
+  TwoHosts hosts;
+  ASSERT_TRUE(hosts.ok()) << "could not set up the network namespaces (ip netns, veth)";
+  setUpRun(68, lockstepConfig("CONTROLLER_MODIFIED", 5.0, false));
+  ChildProcess controller, plant;
+  startController(&controller, "controller", hosts.onB());
+  startPlant(&plant, {}, hosts.onA());
+  expectLockstepMatchesOffline(this, &plant, &controller,
+                               quad::control::ControllerKind::kModified, dir_);
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(kv, "controls_missing"), 0) << diagnostics();
 }
 
 // GIVEN a monitor logging a real-time flight WHEN it is killed with SIGKILL THEN its run log is

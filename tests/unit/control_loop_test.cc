@@ -357,6 +357,25 @@ TEST(ControlLoop, ALawThatThrowsCountsASolveFailureAndPublishesNothing) {
   EXPECT_EQ(s.states, 3u);
 }
 
+// GIVEN states 0, 1, a rejected (non-finite) 2, then 3 WHEN they are counted THEN 2 arrived: no
+// gap; another vehicle's state (no seq) leaves the tracking alone.
+TEST(ControlLoop, ARejectedStateOfThisVehicleIsNoSeqGap) {
+  ControlLoop loop = makeLoop(ControllerKind::kModified);
+  const model::State x = model::paperInitialState();
+  StepResult r;
+  ASSERT_TRUE(loop.step(0, x, &r));
+  ASSERT_TRUE(loop.step(1, x, &r));
+  loop.countRejectedState(2);
+  loop.countRejectedState();  // another vehicle's state
+  ASSERT_TRUE(loop.step(3, x, &r));
+  EXPECT_FALSE(r.repeated);
+  ASSERT_TRUE(loop.step(6, x, &r));
+  const ControlLoopStatus s = loop.status();
+  EXPECT_EQ(s.seq_gaps, 2u);  // 4 and 5 only
+  EXPECT_EQ(s.states_rejected, 2u);
+  EXPECT_EQ(s.states, 6u);
+}
+
 TEST(ControlLoop, ConcurrentSwapsAreSeenWholeAndInRequestOrder) {
   // GIVEN one thread stepping 20000 states while another issues 200 swap requests (some with new
   // weights, some refused)
