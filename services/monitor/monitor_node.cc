@@ -128,7 +128,8 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
 }
 
 /// Takes the samples of one reader, converts them and passes them on. Its members serve one
-/// thread at a time: DDS serializes on_data_available per reader. The instance -> vehicle map is also read by the deadline callback (locked).
+/// thread at a time: DDS serializes on_data_available per reader. The instance -> vehicle map
+/// is also read by the deadline callback (locked).
 template <typename Msg>
 class TopicListener : public dds::DataReaderListener {
  public:

@@ -10,8 +10,8 @@
 // (writer's system clock) and reception timestamp (monitor's system clock when the sample reached
 // the reader; the take time if DDS did not fill it).
 //
-// The sink is called from DDS listener threads; it must be thread-safe. The monitor is not on the control path: a sink
-// may block briefly.
+// The sink is called from DDS listener threads; it must be thread-safe. The monitor is not on
+// the control path: a sink may block briefly.
 
 #include <cstdint>
 #include <functional>

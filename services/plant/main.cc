@@ -74,7 +74,8 @@ controls_on_time, controls_late, controls_missing, controls_duplicate (an answer
 already answered: the controller answers every resent state again, so up to states_resent are
 expected), controls_rejected, states_resent (states published again while waiting for their
 answer: the first state every 10 ms until it is answered, and in lockstep any state after
-plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, failsafe_cycles, overruns (woke > 1 period late),
+plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, failsafe_cycles,
+overruns (woke > 1 period late),
 deadline_misses (DDS offered deadline missed by the state writer: no state published within
 loop.deadline_periods periods; real time only), loop_latency_p50_us,
 loop_latency_p99_us, loop_latency_max_us (state published -> its control received, plant

@@ -2,8 +2,8 @@
 
 // The plant's DDS shell: one participant with the VehicleState writer (which offers the loop's
 // DDS DEADLINE and counts its offered-deadline misses), the ControlCommand reader (its listener
-// hands every sample to PlantCore::onControl) and the PlantReport writer. Entities are created in the constructor (DdsError on failure) and
-// deleted by shutdown() or the destructor.
+// hands every sample to PlantCore::onControl) and the PlantReport writer. Entities are created
+// in the constructor (DdsError on failure) and deleted by shutdown() or the destructor.
 
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
