@@ -72,6 +72,7 @@ int main(int argc, char** argv) {
   }
   const int64_t period = static_cast<int64_t>(period_us * 1e3);
   const auto n = static_cast<std::size_t>(seconds * 1e6 / period_us);
+  if (n == 0) usage("--seconds must cover at least one --period-us");
   std::vector<int64_t> late;
   late.reserve(n);
   int64_t next = nowNs();
@@ -85,18 +86,17 @@ int main(int argc, char** argv) {
     late.push_back(l);
     if (l > period) next = nowNs();  // behind: hold the rate, as the plant does
   }
-  std::vector<int64_t> sorted = late;
-  std::sort(sorted.begin(), sorted.end());
+  std::sort(late.begin(), late.end());
   const auto count_over = [&](double limit_ns) {
     return std::count_if(late.begin(), late.end(),
                          [&](int64_t l) { return static_cast<double>(l) > limit_ns; });
   };
-  std::printf("wakeups=%zu\n", sorted.size());
+  std::printf("wakeups=%zu\n", late.size());
   std::printf("timer_slack_ns=%.0f\n", slack_ns);
-  std::printf("lateness_p50_us=%.1f\n", static_cast<double>(sorted[sorted.size() / 2]) * 1e-3);
+  std::printf("lateness_p50_us=%.1f\n", static_cast<double>(late[late.size() / 2]) * 1e-3);
   std::printf("lateness_p99_us=%.1f\n",
-              static_cast<double>(sorted[sorted.size() * 99 / 100]) * 1e-3);
-  std::printf("lateness_max_us=%.1f\n", static_cast<double>(sorted.back()) * 1e-3);
+              static_cast<double>(late[late.size() * 99 / 100]) * 1e-3);
+  std::printf("lateness_max_us=%.1f\n", static_cast<double>(late.back()) * 1e-3);
   std::printf("later_than_1_period=%ld\n",
               static_cast<long>(count_over(static_cast<double>(period))));
   std::printf("later_than_deadline=%ld\n",

@@ -85,7 +85,7 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   }
   out.report_period_s = report_period_ms * kMsToS;
   v.closed("plant.loop_thread_priority", p.loop_thread_priority(), 0.0, 99.0);
-  out.loop_thread_priority = static_cast<int>(std::min<uint32_t>(p.loop_thread_priority(), 99));
+  out.loop_thread_priority = static_cast<int>(p.loop_thread_priority());  // thrown if > 99
   return out;
 }
 
@@ -121,8 +121,7 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   v.closed("controller.status_period_ms", c.status_period_ms(), 10.0, 60000.0);
   out.status_period_s = c.status_period_ms() * kMsToS;
   v.closed("controller.control_thread_priority", c.control_thread_priority(), 0.0, 99.0);
-  out.control_thread_priority =
-      static_cast<int>(std::min<uint32_t>(c.control_thread_priority(), 99));
+  out.control_thread_priority = static_cast<int>(c.control_thread_priority());  // ditto
   return out;
 }
 

@@ -1,15 +1,19 @@
 #include "common/dds_node.h"
 
-#include "common/every_nth_filter.h"
-
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <thread>
+
+#include "common/every_nth_filter.h"
 
 namespace quad::services {
 
@@ -31,12 +35,6 @@ int parseDomain(const std::string& text, const std::string& source) {
                                 "': the DDS domain id must be an integer in [0, 232]");
   }
   return static_cast<int>(value);
-}
-
-eprosima::fastrtps::Duration_t toDuration(double seconds) {
-  const double whole = std::floor(seconds);
-  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole),
-                         static_cast<uint32_t>(std::llround((seconds - whole) * 1e9)));
 }
 
 bool hasDeadline(Deadline d) { return d.period_s > 0.0 && std::isfinite(d.period_s); }
@@ -211,6 +209,19 @@ bool waitForWriters(dds::DataReader* reader, int count, double timeout_s) {
     if (std::chrono::steady_clock::now() >= end) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+eprosima::fastrtps::Duration_t toDuration(double seconds) {
+  const double whole = std::floor(seconds);
+  const auto nanos = static_cast<uint32_t>(std::llround((seconds - whole) * 1e9));
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole), nanos);
+}
+
+void routeFastDdsLogsToStderr() {
+  auto consumer = std::make_unique<dds::StdoutErrConsumer>();
+  consumer->stderr_threshold(dds::Log::Kind::Info);
+  dds::Log::ClearConsumers();
+  dds::Log::RegisterConsumer(std::move(consumer));
 }
 
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {

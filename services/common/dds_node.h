@@ -11,7 +11,6 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <cstdint>
@@ -116,6 +115,13 @@ class DdsNode {
 bool waitForReaders(eprosima::fastdds::dds::DataWriter* writer, int count, double timeout_s);
 /// Same for a reader's matched writers.
 bool waitForWriters(eprosima::fastdds::dds::DataReader* reader, int count, double timeout_s);
+
+/// [s] to a DDS duration (nanoseconds rounded). seconds >= 0, finite.
+eprosima::fastrtps::Duration_t toDuration(double seconds);
+
+/// Fast DDS logs to stdout by default; a service whose stdout carries its key=value summary sends
+/// them to stderr instead (Info and above).
+void routeFastDdsLogsToStderr();
 
 /// DDS time (SampleInfo timestamps) to [ns since the Unix epoch].
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t);

@@ -4,7 +4,6 @@
 
 #include <cctype>
 #include <cstring>
-#include <mutex>
 
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
@@ -44,8 +43,9 @@ class FilterBase : public dds::IContentFilter {
 };
 
 // One filter per (writer, filtered reader) on the writer's side and per filtered reader on the
-// reader's side. evaluate() deserializes into a sample kept here (fixed-size types: no
-// allocation); the mutex makes it safe whichever middleware thread calls it.
+// reader's side. evaluate() runs inside the writer's write() (the control path, for the control
+// topic): it deserializes into a local sample (fixed-size types: no allocation) and shares
+// nothing, so it takes no lock whichever middleware thread calls it.
 template <class T>
 class EveryNthFilter final : public FilterBase {
  public:
@@ -54,20 +54,18 @@ class EveryNthFilter final : public FilterBase {
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&,
                 const GUID_t&) const override {
     if (n_ <= 1) return true;
-    std::lock_guard<std::mutex> lock(mutex_);
+    T sample;
     // deserialize() only reads the payload; the interface just is not const-correct.
     auto* p = const_cast<SerializedPayload*>(&payload);
-    if (!const_cast<dds::TopicDataType*>(type_)->deserialize(p, &sample_)) {
+    if (!const_cast<dds::TopicDataType*>(type_)->deserialize(p, &sample)) {
       return true;  // not ours to judge: the reader's own checks will see it
     }
-    return everyNthPasses(cycleOf(sample_), n_);
+    return everyNthPasses(cycleOf(sample), n_);
   }
 
  private:
   const dds::TopicDataType* type_;
   const uint64_t n_;
-  mutable std::mutex mutex_;
-  mutable T sample_;
 };
 
 class EveryNthFactory final : public dds::IContentFilterFactory {

@@ -2,6 +2,7 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 
 #include <cerrno>
 #include <cstring>
@@ -25,6 +26,17 @@ std::string setCurrentThreadFifoPriority(int priority) {
     why += ": needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of at least the priority";
   }
   return why;
+}
+
+void applyFifoPriority(int priority, const char* config_key, const char* thread) {
+  if (priority == 0) return;
+  const std::string error = setCurrentThreadFifoPriority(priority);
+  if (error.empty()) {
+    spdlog::info("{} runs SCHED_FIFO at priority {}", thread, priority);
+  } else {
+    spdlog::warn("{} = {}: cannot run the {} SCHED_FIFO ({}); it runs at normal priority",
+                 config_key, priority, thread, error);
+  }
 }
 
 }  // namespace quad::services

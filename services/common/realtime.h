@@ -12,4 +12,9 @@ namespace quad::services {
 /// thread's scheduling is then unchanged. priority 0 does nothing and succeeds.
 std::string setCurrentThreadFifoPriority(int priority);
 
+/// setCurrentThreadFifoPriority(priority) with the outcome logged: info "<thread> runs
+/// SCHED_FIFO at priority P", or a warning naming `config_key` and why the thread stays at
+/// normal priority. priority 0 does nothing and logs nothing.
+void applyFifoPriority(int priority, const char* config_key, const char* thread);
+
 }  // namespace quad::services

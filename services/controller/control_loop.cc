@@ -27,13 +27,14 @@ struct ControlLoop::Selection {
 // request_id the control path may be reading while it installs it) while the other is prepared
 // for the next request to the same law and weights.
 struct ControlLoop::LawSet {
-  LawSet(uint32_t gen, const WeightDiagonals& w, const model::QuadrotorParams& params,
-         const control::AltitudeConfig& altitude, const math::CareOptions& options)
+  LawSet(uint32_t gen, const WeightDiagonals& w, const control::SdreWeights& weights,
+         const model::QuadrotorParams& params, const control::AltitudeConfig& altitude,
+         const math::CareOptions& options)
       : generation(gen),
         q_diag(w.first),
         r_diag(w.second),
-        classic(params, config::weightsFromDiagonals(w.first, w.second), altitude, options),
-        modified(params, config::weightsFromDiagonals(w.first, w.second), altitude, options) {
+        classic(params, weights, altitude, options),
+        modified(params, weights, altitude, options) {
     for (int slot = 0; slot < 2; ++slot) {
       selections[0][slot] = {this, &classic, control::ControllerKind::kClassic, 0};
       selections[1][slot] = {this, &modified, control::ControllerKind::kModified, 0};
@@ -85,7 +86,8 @@ std::unique_ptr<ControlLoop::LawSet> ControlLoop::buildLawSet(uint32_t generatio
                                                               const WeightDiagonals& w) const {
   const std::string error = config::validateWeightDiagonals(w.first, w.second);
   if (!error.empty()) throw std::invalid_argument(error);
-  return std::make_unique<LawSet>(generation, w, params_, altitude_, care_options_);
+  return std::make_unique<LawSet>(generation, w, config::weightsFromDiagonals(w.first, w.second),
+                                  params_, altitude_, care_options_);
 }
 
 // ---- control path ----
@@ -135,12 +137,9 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
     out->diagnostics = o.diagnostics;
     out->solve_time_ns = static_cast<int64_t>(std::llround(o.diagnostics.solve_time_s * 1e9));
     if (!o.u.allFinite()) copyError("the law produced a non-finite control", out);
-  } catch (const math::RiccatiError& e) {
-    copyError(e.what(), out);
-  } catch (const std::invalid_argument& e) {
-    copyError(e.what(), out);
   } catch (const std::exception& e) {
-    // Not expected from the laws; still never let it escape into the middleware's thread.
+    // math::RiccatiError (no acceptable solution), std::invalid_argument (non-finite state), or
+    // anything else: never let it escape into the middleware's thread.
     copyError(e.what(), out);
   }
   out->repeated = false;
@@ -223,9 +222,7 @@ SwapOutcome ControlLoop::requestSwap(uint64_t request_id, const std::string& con
   }
   std::unique_ptr<LawSet> built;
   if (weights) {
-    const std::string error = config::validateWeightDiagonals(weights->first, weights->second);
-    if (!error.empty()) return reject("invalid weights: " + error);
-    try {
+    try {  // buildLawSet validates the weights first (std::invalid_argument)
       built = buildLawSet(next_generation_, *weights);
     } catch (const math::RiccatiError& e) {
       return reject(std::string("the weights give no usable control law: ") + e.what());

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include "common/clock.h"
 #include "common/realtime.h"
@@ -80,7 +79,7 @@ void ControllerNode::start() {
   swap_condition.set_enabled_statuses(dds::StatusMask::data_available());
   waitset_.attach_condition(swap_condition);
   waitset_.attach_condition(wake_);
-  publishStatus();  // active_since_valid = false until the first state
+  publishStatus(loop_.status());  // active_since_valid = false until the first state
   supervisor_ = std::thread([this] { supervise(); });
 }
 
@@ -122,15 +121,8 @@ void ControllerNode::onStates(dds::DataReader* reader) {
     thread_local bool raised = false;
     if (!raised) {
       raised = true;
-      const int priority = config_.controller.control_thread_priority;
-      const std::string error = services::setCurrentThreadFifoPriority(priority);
-      if (error.empty()) {
-        spdlog::info("control path thread runs SCHED_FIFO at priority {}", priority);
-      } else {
-        spdlog::warn("controller.control_thread_priority = {}: cannot run the control path "
-                     "SCHED_FIFO ({}); it runs at normal priority",
-                     priority, error);
-      }
+      services::applyFifoPriority(config_.controller.control_thread_priority,
+                                  "controller.control_thread_priority", "control path thread");
     }
   }
   // Keep-last 1 history: normally one sample per callback; take everything there is anyway.
@@ -220,7 +212,7 @@ void ControllerNode::supervise() {
     }
     const auto now = std::chrono::steady_clock::now();
     if (publish || now >= next_heartbeat) {
-      publishStatus();
+      publishStatus(s);
       next_heartbeat = now + period;
     }
     auto wait = std::chrono::duration_cast<std::chrono::nanoseconds>(next_heartbeat - now);
@@ -232,10 +224,7 @@ void ControllerNode::supervise() {
     if (wait.count() > 0) {
       // Returns on a swap request, on stop() or at the timeout; which one does not matter.
       dds::ConditionSeq active;
-      const int64_t ns = wait.count();
-      const eprosima::fastrtps::Duration_t timeout(static_cast<int32_t>(ns / 1'000'000'000),
-                                                   static_cast<uint32_t>(ns % 1'000'000'000));
-      (void)waitset_.wait(active, timeout);
+      (void)waitset_.wait(active, services::toDuration(std::chrono::duration<double>(wait).count()));
     }
   }
 }
@@ -284,11 +273,10 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
     spdlog::info("swap request {} ('{}'{}) {}", id, name, weights ? ", new weights" : "",
                  o.message);
   }
-  publishStatus();
+  publishStatus(loop_.status());
 }
 
-void ControllerNode::publishStatus() {
-  const ControlLoopStatus s = loop_.status();
+void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.vehicle_id(config_.vehicle_id);
   status_msg_.active_controller(control::toString(s.active));
   status_msg_.law_generation(s.generation);

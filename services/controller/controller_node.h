@@ -73,7 +73,8 @@ class ControllerNode {
   // Supervisor thread.
   void supervise();
   void handleSwapRequest(const msg::SwapRequest& request);
-  void publishStatus();
+  /// Publishes `s` (a loop_.status() snapshot) with the request bookkeeping.
+  void publishStatus(const ControlLoopStatus& s);
 
   const config::SystemConfig config_;
   ControlLoop loop_;

@@ -8,8 +8,6 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <fastdds/dds/log/Log.hpp>
-#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -20,7 +18,6 @@
 #include "common/shutdown.h"
 #include "config/system_config.h"
 #include "controller/controller_node.h"
-#include "math/riccati_error.h"
 
 namespace {
 
@@ -51,15 +48,6 @@ deadline of the control writer missed while a plant was flying: no control publi
 loop.deadline_periods periods), then cpu_user_s, cpu_system_s, wall_s, cpu_percent_of_one_core.
 Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config, 1 on a runtime failure.
 )";
-}
-
-// Fast DDS logs to stdout by default; stdout is for the summary.
-void fastDdsLogsToStderr() {
-  namespace dds = eprosima::fastdds::dds;
-  auto consumer = std::make_unique<dds::StdoutErrConsumer>();
-  consumer->stderr_threshold(dds::Log::Kind::Info);
-  dds::Log::ClearConsumers();
-  dds::Log::RegisterConsumer(std::move(consumer));
 }
 
 }  // namespace
@@ -107,7 +95,7 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     args.fail(e.what());
   }
-  fastDdsLogsToStderr();
+  quad::services::routeFastDdsLogsToStderr();
 
   std::unique_ptr<quad::controller::ControllerNode> node;
   try {

@@ -10,8 +10,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
-#include <fastdds/dds/log/Log.hpp>
-#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <memory>
 #include <optional>
 #include <random>
@@ -262,13 +260,6 @@ int runSwap(const Options& o, fdds::DataReader* status_reader, fdds::DataWriter*
   return 1;
 }
 
-void fastDdsLogsToStderr() {
-  auto consumer = std::make_unique<fdds::StdoutErrConsumer>();
-  consumer->stderr_threshold(fdds::Log::Kind::Info);
-  fdds::Log::ClearConsumers();
-  fdds::Log::RegisterConsumer(std::move(consumer));
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -342,7 +333,7 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     args.fail(e.what());
   }
-  fastDdsLogsToStderr();
+  quad::services::routeFastDdsLogsToStderr();
 
   try {
     quad::services::DdsNode node(o.dds, "quadctl");

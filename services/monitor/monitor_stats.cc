@@ -149,8 +149,7 @@ struct MonitorStats::Vehicle {
 
   // Sequence tracking.
   bool have_state = false;
-  uint64_t last_state_seq = 0;
-  uint64_t newest_state_seq = 0;
+  uint64_t last_state_seq = 0;  ///< also the newest: a lower seq starts a new run
   bool have_control = false;
   uint64_t last_control_seq = 0;
   int active_controller = 0;  // law states are attributed to
@@ -264,7 +263,6 @@ void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
       v.counters.lost_states += missedBetween(v.last_state_seq, seq);
     } else {
       // A best-effort reader drops older samples of one writer: a lower seq is a new plant run.
-      v.newest_state_seq = seq;
       v.ring_next = 0;
       v.ring_size = 0;  // the old run's states must not seed a transient of the new one
       v.have_control = false;
@@ -274,7 +272,6 @@ void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
   }
   v.have_state = true;
   v.last_state_seq = seq;
-  v.newest_state_seq = std::max(v.newest_state_seq, seq);
   v.ended = (s.flags() & 8u) != 0;  // quad::msg::STATE_FLAG_FINAL
 
   StateLite& lite = v.ring[v.ring_next];
@@ -315,7 +312,7 @@ void MonitorStats::onControl(const pb::ControlRecord& c) {
   }
   v.have_control = true;
   v.last_control_seq = seq;
-  if (v.have_state && seq < v.newest_state_seq) ++v.counters.stale_controls_monitor;
+  if (v.have_state && seq < v.last_state_seq) ++v.counters.stale_controls_monitor;
 }
 
 void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) {

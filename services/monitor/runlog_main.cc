@@ -138,7 +138,7 @@ std::string text(const std::string& s) {
 }
 
 const char* controllerName(pb::ControllerType c) {
-  return c == pb::MODIFIED ? "modified" : "classic";
+  return quad::monitor::controllerName(static_cast<int>(c));
 }
 
 class CsvFile {

@@ -205,7 +205,6 @@ class PlantCore {
   /// The newest state (seq n, the open cycle), for publication.
   const StateOut& state() const { return state_; }
   const model::Quadrotor& model() const { return model_; }
-  double dt() const { return options_.dt_s; }
   /// True once the on-time answer to the open cycle has arrived.
   bool hasAnswer() const;
   /// Waits until the open cycle is answered or `deadline` passes; returns hasAnswer().

@@ -112,9 +112,7 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 };
 
 PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
-    : domain_id_(options.dds.domain_id),
-      vehicle_id_(options.vehicle_id),
-      listener_(std::make_unique<ControlListener>(core)),
+    : listener_(std::make_unique<ControlListener>(core)),
       state_listener_(std::make_unique<StateWriterListener>(core)),
       node_(options.dds, "quad_plant") {
   auto* state_topic =
@@ -130,10 +128,10 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
                                     : dds::StatusMask::none());
   report_writer_ =
       node_.createWriter(report_topic, "report_writer", {}, nullptr, dds::StatusMask::none());
-  control_reader_ = node_.createReader(control_topic, "control_reader", {}, listener_.get(),
+  node_.createReader(control_topic, "control_reader", {}, listener_.get(),
                                        dds::StatusMask::data_available());
-  state_msg_.vehicle_id(vehicle_id_);
-  report_msg_.vehicle_id(vehicle_id_);
+  state_msg_.vehicle_id(options.vehicle_id);
+  report_msg_.vehicle_id(options.vehicle_id);
   report_msg_.samples().reserve(kMaxReportSamples);
 }
 
@@ -197,9 +195,7 @@ bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
 }
 
 void PlantNode::flushReports(double timeout_s) {
-  const auto seconds = static_cast<int32_t>(timeout_s);
-  const auto nanos = static_cast<uint32_t>((timeout_s - seconds) * 1e9);
-  report_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds, nanos));
+  report_writer_->wait_for_acknowledgments(services::toDuration(timeout_s));
 }
 
 }  // namespace quad::plant

@@ -53,19 +53,16 @@ class PlantNode {
   /// Deletes every entity; no listener callback runs afterwards. Safe to call twice.
   void shutdown();
 
-  int domainId() const { return domain_id_; }
+  int domainId() const { return node_.domainId(); }
 
  private:
   class ControlListener;
   class StateWriterListener;
 
-  int domain_id_;
-  uint32_t vehicle_id_;
   std::unique_ptr<ControlListener> listener_;  // outlives node_ (declared first)
   std::unique_ptr<StateWriterListener> state_listener_;  // likewise
   services::DdsNode node_;
   eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;
-  eprosima::fastdds::dds::DataReader* control_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* report_writer_ = nullptr;
   msg::VehicleState state_msg_;  // loop thread
   msg::PlantReport report_msg_;  // report thread

@@ -204,16 +204,8 @@ class Loop {
     if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
       spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
     }
-    if (const int priority = cfg_.plant.loop_thread_priority; priority > 0) {
-      const std::string error = services::setCurrentThreadFifoPriority(priority);
-      if (error.empty()) {
-        spdlog::info("loop thread runs SCHED_FIFO at priority {}", priority);
-      } else {
-        spdlog::warn("plant.loop_thread_priority = {}: cannot run the loop thread SCHED_FIFO ({}); "
-                     "it runs at normal priority",
-                     priority, error);
-      }
-    }
+    services::applyFifoPriority(cfg_.plant.loop_thread_priority, "plant.loop_thread_priority",
+                                "loop thread");
     int64_t next = steadyNowNs();
     while (true) {
       // Boundary of cycle n: step with its input, then publish state n+1.

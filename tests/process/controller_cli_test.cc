@@ -40,18 +40,6 @@ using Clock = std::chrono::steady_clock;
 constexpr const char* kController = QUAD_CONTROLLER_BIN;
 constexpr const char* kQuadctl = QUAD_QUADCTL_BIN;
 
-std::map<std::string, std::string> keyValues(const std::string& text) {
-  std::map<std::string, std::string> kv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find('=');
-    if (eq != std::string::npos && line.find(' ') > eq)
-      kv[line.substr(0, eq)] = line.substr(eq + 1);
-  }
-  return kv;
-}
-
 class ControllerCli : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = quad::testing::makeTempDir("controller_cli_"); }
@@ -144,7 +132,7 @@ TEST_F(ControllerCli, RefusedAndPendingSwapsLeaveTheRunningLaw) {
   startController(&controller, "72");
   const RunResult first = quadctl("72", {"--timeout", "15", "status"});
   ASSERT_EQ(first.exit_code, 0) << first.err << file("controller.err");
-  auto kv = keyValues(first.out);
+  auto kv = quad::testing::parseKeyValues(first.out);
   EXPECT_EQ(kv["active_controller"], "classic");
   EXPECT_EQ(kv["active_since_valid"], "false");
   EXPECT_EQ(kv["last_request_result"], "none");
@@ -175,7 +163,7 @@ TEST_F(ControllerCli, RefusedAndPendingSwapsLeaveTheRunningLaw) {
 
   const RunResult after = quadctl("72", {"--timeout", "10", "status"});
   ASSERT_EQ(after.exit_code, 0) << after.err;
-  kv = keyValues(after.out);
+  kv = quad::testing::parseKeyValues(after.out);
   EXPECT_EQ(kv["active_controller"], "classic");
   EXPECT_EQ(kv["last_request_result"], "pending");
   EXPECT_EQ(kv["swaps_rejected"], "3");
@@ -183,7 +171,7 @@ TEST_F(ControllerCli, RefusedAndPendingSwapsLeaveTheRunningLaw) {
 
   controller.signal(SIGINT);
   ASSERT_EQ(controller.waitFor(15s), std::optional<int>(0)) << file("controller.err");
-  kv = keyValues(file("controller.out"));
+  kv = quad::testing::parseKeyValues(file("controller.out"));
   EXPECT_EQ(kv["states_received"], "0");
   EXPECT_EQ(kv["controls_published"], "0");
   EXPECT_EQ(kv["swaps_rejected"], "3");
@@ -268,7 +256,7 @@ TEST_F(ControllerCli, SwapAppliesFromTheReportedSeqWithAPlantRunning) {
       quadctl("73", {"--timeout", "15", "swap", "classic", "--q", "100", "--r", "1,2,3"});
   ASSERT_EQ(to_classic.exit_code, 0) << to_classic.err << file("controller.err");
   EXPECT_THAT(to_classic.out, HasSubstr("applied: classic from seq "));
-  auto kv = keyValues(to_classic.out);
+  auto kv = quad::testing::parseKeyValues(to_classic.out);
   EXPECT_EQ(kv["active_controller"], "classic");
   EXPECT_EQ(kv["law_generation"], "1");
   EXPECT_EQ(kv["q_diag"], "100,100,100,100,100,100");
@@ -279,7 +267,7 @@ TEST_F(ControllerCli, SwapAppliesFromTheReportedSeqWithAPlantRunning) {
   std::this_thread::sleep_for(200ms);
   const RunResult to_modified = quadctl("73", {"--timeout", "15", "swap", "modified"});
   ASSERT_EQ(to_modified.exit_code, 0) << to_modified.err << file("controller.err");
-  kv = keyValues(to_modified.out);
+  kv = quad::testing::parseKeyValues(to_modified.out);
   EXPECT_EQ(kv["active_controller"], "modified");
   EXPECT_EQ(kv["law_generation"], "1");  // without weights the running weights stay
   const uint64_t modified_from = std::stoull(kv["active_since_seq"]);
@@ -298,7 +286,7 @@ TEST_F(ControllerCli, SwapAppliesFromTheReportedSeqWithAPlantRunning) {
 
   controller.signal(SIGTERM);
   ASSERT_EQ(controller.waitFor(15s), std::optional<int>(0)) << file("controller.err");
-  kv = keyValues(file("controller.out"));
+  kv = quad::testing::parseKeyValues(file("controller.out"));
   EXPECT_EQ(kv["swaps_applied"], "2");
   EXPECT_EQ(kv["active_controller"], "modified");
   EXPECT_EQ(kv["solve_failures"], "0");

@@ -31,18 +31,6 @@ constexpr const char* kMonitor = QUAD_MONITOR_BIN;
 constexpr const char* kRunlog = QUAD_RUNLOG_BIN;
 constexpr const char* kDomain = "97";  // private to this test
 
-std::map<std::string, std::string> keyValues(const std::string& text) {
-  std::map<std::string, std::string> kv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find('=');
-    if (eq == std::string::npos || eq == 0 || line.find(' ') < eq) continue;
-    kv[line.substr(0, eq)] = line.substr(eq + 1);
-  }
-  return kv;
-}
-
 std::vector<std::string> lines(const std::string& path) {
   std::ifstream f(path);
   std::vector<std::string> out;
@@ -188,7 +176,7 @@ TEST_F(MonitorCli, SummaryOfATruncatedLogWarnsAndSucceeds) {
   EXPECT_THAT(r.err, HasSubstr("bytes skipped (monitor killed?)"));
   EXPECT_THAT(r.out, HasSubstr("RunInfo: format 1, domain 97, host testhost"));
   EXPECT_THAT(r.out, HasSubstr("classic -> modified"));
-  auto kv = keyValues(r.out);
+  auto kv = quad::testing::parseKeyValues(r.out);
   EXPECT_EQ(kv["run_info"], "1");
   EXPECT_EQ(kv["records_written"], std::to_string(complete));
   EXPECT_EQ(kv["swap_events"], "1");
@@ -209,7 +197,7 @@ TEST_F(MonitorCli, CsvOfATruncatedLogWritesEveryFileWithHeaders) {
   const auto r = runToCompletion({kRunlog, "csv", log, out}, {}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("log ends in a truncated record"));
-  auto kv = keyValues(r.out);
+  auto kv = quad::testing::parseKeyValues(r.out);
   EXPECT_EQ(kv["states_rows"], "50");
   EXPECT_EQ(kv["controls_rows"], "50");
   EXPECT_EQ(kv["loop_samples_rows"], "20");
@@ -246,7 +234,7 @@ TEST_F(MonitorCli, RunLogOfAKilledMonitorIsReadable) {
   const auto r = runToCompletion({kRunlog, "summary", log}, {}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("RunInfo: format 1, domain 97"));
-  EXPECT_EQ(keyValues(r.out)["run_info"], "1");
+  EXPECT_EQ(quad::testing::parseKeyValues(r.out)["run_info"], "1");
 }
 
 // GIVEN a real monitor WHEN it gets SIGINT THEN it exits 0 with the summary on stdout.
@@ -263,7 +251,7 @@ TEST_F(MonitorCli, SigintPrintsTheFinalSummaryAndExitsZero) {
   ASSERT_EQ(monitor.waitFor(15s), std::optional<int>(0)) << readFile(dir_ + "/mon.err");
   const std::string out = readFile(dir_ + "/mon.out");
   EXPECT_THAT(out, HasSubstr("quad monitor summary"));
-  auto kv = keyValues(out);
+  auto kv = quad::testing::parseKeyValues(out);
   for (const char* key :
        {"loop_latency_p50_us_classic", "loop_latency_p99_us_classic", "loop_latency_max_us_classic",
         "solve_time_p50_us_modified", "solve_time_p99_us_modified", "deadline_misses",

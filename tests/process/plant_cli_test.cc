@@ -43,17 +43,6 @@ std::string writeConfig(const std::string& dir, const std::string& name, const s
   return path;
 }
 
-/// key=value lines of stdout.
-std::map<std::string, std::string> parseSummary(const std::string& out) {
-  std::map<std::string, std::string> kv;
-  std::istringstream lines(out);
-  for (std::string line; std::getline(lines, line);) {
-    const auto eq = line.find('=');
-    if (eq != std::string::npos) kv[line.substr(0, eq)] = line.substr(eq + 1);
-  }
-  return kv;
-}
-
 struct CsvRow {
   std::vector<double> numbers;  // seq, t, x1..x12, u1..u4, answered_seq
   std::string controller;
@@ -246,7 +235,7 @@ TEST_F(PlantCli, LockstepReproducesTheOfflineRunExactly) {
     ASSERT_EQ(rows[k].controller, "classic");
     ASSERT_EQ(rows[k].failsafe, 0);
   }
-  const auto kv = parseSummary(r.out);
+  const auto kv = quad::testing::parseKeyValues(r.out);
   EXPECT_EQ(kv.at("mode"), "lockstep");
   EXPECT_EQ(kv.at("cycles"), "200");
   EXPECT_EQ(kv.at("controls_on_time"), "201");
@@ -274,7 +263,7 @@ TEST_F(PlantCli, LockstepGivesUpWhenAStateStaysUnanswered) {
   EXPECT_THAT(r.err, HasSubstr("no control answering state 50"));
   EXPECT_THAT(r.err, HasSubstr("lockstep_timeout_s = 0.3 s"));
   EXPECT_THAT(r.err, HasSubstr("domain 96"));
-  const auto kv = parseSummary(r.out);
+  const auto kv = quad::testing::parseKeyValues(r.out);
   EXPECT_EQ(kv.at("cycles"), "50");
   EXPECT_EQ(kv.at("controls_on_time"), "50");
   // The state was resent while waiting; each copy reached the controller.
@@ -301,7 +290,7 @@ TEST_F(PlantCli, RealtimeEntersAndLeavesTheFailsafeWhenTheControllerPauses) {
   EXPECT_THAT(r.err, ContainsRegex("failsafe entered at seq 4[0-9] \\(no valid control for 10 "
                                    "periods\\)"));
   EXPECT_THAT(r.err, ContainsRegex("failsafe left at seq 8[0-9]"));
-  const auto kv = parseSummary(r.out);
+  const auto kv = quad::testing::parseKeyValues(r.out);
   EXPECT_EQ(kv.at("mode"), "realtime");
   EXPECT_EQ(kv.at("cycles"), "150");
   EXPECT_GE(std::stoi(kv.at("failsafe_entries")), 1);
@@ -338,7 +327,7 @@ TEST_F(PlantCli, SigintEndsAnUnboundedRunCleanly) {
   const auto status = plant.waitFor(std::chrono::seconds(10));
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(*status, 0) << readFile(dir_ + "/err");
-  const auto kv = parseSummary(readFile(dir_ + "/out"));
+  const auto kv = quad::testing::parseKeyValues(readFile(dir_ + "/out"));
   ASSERT_TRUE(kv.count("cycles")) << readFile(dir_ + "/out");
   const long cycles = std::stol(kv.at("cycles"));
   EXPECT_GT(cycles, 50);

@@ -317,4 +317,18 @@ inline RunResult runToCompletion(const std::vector<std::string>& argv, const Env
   return result;
 }
 
+/// The key=value lines of a service's summary (stdout): a key is non-empty and has no space;
+/// other lines (tables, prose) are skipped.
+inline std::map<std::string, std::string> parseKeyValues(const std::string& text) {
+  std::map<std::string, std::string> kv;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos || eq == 0 || line.find(' ') < eq) continue;
+    kv[line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  return kv;
+}
+
 }  // namespace quad::testing

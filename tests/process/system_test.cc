@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -30,23 +29,12 @@ namespace {
 
 using quad::testing::ChildProcess;
 using quad::testing::readFile;
+using quad::testing::parseKeyValues;
 using quad::testing::runToCompletion;
 using quad::testing::waitForFileContains;
 using namespace std::chrono_literals;
 
 using KeyValues = std::map<std::string, std::string>;
-
-KeyValues parseKeyValues(const std::string& text) {
-  KeyValues kv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find('=');
-    if (eq == std::string::npos || eq == 0 || line.find(' ') < eq) continue;
-    kv[line.substr(0, eq)] = line.substr(eq + 1);
-  }
-  return kv;
-}
 
 double number(const KeyValues& kv, const std::string& key) {
   const auto it = kv.find(key);
@@ -408,30 +396,45 @@ class TwoHosts {
     a_ = "quad_a" + id;
     b_ = "quad_b" + id;
     const std::string va = "vqa" + id, vb = "vqb" + id;
-    ok_ = run("ip netns add " + a_) && run("ip netns add " + b_) &&
-          run("ip link add " + va + " type veth peer name " + vb) &&
-          run("ip link set " + va + " netns " + a_) && run("ip link set " + vb + " netns " + b_) &&
-          run("ip -n " + a_ + " addr add 10.97.0.1/24 dev " + va) &&
-          run("ip -n " + b_ + " addr add 10.97.0.2/24 dev " + vb) &&
-          run("ip -n " + a_ + " link set " + va + " up") &&
-          run("ip -n " + b_ + " link set " + vb + " up") &&
-          run("ip -n " + a_ + " link set lo up") && run("ip -n " + b_ + " link set lo up") &&
-          // Discovery is multicast: route it through the veth.
-          run("ip -n " + a_ + " route add 224.0.0.0/4 dev " + va) &&
-          run("ip -n " + b_ + " route add 224.0.0.0/4 dev " + vb);
+    const std::vector<std::vector<std::string>> setup = {
+        {"ip", "netns", "add", a_},
+        {"ip", "netns", "add", b_},
+        {"ip", "link", "add", va, "type", "veth", "peer", "name", vb},
+        {"ip", "link", "set", va, "netns", a_},
+        {"ip", "link", "set", vb, "netns", b_},
+        {"ip", "-n", a_, "addr", "add", "10.97.0.1/24", "dev", va},
+        {"ip", "-n", b_, "addr", "add", "10.97.0.2/24", "dev", vb},
+        {"ip", "-n", a_, "link", "set", va, "up"},
+        {"ip", "-n", b_, "link", "set", vb, "up"},
+        {"ip", "-n", a_, "link", "set", "lo", "up"},
+        {"ip", "-n", b_, "link", "set", "lo", "up"},
+        // Discovery is multicast: route it through the veth.
+        {"ip", "-n", a_, "route", "add", "224.0.0.0/4", "dev", va},
+        {"ip", "-n", b_, "route", "add", "224.0.0.0/4", "dev", vb},
+    };
+    for (const auto& argv : setup) {
+      const auto r = runToCompletion(argv, {}, 10s);
+      if (r.exit_code != 0) {
+        error_ = argv[0];
+        for (std::size_t k = 1; k < argv.size(); ++k) error_ += " " + argv[k];
+        error_ += ": exit " + std::to_string(r.exit_code) + ": " + r.err;
+        return;
+      }
+    }
   }
   ~TwoHosts() {
-    run("ip netns del " + a_ + " 2>/dev/null");  // also removes the veth pair
-    run("ip netns del " + b_ + " 2>/dev/null");
+    // Deleting a namespace also removes its end of the veth pair (and so the pair).
+    runToCompletion({"ip", "netns", "del", a_}, {}, 10s);
+    runToCompletion({"ip", "netns", "del", b_}, {}, 10s);
   }
-  bool ok() const { return ok_; }
+  /// Empty when both hosts are up, else the failed command and its stderr.
+  const std::string& error() const { return error_; }
   std::vector<std::string> onA() const { return {"ip", "netns", "exec", a_}; }
   std::vector<std::string> onB() const { return {"ip", "netns", "exec", b_}; }
 
  private:
-  static bool run(const std::string& command) { return std::system(command.c_str()) == 0; }
   std::string a_, b_;
-  bool ok_ = false;
+  std::string error_;
 };
 
 // GIVEN the plant on one "host" and the controller on another (network namespaces over a veth
@@ -440,7 +443,7 @@ class TwoHosts {
 TEST_F(SystemTest, LockstepAcrossTwoHostsOverVethMatchesOffline) {
   if (::geteuid() != 0) GTEST_SKIP() << "ip netns needs root";
   TwoHosts hosts;
-  ASSERT_TRUE(hosts.ok()) << "could not set up the network namespaces (ip netns, veth)";
+  ASSERT_EQ(hosts.error(), "") << "could not set up the network namespaces (ip netns, veth)";
   setUpRun(68, lockstepConfig("CONTROLLER_MODIFIED", 5.0, false));
   ChildProcess controller, plant;
   startController(&controller, "controller", hosts.onB());
