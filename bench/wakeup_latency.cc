@@ -4,12 +4,25 @@
 // wake-up later than the deadline (5 periods by default) is a deadline miss no middleware
 // setting can remove.
 //
+// Each wake-up later than the deadline is also split by its cause, from the thread's run-queue
+// wait in /proc/thread-self/schedstat (read before and after every sleep):
+//   - queued: the thread waited on the run queue for at least half of its lateness, i.e. the
+//     timer fired in time but this guest's scheduler ran something else first (CPU contention
+//     inside the guest: other threads, ours or not);
+//   - timer late: it waited less, i.e. the thread was not even runnable until late, so the
+//     timer interrupt itself came late. On an idle CPU (halted, interrupts enabled) that means
+//     the virtual CPU was not run by the host: no priority or affinity inside the guest helps.
+//
 // usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] [--slack-ns N]
 //   defaults: 10 s, 1000 us, 5 periods, timer slack 1 ns (the plant's; the kernel default is
-//   50000 ns). Prints key=value lines: wakeups, lateness_p50_us, lateness_p99_us,
-//   lateness_max_us, later_than_1_period, later_than_deadline.
+//   50000 ns). Prints key=value lines: wakeups, timer_slack_ns, lateness_p50_us,
+//   lateness_p99_us, lateness_max_us, later_than_1_period, later_than_deadline,
+//   later_than_deadline_queued, later_than_deadline_timer_late (the last two "n/a" when the
+//   kernel has no schedstat).
+#include <fcntl.h>
 #include <sys/prctl.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -35,6 +48,19 @@ int64_t nowNs() {
                "[--slack-ns N in [1, 1000000]]\n",
                why);
   std::exit(2);
+}
+
+// Run-queue wait of the calling thread so far [ns] (second field of schedstat), or -1 if the
+// kernel does not provide it.
+int64_t runQueueWaitNs(int fd) {
+  if (fd < 0) return -1;
+  char buf[128];
+  const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+  if (n <= 0) return -1;
+  buf[n] = '\0';
+  long long on_cpu = 0, waited = 0;
+  if (std::sscanf(buf, "%lld %lld", &on_cpu, &waited) != 2) return -1;
+  return waited;
 }
 
 double parse(const char* flag, const char* text, double lo, double hi) {
@@ -73,6 +99,10 @@ int main(int argc, char** argv) {
   const int64_t period = static_cast<int64_t>(period_us * 1e3);
   const auto n = static_cast<std::size_t>(seconds * 1e6 / period_us);
   if (n == 0) usage("--seconds must cover at least one --period-us");
+  const int schedstat = open("/proc/thread-self/schedstat", O_RDONLY | O_CLOEXEC);
+  const double deadline_ns = deadline_periods * static_cast<double>(period);
+  bool have_schedstat = runQueueWaitNs(schedstat) >= 0;
+  long queued = 0, timer_late = 0;
   std::vector<int64_t> late;
   late.reserve(n);
   int64_t next = nowNs();
@@ -80,12 +110,24 @@ int main(int argc, char** argv) {
     next += period;
     const timespec ts{static_cast<time_t>(next / 1'000'000'000),
                       static_cast<long>(next % 1'000'000'000)};
+    const int64_t waited_before = runQueueWaitNs(schedstat);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
     const int64_t l = nowNs() - next;
+    const int64_t waited_after = runQueueWaitNs(schedstat);
     late.push_back(l);
+    if (static_cast<double>(l) > deadline_ns) {
+      if (waited_before < 0 || waited_after < 0) {
+        have_schedstat = false;
+      } else if (2 * (waited_after - waited_before) >= l) {
+        ++queued;
+      } else {
+        ++timer_late;
+      }
+    }
     if (l > period) next = nowNs();  // behind: hold the rate, as the plant does
   }
+  if (schedstat >= 0) close(schedstat);
   std::sort(late.begin(), late.end());
   const auto count_over = [&](double limit_ns) {
     return std::count_if(late.begin(), late.end(),
@@ -99,7 +141,12 @@ int main(int argc, char** argv) {
   std::printf("lateness_max_us=%.1f\n", static_cast<double>(late.back()) * 1e-3);
   std::printf("later_than_1_period=%ld\n",
               static_cast<long>(count_over(static_cast<double>(period))));
-  std::printf("later_than_deadline=%ld\n",
-              static_cast<long>(count_over(deadline_periods * static_cast<double>(period))));
+  std::printf("later_than_deadline=%ld\n", static_cast<long>(count_over(deadline_ns)));
+  if (have_schedstat) {
+    std::printf("later_than_deadline_queued=%ld\n", queued);
+    std::printf("later_than_deadline_timer_late=%ld\n", timer_late);
+  } else {
+    std::printf("later_than_deadline_queued=n/a\nlater_than_deadline_timer_late=n/a\n");
+  }
   return 0;
 }

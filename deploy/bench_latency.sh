@@ -2,7 +2,9 @@
 # Latency benchmark (not a test): flies the system in real time at 1 kHz over loopback for
 # DURATION_S (default 30) seconds, classic SDRE for the first half and modified for the second,
 # and prints loop-latency p50/p99/max and solve-time p50/p99 per controller (from the monitor),
-# deadline misses, missed/late controls (from the plant) and the CPU use of each process.
+# deadline misses (each writer's own count on its own clock, and Fast DDS's count beside it,
+# which overcounts: services/common/deadline_counter.h), missed/late controls (from the plant)
+# and the CPU use of each process.
 # Targets on this machine: loop latency p50 <= 150 us, p99 <= 500 us, zero deadline misses, each
 # service under 15 % of one core.
 # Then measures the machine's own wake-up lateness for BASELINE_S (default 10) seconds
@@ -27,13 +29,13 @@ pick() { grep -E "^($2)=" "$1" | sed 's/=/ = /' || true; }
 echo "== latency benchmark: ${duration} s at 1 kHz over loopback (outputs in $out)"
 echo "-- monitor (loop latency on the plant's clock; solve time on the controller's)"
 pick "$out/monitor.out" 'loop_latency_(p50|p99|max)_us_[a-z]+|solve_time_(p50|p99)_us_[a-z]+|deadline_misses|lost_samples|stale_controls|swap_events'
-echo "-- plant (deadline_misses: state writer, offered)"
-pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|deadline_misses|overruns|failsafe_entries'
-echo "-- controller (deadline_misses: control writer, offered)"
-pick "$out/controller.out" 'deadline_misses'
+echo "-- plant (deadline_misses: state writer, on the plant's clock; dds_: as Fast DDS counts it)"
+pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|(dds_)?deadline_misses|state_gap_max_ms|overruns|failsafe_entries'
+echo "-- controller (deadline_misses: control writer, on the controller's clock; dds_: Fast DDS's)"
+pick "$out/controller.out" '(dds_)?deadline_misses|control_gap_max_ms'
 echo "-- CPU per process [% of one core over the process's lifetime]"
 for s in plant controller monitor; do
   echo "$s: $(grep -E '^cpu_percent_of_one_core=' "$out/$s.out" | cut -d= -f2) %"
 done
 echo "-- machine floor: ${baseline_s} s of 1 ms sleeps, nothing else of ours running"
-pick "$out/wakeup.out" 'lateness_(p50|p99|max)_us|later_than_1_period|later_than_deadline'
+pick "$out/wakeup.out" 'lateness_(p50|p99|max)_us|later_than_1_period|later_than_deadline(_queued|_timer_late)?'

@@ -42,7 +42,8 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
                                const services::DdsOptions& dds)
     : config_(config),
       loop_(config.params, config.controller.altitude, initial,
-            WeightDiagonals{config.controller.q_diag, config.controller.r_diag}) {
+            WeightDiagonals{config.controller.q_diag, config.controller.r_diag}),
+      control_deadline_(std::max<int64_t>(1, std::llround(config.loop.deadline_s * 1e9))) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
   auto* state_topic =
@@ -101,7 +102,7 @@ void ControllerNode::StateListener::on_data_available(dds::DataReader* reader) {
 void ControllerNode::ControlWriterListener::on_offered_deadline_missed(
     dds::DataWriter*, const dds::OfferedDeadlineMissedStatus& status) {
   if (status.total_count_change > 0 && node_->plant_flying_.load(std::memory_order_relaxed)) {
-    node_->deadline_misses_.fetch_add(static_cast<uint64_t>(status.total_count_change),
+    node_->dds_deadline_misses_.fetch_add(static_cast<uint64_t>(status.total_count_change),
                                       std::memory_order_relaxed);
   }
 }
@@ -176,10 +177,36 @@ void ControllerNode::handleState(int64_t reception_ns) {
   if (!result_.repeated) ++cycle_;
   command_.cycle(cycle_);
   uint64_t suppressed = 0;
-  if (!control_writer_->write(&command_) &&
-      write_warning_.allow(services::steadyNowNs(), &suppressed)) {
-    spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(), suppressed);
+  if (!control_writer_->write(&command_)) {
+    if (write_warning_.allow(services::steadyNowNs(), &suppressed)) {
+      spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(),
+                   suppressed);
+    }
+    return;
   }
+  watchDeadline();
+}
+
+void ControllerNode::watchDeadline() {
+  if ((state_.flags() & msg::STATE_FLAG_LOCKSTEP) != 0) return;
+  // A lower seq than the last one answered is a new plant run: the silence before it is none of
+  // this controller's misses.
+  if (have_answered_seq_ && state_.seq() < last_answered_seq_) control_deadline_.reset();
+  const int64_t now = services::steadyNowNs();
+  const int64_t previous_ns = last_control_ns_;
+  last_control_ns_ = now;
+  if (control_deadline_.published(now) > 0) {
+    uint64_t suppressed = 0;
+    if (deadline_warning_.allow(now, &suppressed)) {
+      spdlog::warn("no control for {:.3f} ms before the one for state seq {} (deadline {} ms; {} "
+                   "more not logged)",
+                   static_cast<double>(now - previous_ns) * 1e-6, state_.seq(),
+                   config_.loop.deadline_s * 1e3, suppressed);
+    }
+  }
+  have_answered_seq_ = true;
+  last_answered_seq_ = state_.seq();
+  if ((state_.flags() & msg::STATE_FLAG_FINAL) != 0) control_deadline_.reset();
 }
 
 // ---- supervisor ----
@@ -300,6 +327,8 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.seq_gaps(s.seq_gaps);
   status_msg_.swaps_applied(s.swaps_applied);
   status_msg_.swaps_rejected(s.swaps_rejected);
+  status_msg_.deadline_misses(deadlineMisses());
+  status_msg_.dds_deadline_misses(ddsDeadlineMisses());
   status_msg_.stamp_ns(services::systemNowNs());
   if (!status_writer_->write(&status_msg_)) {
     spdlog::warn("cannot write the controller status");

@@ -14,6 +14,7 @@
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
 #include "common/dds_node.h"
+#include "common/deadline_counter.h"
 #include "common/rate_limit.h"
 #include "config/system_config.h"
 #include "controller/control_loop.h"
@@ -39,7 +40,18 @@ class ControllerNode {
   void stop();
 
   ControlLoopStatus status() const { return loop_.status(); }
-  uint64_t deadlineMisses() const { return deadline_misses_.load(std::memory_order_relaxed); }
+  /// Control writer DEADLINE (loop.deadline_s) on the controller's steady clock: deadlines that
+  /// passed between two controls of one real-time plant run (from its first state answered to
+  /// its final one; a plant that starts again, seq going back, starts a new watch). Lockstep
+  /// states are not watched: there the pace is the controller's own.
+  uint64_t deadlineMisses() const { return control_deadline_.misses(); }
+  /// Longest time between two controls of one such run [ns].
+  int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
+  /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
+  /// flies (overcounts: services/common/deadline_counter.h).
+  uint64_t ddsDeadlineMisses() const {
+    return dds_deadline_misses_.load(std::memory_order_relaxed);
+  }
 
  private:
   class StateListener : public eprosima::fastdds::dds::DataReaderListener {
@@ -53,8 +65,8 @@ class ControllerNode {
    private:
     ControllerNode* node_;
   };
-  // Counts the control writer's offered-deadline misses while a plant is flying (between its
-  // first state and its final one): periods of loop.deadline_s without a control published.
+  // Counts Fast DDS's offered-deadline misses of the control writer while a plant is flying
+  // (between its first state and its final one).
   class ControlWriterListener : public eprosima::fastdds::dds::DataWriterListener {
    public:
     explicit ControlWriterListener(ControllerNode* node) : node_(node) {}
@@ -69,6 +81,8 @@ class ControllerNode {
   // Control path (the state reader's listener thread).
   void onStates(eprosima::fastdds::dds::DataReader* reader);
   void handleState(int64_t reception_ns);
+  /// After a control for state_ was written: feeds control_deadline_.
+  void watchDeadline();
 
   // Supervisor thread.
   void supervise();
@@ -85,9 +99,14 @@ class ControllerNode {
   msg::ControlCommand command_;
   StepResult result_;
   uint64_t cycle_ = 0;
-  services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_;
-  std::atomic<uint64_t> deadline_misses_{0};
+  services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_,
+      deadline_warning_;
+  std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> plant_flying_{false};  ///< a state arrived and it was not the final one
+  services::DeadlineCounter control_deadline_;  ///< written by the control path only
+  bool have_answered_seq_ = false;  ///< control path: a real-time state was answered
+  uint64_t last_answered_seq_ = 0;
+  int64_t last_control_ns_ = 0;  ///< steady clock of the previous control written
 
   // Supervisor state.
   msg::SwapRequest swap_;

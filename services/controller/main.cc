@@ -43,9 +43,12 @@ controller reports on quad/controller_status. Runs until SIGINT/SIGTERM.
 Final summary on stdout (key=value): states_received, controls_published, states_repeated
 (resent states answered again from the last solve, included in controls_published; so
 controls_published - states_repeated cycles were solved), states_rejected, solve_failures,
-seq_gaps, swaps_applied, swaps_rejected, active_controller, deadline_misses (DDS offered
-deadline of the control writer missed while a plant was flying: no control published within
-loop.deadline_periods periods), then cpu_user_s, cpu_system_s, wall_s, cpu_percent_of_one_core.
+seq_gaps, swaps_applied, swaps_rejected, active_controller, deadline_misses (the control
+writer's DEADLINE of loop.deadline_periods periods: deadlines that passed between two controls of
+one real-time plant run, on the controller's steady clock, one per full deadline),
+dds_deadline_misses (the same as Fast DDS 2.9 counts it: its timer rounds the time left down to
+whole ms, so it overcounts), control_gap_max_ms (longest time between two such controls), then
+cpu_user_s, cpu_system_s, wall_s, cpu_percent_of_one_core.
 Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config, 1 on a runtime failure.
 )";
 }
@@ -126,14 +129,17 @@ int main(int argc, char** argv) {
   std::printf(
       "states_received=%llu\ncontrols_published=%llu\nstates_repeated=%llu\nstates_rejected=%llu\n"
       "solve_failures=%llu\nseq_gaps=%llu\nswaps_applied=%llu\nswaps_rejected=%llu\n"
-      "active_controller=%s\ndeadline_misses=%llu\n",
+      "active_controller=%s\ndeadline_misses=%llu\ndds_deadline_misses=%llu\n"
+      "control_gap_max_ms=%.3f\n",
       static_cast<unsigned long long>(s.states), static_cast<unsigned long long>(s.controls),
       static_cast<unsigned long long>(s.repeats),
       static_cast<unsigned long long>(s.states_rejected),
       static_cast<unsigned long long>(s.solve_failures),
       static_cast<unsigned long long>(s.seq_gaps), static_cast<unsigned long long>(s.swaps_applied),
       static_cast<unsigned long long>(s.swaps_rejected), quad::control::toString(s.active),
-      static_cast<unsigned long long>(node->deadlineMisses()));
+      static_cast<unsigned long long>(node->deadlineMisses()),
+      static_cast<unsigned long long>(node->ddsDeadlineMisses()),
+      static_cast<double>(node->controlGapMaxNs()) * 1e-6);
   g_usage.print(stdout);
   return 0;
 }

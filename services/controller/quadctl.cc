@@ -90,6 +90,8 @@ void printStatus(const quad::msg::ControllerStatus& s) {
   std::printf("seq_gaps=%llu\n", u(s.seq_gaps()));
   std::printf("swaps_applied=%llu\n", u(s.swaps_applied()));
   std::printf("swaps_rejected=%llu\n", u(s.swaps_rejected()));
+  std::printf("deadline_misses=%llu\n", u(s.deadline_misses()));
+  std::printf("dds_deadline_misses=%llu\n", u(s.dds_deadline_misses()));
   std::printf("stamp_ns=%lld\n", static_cast<long long>(s.stamp_ns()));
   std::fflush(stdout);
 }

@@ -92,6 +92,8 @@ void convert(const msg::ControllerStatus& m, const dds::SampleInfo& info, pb::Re
   s->set_seq_gaps(m.seq_gaps());
   s->set_swaps_applied(m.swaps_applied());
   s->set_swaps_rejected(m.swaps_rejected());
+  s->set_deadline_misses(m.deadline_misses());
+  s->set_dds_deadline_misses(m.dds_deadline_misses());
   s->set_stamp_ns(m.stamp_ns());
   s->set_source_time_ns(toNanoseconds(info.source_timestamp));
   s->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));
@@ -122,6 +124,7 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
   r->set_failsafe_active(m.failsafe_active());
   r->set_overruns(m.overruns());
   r->set_deadline_misses(m.deadline_misses());
+  r->set_dds_deadline_misses(m.dds_deadline_misses());
   r->set_sim_time_s(m.sim_time_s());
   r->set_source_time_ns(toNanoseconds(info.source_timestamp));
   r->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));

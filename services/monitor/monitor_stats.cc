@@ -74,6 +74,9 @@ Counters& Counters::operator+=(const Counters& o) {
   deadline_missed_control += o.deadline_missed_control;
   deadline_missed_outside_loop += o.deadline_missed_outside_loop;
   plant_deadline_misses += o.plant_deadline_misses;
+  controller_deadline_misses += o.controller_deadline_misses;
+  plant_dds_deadline_misses += o.plant_dds_deadline_misses;
+  controller_dds_deadline_misses += o.controller_dds_deadline_misses;
   lost_states += o.lost_states;
   lost_controls += o.lost_controls;
   stale_controls_monitor += o.stale_controls_monitor;
@@ -93,6 +96,10 @@ Counters Counters::operator-(const Counters& o) const {
   d.deadline_missed_control = deadline_missed_control - o.deadline_missed_control;
   d.deadline_missed_outside_loop = deadline_missed_outside_loop - o.deadline_missed_outside_loop;
   d.plant_deadline_misses = plant_deadline_misses - o.plant_deadline_misses;
+  d.controller_deadline_misses = controller_deadline_misses - o.controller_deadline_misses;
+  d.plant_dds_deadline_misses = plant_dds_deadline_misses - o.plant_dds_deadline_misses;
+  d.controller_dds_deadline_misses =
+      controller_dds_deadline_misses - o.controller_dds_deadline_misses;
   d.lost_states = lost_states - o.lost_states;
   d.lost_controls = lost_controls - o.lost_controls;
   d.stale_controls_monitor = stale_controls_monitor - o.stale_controls_monitor;
@@ -122,12 +129,14 @@ struct PlantCounters {
   uint64_t report_index = 0;
   uint64_t cycles = 0;
   uint64_t deadline_misses = 0;
+  uint64_t dds_deadline_misses = 0;
   uint64_t controls_late = 0;
   uint64_t failsafe_entries = 0;
   uint64_t controls_duplicate = 0;
 
   void add(const PlantCounters& o) {
     deadline_misses += o.deadline_misses;
+    dds_deadline_misses += o.dds_deadline_misses;
     controls_late += o.controls_late;
     failsafe_entries += o.failsafe_entries;
     controls_duplicate += o.controls_duplicate;
@@ -167,6 +176,9 @@ struct MonitorStats::Vehicle {
   std::string status_controller;
   uint32_t status_generation = 0;
   uint64_t status_controls_published = 0;
+  // The running controller's deadline counters and the sum over the previous controllers.
+  uint64_t status_deadline_misses = 0, status_dds_deadline_misses = 0;
+  uint64_t controller_base_misses = 0, controller_base_dds_misses = 0;
   bool have_valid = false;
   std::string valid_controller;
   uint32_t valid_generation = 0;
@@ -322,7 +334,16 @@ void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) 
 
   // Fewer controls than before: a new controller process, whose first status is a baseline.
   const bool restart = v.have_status && s.controls_published() < v.status_controls_published;
-  if (restart) v.have_valid = false;
+  if (restart) {
+    v.have_valid = false;
+    v.controller_base_misses += v.status_deadline_misses;
+    v.controller_base_dds_misses += v.status_dds_deadline_misses;
+  }
+  v.status_deadline_misses = s.deadline_misses();
+  v.status_dds_deadline_misses = s.dds_deadline_misses();
+  v.counters.controller_deadline_misses = v.controller_base_misses + s.deadline_misses();
+  v.counters.controller_dds_deadline_misses =
+      v.controller_base_dds_misses + s.dds_deadline_misses();
 
   bool swap = false;
   std::string from;
@@ -462,6 +483,7 @@ void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   now.report_index = r.report_index();
   now.cycles = r.cycles();
   now.deadline_misses = r.deadline_misses();
+  now.dds_deadline_misses = r.dds_deadline_misses();
   now.controls_late = r.controls_late();
   now.failsafe_entries = r.failsafe_entries();
   now.controls_duplicate = r.controls_duplicate();
@@ -475,6 +497,7 @@ void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   PlantCounters sum = v.plant_base;
   sum.add(now);
   v.counters.plant_deadline_misses = sum.deadline_misses;
+  v.counters.plant_dds_deadline_misses = sum.dds_deadline_misses;
   v.counters.plant_controls_late = sum.controls_late;
   v.counters.failsafe_entries = sum.failsafe_entries;
   v.counters.plant_controls_duplicate = sum.controls_duplicate;
@@ -674,12 +697,14 @@ std::string MonitorStats::finalSummary() const {
     auto u = [](uint64_t x) { return static_cast<unsigned long long>(x); };
     std::snprintf(buf, sizeof buf,
                   "vehicle %u\n"
-                  "  deadline_misses   %llu (monitor state reader %llu, monitor control reader "
-                  "%llu, plant state writer (offered) %llu; %llu while the loop was not "
-                  "running, not counted)\n",
-                  id, u(k.deadlineMisses()), u(k.deadline_missed_state),
-                  u(k.deadline_missed_control), u(k.plant_deadline_misses),
-                  u(k.deadline_missed_outside_loop));
+                  "  deadline_misses   %llu (plant state writer %llu, controller control writer "
+                  "%llu, monitor state reader %llu, monitor control reader %llu; %llu at the "
+                  "monitor while the loop was not running, not counted; Fast DDS's own count of "
+                  "the writers %llu / %llu, not counted: its timer rounds down to whole ms)\n",
+                  id, u(k.deadlineMisses()), u(k.plant_deadline_misses),
+                  u(k.controller_deadline_misses), u(k.deadline_missed_state),
+                  u(k.deadline_missed_control), u(k.deadline_missed_outside_loop),
+                  u(k.plant_dds_deadline_misses), u(k.controller_dds_deadline_misses));
     out += buf;
     std::snprintf(buf, sizeof buf,
                   "  lost_samples      %llu (states %llu, controls %llu, of every %llu-th cycle)\n",

@@ -87,7 +87,15 @@ struct Counters {
   /// Monitor deadline misses before the first control or after the final state (not a fault:
   /// the loop was not running).
   uint64_t deadline_missed_outside_loop = 0;
-  uint64_t plant_deadline_misses = 0;  ///< plant's state writer: no state within the deadline
+  /// Writer deadlines: the plant's state writer and the controller's control writer, each
+  /// counted by its own process on its own steady clock (PlantReport / ControllerStatus
+  /// deadline_misses, summed over process restarts).
+  uint64_t plant_deadline_misses = 0;
+  uint64_t controller_deadline_misses = 0;
+  /// The same two as Fast DDS 2.9 counts them (dds_deadline_misses; overcounts, so shown
+  /// beside the others and not added to deadlineMisses()).
+  uint64_t plant_dds_deadline_misses = 0;
+  uint64_t controller_dds_deadline_misses = 0;
   /// States that should have come (seq a multiple of every_nth_cycle) but did not.
   uint64_t lost_states = 0;
   uint64_t lost_controls = 0;  ///< same for controls (by state_seq)
@@ -102,7 +110,8 @@ struct Counters {
   uint64_t swap_events = 0;
 
   uint64_t deadlineMisses() const {
-    return deadline_missed_state + deadline_missed_control + plant_deadline_misses;
+    return deadline_missed_state + deadline_missed_control + plant_deadline_misses +
+           controller_deadline_misses;
   }
   uint64_t lostSamples() const { return lost_states + lost_controls; }
   uint64_t staleControls() const { return stale_controls_monitor + plant_controls_late; }

@@ -204,12 +204,13 @@ int csv(const std::string& path, const std::string& outdir) {
                         ",last_request_id,last_request_result,last_request_message,"
                         "states_received,controls_published,states_rejected,solve_failures,"
                         "seq_gaps,swaps_applied,swaps_rejected,stamp_ns,source_time_ns,"
-                        "reception_time_ns"));
+                        "reception_time_ns,deadline_misses,dds_deadline_misses"));
   CsvFile reports(outdir, "plant_reports.csv",
                   "monitor_time_ns,vehicle_id,report_index,samples,cycles,controls_on_time,"
                   "controls_late,controls_missing,controls_duplicate,controls_rejected,"
                   "samples_dropped,failsafe_entries,failsafe_cycles,failsafe_active,overruns,"
-                  "deadline_misses,sim_time_s,source_time_ns,reception_time_ns");
+                  "deadline_misses,sim_time_s,source_time_ns,reception_time_ns,"
+                  "dds_deadline_misses");
   // type: swap | transient | event. Columns that do not apply to a type are empty.
   CsvFile events(outdir, "events.csv",
                  "monitor_time_ns,type,vehicle_id,kind,from_controller,to_controller,since_seq,"
@@ -264,7 +265,8 @@ int csv(const std::string& path, const std::string& outdir) {
                            text(m.last_request_message()), s(m.states_received()),
                            s(m.controls_published()), s(m.states_rejected()), s(m.solve_failures()),
                            s(m.seq_gaps()), s(m.swaps_applied()), s(m.swaps_rejected()),
-                           s(m.stamp_ns()), s(m.source_time_ns()), s(m.reception_time_ns())});
+                           s(m.stamp_ns()), s(m.source_time_ns()), s(m.reception_time_ns()),
+                           s(m.deadline_misses()), s(m.dds_deadline_misses())});
         status.row(f);
         break;
       }
@@ -280,7 +282,8 @@ int csv(const std::string& path, const std::string& outdir) {
                      s(m.controls_duplicate()), s(m.controls_rejected()), s(m.samples_dropped()),
                      s(m.failsafe_entries()), s(m.failsafe_cycles()),
                      m.failsafe_active() ? "1" : "0", s(m.overruns()), s(m.deadline_misses()),
-                     num(m.sim_time_s()), s(m.source_time_ns()), s(m.reception_time_ns())});
+                     num(m.sim_time_s()), s(m.source_time_ns()), s(m.reception_time_ns()),
+                     s(m.dds_deadline_misses())});
         break;
       }
       case pb::Record::kSwap: {

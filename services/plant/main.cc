@@ -76,8 +76,11 @@ expected), controls_rejected, states_resent (states published again while waitin
 answer: the first state every 10 ms until it is answered, and in lockstep any state after
 plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, failsafe_cycles,
 overruns (woke > 1 period late),
-deadline_misses (DDS offered deadline missed by the state writer: no state published within
-loop.deadline_periods periods; real time only), loop_latency_p50_us,
+deadline_misses (the state writer's DEADLINE of loop.deadline_periods periods: deadlines that
+passed without a state published, on the plant's steady clock, one per full deadline; real time
+only), dds_deadline_misses (the same as Fast DDS 2.9 counts it: its timer rounds the time left
+down to whole ms, so it overcounts), state_gap_max_ms (longest time between two states
+published), loop_latency_p50_us,
 loop_latency_p99_us, loop_latency_max_us (state published -> its control received, plant
 steady clock), final_attitude_norm (|x7..x12| of the last state), sim_time_s.
 
@@ -125,6 +128,7 @@ quad::plant::PlantCoreOptions coreOptions(const SystemConfig& cfg) {
   o.x0 = cfg.plant.x0;
   o.lockstep = cfg.plant.mode == PlantMode::kLockstep;
   o.steps = cfg.plant.steps;
+  if (!o.lockstep) o.state_deadline_ns = std::llround(cfg.loop.deadline_s * 1e9);
   return o;
 }
 
@@ -147,6 +151,9 @@ void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
   std::printf("failsafe_cycles=%llu\n", static_cast<unsigned long long>(c.failsafe_cycles));
   std::printf("overruns=%llu\n", static_cast<unsigned long long>(c.overruns));
   std::printf("deadline_misses=%llu\n", static_cast<unsigned long long>(c.deadline_misses));
+  std::printf("dds_deadline_misses=%llu\n",
+              static_cast<unsigned long long>(c.dds_deadline_misses));
+  std::printf("state_gap_max_ms=%.3f\n", static_cast<double>(c.state_gap_max_ns) * 1e-6);
   std::printf("loop_latency_p50_us=%.3f\n", us(lat.p50));
   std::printf("loop_latency_p99_us=%.3f\n", us(lat.p99));
   std::printf("loop_latency_max_us=%.3f\n", us(lat.max));

@@ -66,6 +66,9 @@ model::Quadrotor makeModel(const PlantCoreOptions& o) {
     throw std::invalid_argument("PlantCore: failsafe_after_periods must be >= 1");
   }
   if (o.steps < 0) throw std::invalid_argument("PlantCore: steps must be >= 0");
+  if (o.state_deadline_ns < 0) {
+    throw std::invalid_argument("PlantCore: state_deadline_ns must be >= 0");
+  }
   return model::Quadrotor(o.params, o.actuator);
 }
 
@@ -79,6 +82,7 @@ PlantCore::PlantCore(const PlantCoreOptions& options)
   state_.t = 0.0;
   state_.x = options_.x0;
   state_.flags = options_.lockstep ? kFlagLockstep : 0u;
+  if (options_.state_deadline_ns > 0) state_deadline_.emplace(options_.state_deadline_ns);
 }
 
 model::Input PlantCore::failsafeInput() const {
@@ -323,7 +327,11 @@ void PlantCore::noteResend() {
 Counters PlantCore::countersLocked() const {
   Counters c = counters_;
   c.failsafe_active = failsafe_;
-  c.deadline_misses = deadline_misses_.load(std::memory_order_relaxed);
+  c.dds_deadline_misses = dds_deadline_misses_.load(std::memory_order_relaxed);
+  if (state_deadline_) {
+    c.deadline_misses = state_deadline_->misses();
+    c.state_gap_max_ns = state_deadline_->maxGapNs();
+  }
   return c;
 }
 

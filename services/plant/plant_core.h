@@ -16,8 +16,9 @@
 // "Already answered" is exact for the last kAnsweredWindow states (a bitmap) and, further back,
 // means s <= the highest answered seq.
 //
-// Threads: onControl() and addDeadlineMisses() may be called from any thread (the DDS
-// listener); step(), finish(), waitForAnswer() and the state accessors from the one loop thread
+// Threads: onControl() and addDdsDeadlineMisses() may be called from any thread (the DDS
+// listener); step(), finish(), waitForAnswer(), statePublished() and the state accessors from
+// the one loop thread
 // that owns the state; takeReport() from one report thread. The internal mutex is held only to
 // classify a control or to exchange a few numbers, never while integrating.
 
@@ -28,7 +29,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 
+#include "common/deadline_counter.h"
 #include "model/quadrotor.h"
 #include "model/quadrotor_params.h"
 #include "stats/histogram.h"
@@ -119,7 +122,13 @@ struct Counters {
   uint64_t failsafe_cycles = 0;  ///< steps taken with the failsafe input
   bool failsafe_active = false;
   uint64_t overruns = 0;
+  /// Real time: deadlines (PlantCoreOptions::state_deadline_ns) that passed without a state
+  /// published, on the plant's steady clock (services::DeadlineCounter).
   uint64_t deadline_misses = 0;
+  /// The state writer's offered-deadline misses as Fast DDS 2.9 counts them (its timer fires
+  /// after the deadline rounded down to whole ms: overcounts; see deadline_counter.h).
+  uint64_t dds_deadline_misses = 0;
+  int64_t state_gap_max_ns = 0;  ///< longest time between two states published (real time)
   double sim_time_s = 0.0;  ///< t of the newest state [s]
 };
 
@@ -131,6 +140,9 @@ struct PlantCoreOptions {
   unsigned failsafe_after_periods = 20;  ///< >= 1 (real-time only)
   model::State x0 = model::paperInitialState();
   bool lockstep = false;  ///< no failsafe; the final state may be answered
+  /// Real time: the state writer's deadline (loop.deadline_s) [ns], watched by statePublished();
+  /// 0 = none (lockstep, where the controller sets the pace). >= 0.
+  int64_t state_deadline_ns = 0;
   /// Steps of the run (0 = unbounded). In real-time mode the final state (seq == steps) is not
   /// answered: controls arriving for it are ignored.
   long steps = 0;
@@ -183,8 +195,8 @@ struct ReportBatch {
 
 class PlantCore {
  public:
-  /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, a non-finite x0
-  ///         or failsafe_after_periods == 0.
+  /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, a non-finite x0,
+  ///         failsafe_after_periods == 0, steps < 0 or state_deadline_ns < 0.
   explicit PlantCore(const PlantCoreOptions& options);
   PlantCore(const PlantCore&) = delete;
   PlantCore& operator=(const PlantCore&) = delete;
@@ -193,11 +205,12 @@ class PlantCore {
   /// Classifies a received control (steady_now_ns / system_now_ns: plant clocks at reception)
   /// and, for on-time and late ones, records a loop sample. Never allocates.
   ControlResult onControl(const ControlSample& c, int64_t steady_now_ns, int64_t system_now_ns);
+  /// Fast DDS's offered-deadline misses of the state writer (Counters::dds_deadline_misses).
   /// Counted only while the run lasts (from the first step() to finish() or the final real-time
   /// state), so that the silence before the first control and after the end does not count.
-  void addDeadlineMisses(uint64_t n) {
+  void addDdsDeadlineMisses(uint64_t n) {
     if (counting_deadlines_.load(std::memory_order_relaxed)) {
-      deadline_misses_.fetch_add(n, std::memory_order_relaxed);
+      dds_deadline_misses_.fetch_add(n, std::memory_order_relaxed);
     }
   }
 
@@ -218,6 +231,12 @@ class PlantCore {
   /// else the held input. Returns whether that answer was taken.
   bool finish();
   void noteOverrun();
+  /// The real-time loop has published a state at `steady_now_ns` [ns]: the deadline is watched
+  /// from the first call (Counters::deadline_misses, state_gap_max_ns). No-op without a
+  /// state_deadline_ns.
+  void statePublished(int64_t steady_now_ns) {
+    if (state_deadline_) state_deadline_->published(steady_now_ns);
+  }
   /// The open state was published again (its answer may then arrive twice).
   void noteResend();
   /// Rows go here (may be null: no trajectory). Set before the first step().
@@ -282,8 +301,9 @@ class PlantCore {
   std::size_t active_buffer_ = 0;
   std::size_t sample_count_ = 0;
 
-  std::atomic<uint64_t> deadline_misses_{0};
+  std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> counting_deadlines_{false};  ///< from the first step() to the end
+  std::optional<services::DeadlineCounter> state_deadline_;  ///< loop thread writes
 };
 
 }  // namespace quad::plant

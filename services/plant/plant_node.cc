@@ -17,15 +17,15 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 /// Runs on a DDS thread: converts each sample and classifies it; logs (rate-limited) what was
 /// discarded. Holds no lock of its own.
-// Counts the state writer's offered-deadline misses: the plant itself published no state within
-// loop.deadline_s (it stalled).
+// Passes on Fast DDS's count of the state writer's offered-deadline misses (reported as
+// dds_deadline_misses beside the plant's own count; see services/common/deadline_counter.h).
 class PlantNode::StateWriterListener : public dds::DataWriterListener {
  public:
   explicit StateWriterListener(PlantCore& core) : core_(core) {}
   void on_offered_deadline_missed(dds::DataWriter*,
                                   const dds::OfferedDeadlineMissedStatus& status) override {
     if (status.total_count_change > 0) {
-      core_.addDeadlineMisses(static_cast<uint64_t>(status.total_count_change));
+      core_.addDdsDeadlineMisses(static_cast<uint64_t>(status.total_count_change));
     }
   }
 
@@ -188,6 +188,7 @@ bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
   report_msg_.failsafe_active(c.failsafe_active);
   report_msg_.overruns(c.overruns);
   report_msg_.deadline_misses(c.deadline_misses);
+  report_msg_.dds_deadline_misses(c.dds_deadline_misses);
   report_msg_.sim_time_s(c.sim_time_s);
   if (report_writer_->write(&report_msg_)) return true;
   spdlog::warn("writing plant report {} failed", report_index);

@@ -271,6 +271,19 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   EXPECT_GT(number(mon_kv, "records_written"), 0.9 * sampled) << file("monitor.out");
   EXPECT_LT(number(mon_kv, "records_written"), sampled + 1000.0) << file("monitor.out");
   EXPECT_LE(number(mon_kv, "lost_samples"), 0.03 * sampled) << file("monitor.out");
+  // The writers' own deadline counts reach the monitor's table: the plant's through its last
+  // (acknowledged) report, the controller's through its status, which may lag by a heartbeat.
+  const auto ctl_kv = parseKeyValues(file("controller.out"));
+  const std::string table = file("monitor.out");
+  const std::string plant_part =
+      "(plant state writer " +
+      std::to_string(static_cast<long>(number(plant_kv, "deadline_misses"))) + ",";
+  EXPECT_NE(table.find(plant_part), std::string::npos) << table;
+  const auto ctl_pos = table.find("controller control writer ");
+  ASSERT_NE(ctl_pos, std::string::npos) << table;
+  EXPECT_LE(std::stod(table.substr(ctl_pos + 26)), number(ctl_kv, "deadline_misses")) << table;
+  EXPECT_GE(number(ctl_kv, "control_gap_max_ms"), 0.5);  // 1 kHz: gaps of about 1 ms
+  EXPECT_GE(number(plant_kv, "state_gap_max_ms"), 0.5);
 }
 
 // GIVEN a paced lockstep flight WHEN the controller is swapped classic -> modified -> classic

@@ -16,3 +16,4 @@ quad_add_gtest(plant_core_test SRC plant_core_test.cc LIBS quad_plant_core quad_
 quad_add_gtest(monitor_stats_test SRC monitor_stats_test.cc LIBS quad_monitor_core)
 quad_add_gtest(every_nth_filter_test SRC every_nth_filter_test.cc LIBS quad_service_common)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_common)
+quad_add_gtest(deadline_counter_test SRC deadline_counter_test.cc LIBS quad_service_common)

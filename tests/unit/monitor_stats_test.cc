@@ -278,6 +278,39 @@ TEST(MonitorStats, DeadlineMissesCountOnlyWhileTheLoopRuns) {
   EXPECT_EQ(c.deadlineMisses(), 7u);
 }
 
+// Both writers' own counts add up over process restarts; Fast DDS's counts are shown beside
+// them and not added to deadline_misses.
+TEST(MonitorStats, WriterDeadlineMissesOfPlantAndControllerAddUpOverRestarts) {
+  MonitorStats stats;
+  pb::Record s1 = status(1, "classic", 0, 0, true, 100);
+  s1.mutable_status()->set_deadline_misses(2);
+  s1.mutable_status()->set_dds_deadline_misses(9);
+  stats.add(s1);
+  s1.mutable_status()->set_controls_published(200);
+  s1.mutable_status()->set_deadline_misses(3);  // the same controller later: cumulative
+  s1.mutable_status()->set_dds_deadline_misses(11);
+  stats.add(s1);
+  pb::Record s2 = status(1, "classic", 0, 0, true, 10);  // a new controller process
+  s2.mutable_status()->set_deadline_misses(1);
+  s2.mutable_status()->set_dds_deadline_misses(1);
+  stats.add(s2);
+  pb::Record r = report(1, 0, 2);
+  r.mutable_plant_report()->set_deadline_misses(4);
+  r.mutable_plant_report()->set_dds_deadline_misses(6);
+  stats.add(r);
+
+  const Counters c = stats.counters(1);
+  EXPECT_EQ(c.controller_deadline_misses, 4u);
+  EXPECT_EQ(c.controller_dds_deadline_misses, 12u);
+  EXPECT_EQ(c.plant_deadline_misses, 4u);
+  EXPECT_EQ(c.plant_dds_deadline_misses, 6u);
+  EXPECT_EQ(c.deadlineMisses(), 8u);
+  EXPECT_THAT(stats.keyValues(0), HasSubstr("deadline_misses=8\n"));
+  EXPECT_THAT(stats.finalSummary(),
+              HasSubstr("deadline_misses   8 (plant state writer 4, controller control writer 4,"));
+  EXPECT_THAT(stats.finalSummary(), HasSubstr("Fast DDS's own count of the writers 6 / 12"));
+}
+
 TEST(MonitorStats, PlantCountersAddUpOverPlantRestarts) {
   MonitorStats stats;
   pb::Record a = report(1, 5, 1000);

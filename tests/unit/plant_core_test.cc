@@ -238,6 +238,35 @@ TEST(PlantCoreRealtime, IgnoresControlsOnceTheFinalStateIsPublished) {
   EXPECT_EQ(core.counters().controls_on_time, 2u);
 }
 
+// The state writer's deadline is kept on the plant's clock from the published states, apart
+// from Fast DDS's own count, which is passed through as it comes (it runs 1 ms early).
+TEST(PlantCoreRealtime, CountsStateDeadlineMissesFromThePublicationTimes) {
+  PlantCoreOptions o = realtimeOptions();
+  o.state_deadline_ns = 5'000'000;
+  PlantCore core(o);
+  core.addDdsDeadlineMisses(4);  // before the first step: the loop is not running, not counted
+  core.step();
+  core.statePublished(1'000'000);
+  core.statePublished(5'900'000);   // 4.9 ms: met
+  core.statePublished(17'000'000);  // 11.1 ms: two deadlines passed
+  core.addDdsDeadlineMisses(3);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.deadline_misses, 2u);
+  EXPECT_EQ(c.state_gap_max_ns, 11'100'000);
+  EXPECT_EQ(c.dds_deadline_misses, 3u);
+}
+
+TEST(PlantCoreRealtime, WithoutADeadlineNothingIsWatched) {
+  PlantCore core(realtimeOptions());  // state_deadline_ns = 0, as in lockstep
+  core.statePublished(0);
+  core.statePublished(1'000'000'000);
+  EXPECT_EQ(core.counters().deadline_misses, 0u);
+  EXPECT_EQ(core.counters().state_gap_max_ns, 0);
+  PlantCoreOptions bad = realtimeOptions();
+  bad.state_deadline_ns = -1;
+  EXPECT_THROW(PlantCore{bad}, std::invalid_argument);
+}
+
 TEST(PlantCoreWait, WakesWhenAnotherThreadDeliversTheAnswer) {
   PlantCore core(realtimeOptions());
   const auto start = std::chrono::steady_clock::now();

@@ -1,0 +1,71 @@
+#pragma once
+
+// A writer's DEADLINE kept on its own clock. The DDS DEADLINE QoS promises a sample at least
+// once per period; this counts the periods that passed without one, from the times of the
+// writer's own publications, one miss per full period elapsed: a 12 ms gap at a 5 ms deadline
+// is 2 misses, a gap of exactly 5 ms none (as the DDS specification counts
+// offered-deadline-missed).
+//
+// Why not Fast DDS's own count: Fast DDS 2.9 re-arms the writer's deadline timer after each
+// write with the time left rounded down to whole milliseconds (DataWriterImpl::
+// deadline_timer_reschedule, duration_cast<milliseconds>), so at a 5 ms deadline its
+// on_offered_deadline_missed fires after about 4 ms without a write. Measured here: runs whose
+// longest gap between two states was 4.4-4.8 ms got 3-7 "misses" from Fast DDS. The services
+// still report Fast DDS's count beside this one, as dds_deadline_misses.
+//
+// Threads: published() and reset() from one thread (the writer's); misses() and maxGapNs()
+// from any thread.
+
+#include <atomic>
+#include <cstdint>
+#include <stdexcept>
+
+namespace quad::services {
+
+class DeadlineCounter {
+ public:
+  /// `period_ns`: the deadline [ns], > 0; throws std::invalid_argument otherwise.
+  explicit DeadlineCounter(int64_t period_ns) : period_ns_(period_ns) {
+    if (period_ns <= 0) {
+      throw std::invalid_argument("DeadlineCounter: the deadline must be > 0 ns");
+    }
+  }
+
+  /// A sample was written at `now_ns` (a steady clock [ns]). The first call after construction
+  /// or reset() starts the watch; a time before the previous one counts no gap. Returns the
+  /// number of deadlines this gap missed (0 if none, or if it started the watch).
+  uint64_t published(int64_t now_ns) {
+    uint64_t missed = 0;
+    if (watching_) {
+      const int64_t gap = now_ns - last_ns_;
+      if (gap > period_ns_) {
+        missed = static_cast<uint64_t>(gap / period_ns_) - (gap % period_ns_ == 0 ? 1u : 0u);
+        misses_.fetch_add(missed, std::memory_order_relaxed);
+      }
+      if (gap > max_gap_ns_.load(std::memory_order_relaxed)) {
+        max_gap_ns_.store(gap, std::memory_order_relaxed);
+      }
+    }
+    watching_ = true;
+    last_ns_ = now_ns;
+    return missed;
+  }
+
+  /// The writer has nothing to publish from now on (end of a run): the next publication starts
+  /// a new watch, the time in between is no miss. The counts are kept.
+  void reset() { watching_ = false; }
+
+  uint64_t misses() const { return misses_.load(std::memory_order_relaxed); }
+  /// Longest time between two publications of one watch [ns] (0 before the second).
+  int64_t maxGapNs() const { return max_gap_ns_.load(std::memory_order_relaxed); }
+  int64_t periodNs() const { return period_ns_; }
+
+ private:
+  const int64_t period_ns_;
+  bool watching_ = false;
+  int64_t last_ns_ = 0;
+  std::atomic<uint64_t> misses_{0};
+  std::atomic<int64_t> max_gap_ns_{0};
+};
+
+}  // namespace quad::services
