@@ -90,6 +90,6 @@ else
 fi
 echo "-- deadline misses (5 ms) over the whole flight, each writer on its own clock"
 echo "-- plant (state writer)"
-pick "$out/plant.out" 'deadline_misses|state_gap_max_ms|controls_missing|overruns'
+pick "$out/plant.out" 'deadline_misses(_queued)?|state_gap_max_ms|controls_missing|overruns'
 echo "-- controller (control writer)"
 pick "$out/controller.out" 'deadline_misses|control_gap_max_ms'

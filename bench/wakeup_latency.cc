@@ -19,10 +19,8 @@
 //   lateness_p99_us, lateness_max_us, later_than_1_period, later_than_deadline,
 //   later_than_deadline_queued, later_than_deadline_timer_late (the last two "n/a" when the
 //   kernel has no schedstat).
-#include <fcntl.h>
 #include <sys/prctl.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -32,6 +30,8 @@
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include "common/realtime.h"
 
 namespace {
 
@@ -48,19 +48,6 @@ int64_t nowNs() {
                "[--slack-ns N in [1, 1000000]]\n",
                why);
   std::exit(2);
-}
-
-// Run-queue wait of the calling thread so far [ns] (second field of schedstat), or -1 if the
-// kernel does not provide it.
-int64_t runQueueWaitNs(int fd) {
-  if (fd < 0) return -1;
-  char buf[128];
-  const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
-  if (n <= 0) return -1;
-  buf[n] = '\0';
-  long long on_cpu = 0, waited = 0;
-  if (std::sscanf(buf, "%lld %lld", &on_cpu, &waited) != 2) return -1;
-  return waited;
 }
 
 double parse(const char* flag, const char* text, double lo, double hi) {
@@ -99,9 +86,9 @@ int main(int argc, char** argv) {
   const int64_t period = static_cast<int64_t>(period_us * 1e3);
   const auto n = static_cast<std::size_t>(seconds * 1e6 / period_us);
   if (n == 0) usage("--seconds must cover at least one --period-us");
-  const int schedstat = open("/proc/thread-self/schedstat", O_RDONLY | O_CLOEXEC);
+  using quad::services::currentThreadRunQueueWaitNs;
   const double deadline_ns = deadline_periods * static_cast<double>(period);
-  bool have_schedstat = runQueueWaitNs(schedstat) >= 0;
+  bool have_schedstat = currentThreadRunQueueWaitNs() >= 0;
   long queued = 0, timer_late = 0;
   std::vector<int64_t> late;
   late.reserve(n);
@@ -110,11 +97,11 @@ int main(int argc, char** argv) {
     next += period;
     const timespec ts{static_cast<time_t>(next / 1'000'000'000),
                       static_cast<long>(next % 1'000'000'000)};
-    const int64_t waited_before = runQueueWaitNs(schedstat);
+    const int64_t waited_before = currentThreadRunQueueWaitNs();
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
     const int64_t l = nowNs() - next;
-    const int64_t waited_after = runQueueWaitNs(schedstat);
+    const int64_t waited_after = currentThreadRunQueueWaitNs();
     late.push_back(l);
     if (static_cast<double>(l) > deadline_ns) {
       if (waited_before < 0 || waited_after < 0) {
@@ -127,7 +114,6 @@ int main(int argc, char** argv) {
     }
     if (l > period) next = nowNs();  // behind: hold the rate, as the plant does
   }
-  if (schedstat >= 0) close(schedstat);
   std::sort(late.begin(), late.end());
   const auto count_over = [&](double limit_ns) {
     return std::count_if(late.begin(), late.end(),

@@ -3,7 +3,7 @@
 # DURATION_S (default 30) seconds, classic SDRE for the first half and modified for the second,
 # and prints loop-latency p50/p99/max and solve-time p50/p99 per controller (from the monitor),
 # deadline misses (each writer's own count on its own clock, and Fast DDS's count beside it,
-# which overcounts: services/common/deadline_counter.h), missed/late controls (from the plant)
+# which is off both ways: services/common/deadline_counter.h), missed/late controls (from the plant)
 # and the CPU use of each process.
 # Targets on this machine: loop latency p50 <= 150 us, p99 <= 500 us, zero deadline misses, each
 # service under 15 % of one core.
@@ -30,7 +30,7 @@ echo "== latency benchmark: ${duration} s at 1 kHz over loopback (outputs in $ou
 echo "-- monitor (loop latency on the plant's clock; solve time on the controller's)"
 pick "$out/monitor.out" 'loop_latency_(p50|p99|max)_us_[a-z]+|solve_time_(p50|p99)_us_[a-z]+|deadline_misses|lost_samples|stale_controls|swap_events'
 echo "-- plant (deadline_misses: state writer, on the plant's clock; dds_: as Fast DDS counts it)"
-pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|(dds_)?deadline_misses|state_gap_max_ms|overruns|failsafe_entries'
+pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|(dds_)?deadline_misses(_queued)?|state_gap_max_ms|overruns|failsafe_entries'
 echo "-- controller (deadline_misses: control writer, on the controller's clock; dds_: Fast DDS's)"
 pick "$out/controller.out" '(dds_)?deadline_misses|control_gap_max_ms'
 echo "-- CPU per process [% of one core over the process's lifetime]"

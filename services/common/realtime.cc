@@ -1,13 +1,40 @@
 #include "common/realtime.h"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace quad::services {
+
+namespace {
+
+// /proc/thread-self/schedstat of the calling thread, opened at its first use, closed at exit.
+struct SchedstatFile {
+  int fd = ::open("/proc/thread-self/schedstat", O_RDONLY | O_CLOEXEC);
+  ~SchedstatFile() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
+int64_t currentThreadRunQueueWaitNs() {
+  thread_local SchedstatFile file;
+  if (file.fd < 0) return -1;
+  char buf[96];
+  const ssize_t n = ::pread(file.fd, buf, sizeof buf - 1, 0);
+  if (n <= 0) return -1;
+  buf[n] = '\0';
+  long long on_cpu = 0, waited = 0;
+  if (std::sscanf(buf, "%lld %lld", &on_cpu, &waited) != 2 || waited < 0) return -1;
+  return static_cast<int64_t>(waited);
+}
 
 std::string setCurrentThreadFifoPriority(int priority) {
   if (priority == 0) return {};

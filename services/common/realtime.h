@@ -3,9 +3,18 @@
 // controller's control path may run SCHED_FIFO (plant.loop_thread_priority,
 // controller.control_thread_priority). Everything else stays at normal priority.
 
+#include <cstdint>
 #include <string>
 
 namespace quad::services {
+
+/// Time the calling thread has spent runnable but waiting for a CPU since it started [ns]
+/// (run_delay, the second field of /proc/thread-self/schedstat), or -1 if the kernel does not
+/// provide it. The difference of two readings over a late wake-up tells its cause: CPU
+/// contention inside this OS (the thread waited on the run queue) or a timer that itself fired
+/// late (the thread was not runnable: an interrupt held off, or a virtual CPU the host did not
+/// run). Reads a file kept open per thread: a system call, no allocation after the first.
+int64_t currentThreadRunQueueWaitNs();
 
 /// Puts the calling thread in SCHED_FIFO at `priority` (1..99). Returns an empty string on
 /// success, else why not (e.g. "Operation not permitted: needs root or CAP_SYS_NICE"); the

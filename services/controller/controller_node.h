@@ -48,7 +48,7 @@ class ControllerNode {
   /// Longest time between two controls of one such run [ns].
   int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
-  /// flies (overcounts: services/common/deadline_counter.h).
+  /// flies (off both ways: services/common/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {
     return dds_deadline_misses_.load(std::memory_order_relaxed);
   }

@@ -47,7 +47,7 @@ seq_gaps, swaps_applied, swaps_rejected, active_controller, deadline_misses (the
 writer's DEADLINE of loop.deadline_periods periods: deadlines that passed between two controls of
 one real-time plant run, on the controller's steady clock, one per full deadline),
 dds_deadline_misses (the same as Fast DDS 2.9 counts it: its timer rounds the time left down to
-whole ms, so it overcounts), control_gap_max_ms (longest time between two such controls), then
+whole ms, and a process stalled as a whole counts once), control_gap_max_ms (longest time between two such controls), then
 cpu_user_s, cpu_system_s, wall_s, cpu_percent_of_one_core.
 Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config, 1 on a runtime failure.
 )";

@@ -700,7 +700,7 @@ std::string MonitorStats::finalSummary() const {
                   "  deadline_misses   %llu (plant state writer %llu, controller control writer "
                   "%llu, monitor state reader %llu, monitor control reader %llu; %llu at the "
                   "monitor while the loop was not running, not counted; Fast DDS's own count of "
-                  "the writers %llu / %llu, not counted: its timer rounds down to whole ms)\n",
+                  "the writers %llu / %llu, not counted: it rounds to whole ms)\n",
                   id, u(k.deadlineMisses()), u(k.plant_deadline_misses),
                   u(k.controller_deadline_misses), u(k.deadline_missed_state),
                   u(k.deadline_missed_control), u(k.deadline_missed_outside_loop),

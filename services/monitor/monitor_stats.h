@@ -92,8 +92,8 @@ struct Counters {
   /// deadline_misses, summed over process restarts).
   uint64_t plant_deadline_misses = 0;
   uint64_t controller_deadline_misses = 0;
-  /// The same two as Fast DDS 2.9 counts them (dds_deadline_misses; overcounts, so shown
-  /// beside the others and not added to deadlineMisses()).
+  /// The same two as Fast DDS 2.9 counts them (dds_deadline_misses; off both ways, see
+  /// services/common/deadline_counter.h, so shown beside the others, not in deadlineMisses()).
   uint64_t plant_dds_deadline_misses = 0;
   uint64_t controller_dds_deadline_misses = 0;
   /// States that should have come (seq a multiple of every_nth_cycle) but did not.

@@ -319,6 +319,17 @@ void PlantCore::noteOverrun() {
   ++counters_.overruns;
 }
 
+void PlantCore::statePublished(int64_t steady_now_ns, int64_t run_queue_wait_ns) {
+  if (!state_deadline_) return;
+  const uint64_t missed = state_deadline_->published(steady_now_ns);
+  if (missed > 0 && run_queue_wait_ns >= 0 && last_run_queue_ns_ >= 0 &&
+      2 * (run_queue_wait_ns - last_run_queue_ns_) >= steady_now_ns - last_published_ns_) {
+    deadline_misses_queued_.fetch_add(missed, std::memory_order_relaxed);
+  }
+  last_published_ns_ = steady_now_ns;
+  last_run_queue_ns_ = run_queue_wait_ns;
+}
+
 void PlantCore::noteResend() {
   std::lock_guard<std::mutex> lock(mutex_);
   ++counters_.states_resent;
@@ -331,6 +342,7 @@ Counters PlantCore::countersLocked() const {
   if (state_deadline_) {
     c.deadline_misses = state_deadline_->misses();
     c.state_gap_max_ns = state_deadline_->maxGapNs();
+    c.deadline_misses_queued = deadline_misses_queued_.load(std::memory_order_relaxed);
   }
   return c;
 }

@@ -125,9 +125,13 @@ struct Counters {
   /// Real time: deadlines (PlantCoreOptions::state_deadline_ns) that passed without a state
   /// published, on the plant's steady clock (services::DeadlineCounter).
   uint64_t deadline_misses = 0;
-  /// The state writer's offered-deadline misses as Fast DDS 2.9 counts them (its timer fires
-  /// after the deadline rounded down to whole ms: overcounts; see deadline_counter.h).
+  /// The state writer's offered-deadline misses as Fast DDS 2.9 counts them (off both ways; see
+  /// services/common/deadline_counter.h).
   uint64_t dds_deadline_misses = 0;
+  /// Of deadline_misses, those in gaps in which the loop thread waited on the run queue for at
+  /// least half the gap: CPU contention inside this OS. In the others the thread was not even
+  /// runnable: its timer fired late (interrupts held off, or the host did not run the VM).
+  uint64_t deadline_misses_queued = 0;
   int64_t state_gap_max_ns = 0;  ///< longest time between two states published (real time)
   double sim_time_s = 0.0;  ///< t of the newest state [s]
 };
@@ -231,12 +235,11 @@ class PlantCore {
   /// else the held input. Returns whether that answer was taken.
   bool finish();
   void noteOverrun();
-  /// The real-time loop has published a state at `steady_now_ns` [ns]: the deadline is watched
-  /// from the first call (Counters::deadline_misses, state_gap_max_ns). No-op without a
-  /// state_deadline_ns.
-  void statePublished(int64_t steady_now_ns) {
-    if (state_deadline_) state_deadline_->published(steady_now_ns);
-  }
+  /// The real-time loop has published a state at `steady_now_ns` [ns]; `run_queue_wait_ns` is
+  /// the loop thread's services::currentThreadRunQueueWaitNs() then (-1: unknown). The deadline
+  /// is watched from the first call (Counters::deadline_misses, deadline_misses_queued,
+  /// state_gap_max_ns). No-op without a state_deadline_ns.
+  void statePublished(int64_t steady_now_ns, int64_t run_queue_wait_ns = -1);
   /// The open state was published again (its answer may then arrive twice).
   void noteResend();
   /// Rows go here (may be null: no trajectory). Set before the first step().
@@ -304,6 +307,9 @@ class PlantCore {
   std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> counting_deadlines_{false};  ///< from the first step() to the end
   std::optional<services::DeadlineCounter> state_deadline_;  ///< loop thread writes
+  int64_t last_published_ns_ = 0;   ///< loop thread: previous statePublished() time
+  int64_t last_run_queue_ns_ = -1;  ///< loop thread: its run-queue wait then
+  std::atomic<uint64_t> deadline_misses_queued_{0};
 };
 
 }  // namespace quad::plant

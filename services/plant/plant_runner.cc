@@ -212,7 +212,7 @@ class Loop {
       logStep(core_.step());
       const bool final = isFinal(core_.state().seq);
       node_.publishState(core_.state(), final ? kFlagFinal : 0u);
-      core_.statePublished(steadyNowNs());
+      core_.statePublished(steadyNowNs(), services::currentThreadRunQueueWaitNs());
       if (final) break;
       next += period_ns_;
       if (!sleepUntil(next)) {

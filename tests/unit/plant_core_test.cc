@@ -256,6 +256,23 @@ TEST(PlantCoreRealtime, CountsStateDeadlineMissesFromThePublicationTimes) {
   EXPECT_EQ(c.dds_deadline_misses, 3u);
 }
 
+// A missed deadline is "queued" when the loop thread waited on the run queue for at least half
+// the gap (contention inside the OS), else its timer came late; unknown waits classify nothing.
+TEST(PlantCoreRealtime, SplitsDeadlineMissesByTheLoopThreadsRunQueueWait) {
+  PlantCoreOptions o = realtimeOptions();
+  o.state_deadline_ns = 5'000'000;
+  PlantCore core(o);
+  core.statePublished(0, 1'000);
+  core.statePublished(12'000'000, 7'001'000);  // 12 ms gap, 7 ms of it queued: 2 misses, queued
+  core.statePublished(19'000'000, 7'101'000);  // 7 ms gap, 0.1 ms queued: 1 miss, timer late
+  core.statePublished(30'000'000, -1);         // 11 ms, wait unknown: 2 misses, not classified
+  core.statePublished(37'000'000, 9'000'000);  // 7 ms after an unknown reading: not classified
+  const Counters c = core.counters();
+  EXPECT_EQ(c.deadline_misses, 6u);
+  EXPECT_EQ(c.deadline_misses_queued, 2u);
+  EXPECT_EQ(c.state_gap_max_ns, 12'000'000);
+}
+
 TEST(PlantCoreRealtime, WithoutADeadlineNothingIsWatched) {
   PlantCore core(realtimeOptions());  // state_deadline_ns = 0, as in lockstep
   core.statePublished(0);

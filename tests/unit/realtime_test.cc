@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <chrono>
 #include <thread>
 
 namespace quad::services {
@@ -50,6 +51,21 @@ TEST(Realtime, AValidPriorityAppliesToTheCallingThreadOnlyOrSaysWhyNot) {
     EXPECT_EQ(policy_inside, SCHED_OTHER);
   }
   EXPECT_EQ(policyOfThisThread(), SCHED_OTHER);  // the test's own thread is untouched
+}
+
+// The run-queue wait of this thread is readable here (Linux with schedstat), never decreases,
+// and a thread that only sleeps adds (almost) none while it sleeps.
+TEST(Realtime, RunQueueWaitIsMonotonicAndSleepingAddsNone) {
+  const int64_t a = currentThreadRunQueueWaitNs();
+  if (a < 0) GTEST_SKIP() << "no /proc/thread-self/schedstat on this kernel";
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const int64_t b = currentThreadRunQueueWaitNs();
+  EXPECT_GE(b, a);
+  EXPECT_LT(b - a, 50'000'000) << "a sleeping thread is not runnable";
+  // Each thread reads its own: a new thread starts near zero.
+  int64_t other = -2;
+  std::thread([&] { other = currentThreadRunQueueWaitNs(); }).join();
+  EXPECT_GE(other, 0);
 }
 
 }  // namespace
