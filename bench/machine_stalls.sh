@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Where the deadline misses of deploy/bench_latency.sh come from (a measurement, not a test).
 # Flies the system in real time as deploy/run_system.sh does for DURATION_S (default 25) s and,
-# while it flies, for PROBE_S (default DURATION_S - 10) s:
+# while it flies, for PROBE_S (default DURATION_S - 3: nearly the whole flight) s:
 #  1. runs bench/wakeup_latency beside it (1 ms sleeps to absolute deadlines, as the plant's loop
 #     thread does), which splits each wake-up later than the 5 ms deadline into "queued" (this
 #     guest's scheduler ran something else) and "timer late" (the timer interrupt itself came
@@ -18,7 +18,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
 duration="${DURATION_S:-25}"
-probe_s="${PROBE_S:-$((duration > 12 ? duration - 10 : 2))}"
+probe_s="${PROBE_S:-$((duration > 5 ? duration - 3 : 2))}"
 out="${OUT_DIR:-$root/results/stalls}"
 mkdir -p "$out"
 tracefs=/sys/kernel/tracing
