@@ -225,6 +225,7 @@ void ControllerNode::supervise() {
       awaiting_apply_ = false;
       last_request_id_ = pending_request_id_;
       last_request_result_ = msg::REQUEST_APPLIED;
+      recordOutcome(last_request_id_, msg::REQUEST_APPLIED);
       last_request_message_ = std::string("applied: ") + control::toString(s.active) +
                               " (weight generation " + std::to_string(s.generation) +
                               ") from seq " + std::to_string(s.active_since_seq);
@@ -281,16 +282,29 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   const std::string name = request.controller().to_string();
   std::optional<WeightDiagonals> weights;
   if (request.has_weights()) weights = WeightDiagonals{request.q_diag(), request.r_diag()};
+  const uint64_t previous_pending = awaiting_apply_ ? pending_request_id_ : 0;
   const SwapOutcome o = loop_.requestSwap(id, name, weights);
   last_request_id_ = id;
   last_request_message_ = o.message;
   if (o.result == SwapOutcome::Result::kRejected) {
     // A request still pending stays pending; its APPLIED is reported when it comes.
     last_request_result_ = msg::REQUEST_REJECTED;
+    recordOutcome(id, msg::REQUEST_REJECTED);
     spdlog::warn("swap request {} ('{}'{}) rejected: {}", id, name, weights ? ", new weights" : "",
                  o.message);
   } else {
     last_request_result_ = msg::REQUEST_PENDING;
+    if (previous_pending != 0) {
+      // requestSwap took the pending selection back, or found that the control path had
+      // already installed it (the supervisor had not polled since): either way its outcome is
+      // final now.
+      recordOutcome(previous_pending,
+                    o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
+      if (!o.superseded) {
+        spdlog::info("request {} applied before request {} arrived", previous_pending, id);
+      }
+    }
+    recordOutcome(id, msg::REQUEST_PENDING);
     awaiting_apply_ = true;
     pending_request_id_ = id;
     if (o.superseded) {
@@ -303,6 +317,14 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   publishStatus(loop_.status());
 }
 
+void ControllerNode::recordOutcome(uint64_t id, uint32_t result) {
+  auto it = std::find_if(outcomes_.begin(), outcomes_.end(),
+                         [id](const RequestOutcome& o) { return o.id == id; });
+  if (it == outcomes_.end()) it = outcomes_.end() - 1;  // new: the oldest entry goes
+  std::rotate(outcomes_.begin(), it, it + 1);           // to the front, the others shift back
+  outcomes_.front() = {id, result};
+}
+
 void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.vehicle_id(config_.vehicle_id);
   status_msg_.active_controller(control::toString(s.active));
@@ -312,6 +334,10 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.q_diag(s.q_diag);
   status_msg_.r_diag(s.r_diag);
   status_msg_.last_request_id(last_request_id_);
+  for (std::size_t i = 0; i < outcomes_.size(); ++i) {
+    status_msg_.recent_request_ids()[i] = outcomes_[i].id;
+    status_msg_.recent_request_results()[i] = outcomes_[i].result;
+  }
   status_msg_.last_request_result(last_request_result_);
   // string<256>: say so when the message does not fit.
   constexpr std::size_t kMaxMessage = 256;

@@ -89,6 +89,8 @@ class ControllerNode {
   void handleSwapRequest(const msg::SwapRequest& request);
   /// Publishes `s` (a loop_.status() snapshot) with the request bookkeeping.
   void publishStatus(const ControlLoopStatus& s);
+  /// Sets the outcome of request `id` in outcomes_ (moved to the front if new).
+  void recordOutcome(uint64_t id, uint32_t result);
 
   const config::SystemConfig config_;
   ControlLoop loop_;
@@ -118,6 +120,12 @@ class ControllerNode {
   bool awaiting_apply_ = false;  ///< pending_request_id_ accepted, not yet picked up
   uint64_t pending_request_id_ = 0;
   bool since_valid_published_ = false;
+  /// Outcome of the newest requests, newest first (ControllerStatus.recent_request_*).
+  struct RequestOutcome {
+    uint64_t id = 0;
+    uint32_t result = msg::REQUEST_NONE;
+  };
+  std::array<RequestOutcome, msg::RECENT_REQUESTS> outcomes_{};
   std::array<uint64_t, 32> recent_requests_{};  ///< ids handled lately (resent requests)
   std::size_t recent_next_ = 0;
   std::size_t recent_count_ = 0;

@@ -44,7 +44,9 @@ Client of quad_controller over DDS.
   swap NAME         ask the controller to run law NAME (classic or modified; the controller
                     checks it) from the next state on, and wait for its answer:
                     applied -> "applied: NAME from seq N" and the status, exit 0;
-                    rejected -> "rejected: <why>" on stderr, exit 3
+                    rejected -> "rejected: <why>" on stderr, exit 3;
+                    superseded (another request arrived before this one took effect, and
+                    its law is the one that applies) -> "superseded: ..." on stderr, exit 4
   --q LIST          new diagonal of Q over [phi phidot theta thetadot psi psidot]: 6
                     comma-separated values, or 1 for all six (angles > 0, rates >= 0)
   --r LIST          new diagonal of R over [u2 u3 u4]: 3 values, or 1 for all three (> 0)
@@ -56,7 +58,7 @@ Client of quad_controller over DDS.
 )") + quad::services::kCommonFlagsHelp +
          R"(
 Exit status: 0 done, 1 no answer within the timeout (or a runtime failure), 2 bad arguments,
-3 swap rejected by the controller.
+3 swap rejected by the controller, 4 swap superseded by a newer request.
 )";
 }
 
@@ -83,6 +85,14 @@ void printStatus(const quad::msg::ControllerStatus& s) {
   std::printf("last_request_result=%s\n",
               quad::services::requestResultName(s.last_request_result()));
   std::printf("last_request_message=%s\n", s.last_request_message().c_str());
+  std::string recent;
+  for (std::size_t i = 0; i < s.recent_request_ids().size(); ++i) {
+    if (s.recent_request_ids()[i] == 0) continue;
+    if (!recent.empty()) recent += ",";
+    recent += std::to_string(s.recent_request_ids()[i]) + ":" +
+              quad::services::requestResultName(s.recent_request_results()[i]);
+  }
+  std::printf("recent_requests=%s\n", recent.c_str());
   std::printf("states_received=%llu\n", u(s.states_received()));
   std::printf("controls_published=%llu\n", u(s.controls_published()));
   std::printf("states_rejected=%llu\n", u(s.states_rejected()));
@@ -145,6 +155,14 @@ std::optional<quad::msg::ControllerStatus> takeStatus(fdds::DataReader* reader, 
     if (info.valid_data && sample.vehicle_id() == vehicle) latest = sample;
   }
   return latest;
+}
+
+/// The outcome of request `id` in the status's recent list, or REQUEST_NONE if it is not there.
+uint32_t recentResult(const quad::msg::ControllerStatus& s, uint64_t id) {
+  for (std::size_t i = 0; i < s.recent_request_ids().size(); ++i) {
+    if (s.recent_request_ids()[i] == id) return s.recent_request_results()[i];
+  }
+  return quad::msg::REQUEST_NONE;
 }
 
 struct Options {
@@ -226,21 +244,49 @@ int runSwap(const Options& o, fdds::DataReader* status_reader, fdds::DataWriter*
     quad::msg::ControllerStatus s;
     fdds::SampleInfo info;
     while (status_reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data || s.vehicle_id() != o.vehicle ||
-          s.last_request_id() != request.request_id()) {
+      if (!info.valid_data || s.vehicle_id() != o.vehicle) continue;
+      const auto id = static_cast<unsigned long long>(request.request_id());
+      if (s.last_request_id() == request.request_id()) {
+        answered = true;
+        switch (s.last_request_result()) {
+          case quad::msg::REQUEST_APPLIED:
+            std::printf("applied: %s from seq %llu\n", s.active_controller().c_str(),
+                        static_cast<unsigned long long>(s.active_since_seq()));
+            printStatus(s);
+            return 0;
+          case quad::msg::REQUEST_REJECTED:
+            std::fprintf(stderr, "rejected: %s\n", s.last_request_message().c_str());
+            return 3;
+          case quad::msg::REQUEST_PENDING: seen_pending = true; break;
+          default: break;
+        }
         continue;
       }
-      answered = true;
-      switch (s.last_request_result()) {
+      // A status about a later request: this one's outcome is in the recent list.
+      switch (recentResult(s, request.request_id())) {
         case quad::msg::REQUEST_APPLIED:
-          std::printf("applied: %s from seq %llu\n", s.active_controller().c_str(),
-                      static_cast<unsigned long long>(s.active_since_seq()));
+          std::printf("applied: request %llu took effect; a later request has been handled "
+                      "since (current status below)\n",
+                      id);
           printStatus(s);
           return 0;
         case quad::msg::REQUEST_REJECTED:
-          std::fprintf(stderr, "rejected: %s\n", s.last_request_message().c_str());
+          std::fprintf(stderr,
+                       "rejected: request %llu (the reason is in the controller's log: a later "
+                       "request's status replaced this one's)\n",
+                       id);
           return 3;
-        case quad::msg::REQUEST_PENDING: seen_pending = true; break;
+        case quad::msg::REQUEST_SUPERSEDED:
+          std::fprintf(stderr,
+                       "superseded: request %llu was replaced by a newer request before it took "
+                       "effect; the running law is the newer request's (%s from seq %llu)\n",
+                       id, s.active_controller().c_str(),
+                       static_cast<unsigned long long>(s.active_since_seq()));
+          return 4;
+        case quad::msg::REQUEST_PENDING:
+          answered = true;
+          seen_pending = true;
+          break;
         default: break;
       }
     }

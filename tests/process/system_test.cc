@@ -330,6 +330,49 @@ TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
   EXPECT_EQ(number(mon, "swap_events"), 2) << file("monitor.out");
 }
 
+// GIVEN a flying vehicle WHEN four quadctl swaps are sent at once, three times over THEN every
+// requester gets a final answer (the status topic keeps only the newest sample, so a status
+// about a later request may replace the one about yours: the recent-request list carries it):
+// applied (exit 0) or superseded by a newer request before it took effect (exit 4), never a
+// timeout; and the controller applied exactly the requests reported applied.
+TEST_F(SystemTest, ConcurrentSwapsEachGetAFinalAnswer) {
+  setUpRun(69, lockstepConfig("CONTROLLER_CLASSIC", 30.0, true));
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_TRUE(waitForStates(200, 30s)) << diagnostics();
+  int applied = 0, superseded = 0;
+  for (int round = 0; round < 3; ++round) {
+    std::vector<quad::testing::RunResult> results(4);
+    std::vector<std::thread> requesters;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      requesters.emplace_back([this, &results, i] {
+        results[i] = quadctl({"swap", i % 2 == 0 ? "modified" : "classic"});
+      });
+    }
+    for (auto& t : requesters) t.join();
+    int applied_this_round = 0;
+    for (const auto& r : results) {
+      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4)
+          << "exit " << r.exit_code << "\n" << r.out << r.err << diagnostics();
+      if (r.exit_code == 0) ++applied_this_round;
+      if (r.exit_code == 4) {
+        EXPECT_NE(r.err.find("superseded: request"), std::string::npos) << r.err;
+      }
+    }
+    EXPECT_GE(applied_this_round, 1) << "the newest request of a round takes effect";
+    applied += applied_this_round;
+    superseded += 4 - applied_this_round;
+  }
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0)) << diagnostics();
+  plant.signal(SIGINT);
+  (void)plant.waitFor(20s);
+  const auto ctl = parseKeyValues(file("controller.out"));
+  EXPECT_EQ(number(ctl, "swaps_applied"), applied) << "superseded: " << superseded;
+  EXPECT_EQ(number(ctl, "swaps_rejected"), 0);
+}
+
 // GIVEN a flying vehicle WHEN a swap names an unknown law or invalid weights THEN the request is
 // rejected with the reason and the running law keeps answering every cycle.
 TEST_F(SystemTest, InvalidSwapIsRejectedAndRunningLawUntouched) {
