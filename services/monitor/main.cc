@@ -75,8 +75,8 @@ across machines. The one-way latencies subtract two hosts' system clocks and are
 Final stdout: the summary table, then key=value lines: for <c> in classic, modified (over all
 vehicles) loop_samples_<c>, loop_latency_p50_us_<c>, loop_latency_p99_us_<c>,
 loop_latency_max_us_<c>, solve_samples_<c>, solve_time_p50_us_<c>, solve_time_p99_us_<c>;
-then deadline_misses, lost_samples, stale_controls, failsafe_entries, duplicates, swap_events,
-vehicles, run_info, records_written.
+then deadline_misses, lost_samples, stale_controls, failsafe_entries, duplicates,
+loop_samples_dropped, swap_events, vehicles, run_info, records_written.
 
 Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config, 1 on a runtime failure (DDS,
 log file).

@@ -86,6 +86,7 @@ Counters& Counters::operator+=(const Counters& o) {
   state_repeats_before_loop += o.state_repeats_before_loop;
   duplicate_controls += o.duplicate_controls;
   plant_controls_duplicate += o.plant_controls_duplicate;
+  plant_samples_dropped += o.plant_samples_dropped;
   swap_events += o.swap_events;
   return *this;
 }
@@ -109,6 +110,7 @@ Counters Counters::operator-(const Counters& o) const {
   d.state_repeats_before_loop = state_repeats_before_loop - o.state_repeats_before_loop;
   d.duplicate_controls = duplicate_controls - o.duplicate_controls;
   d.plant_controls_duplicate = plant_controls_duplicate - o.plant_controls_duplicate;
+  d.plant_samples_dropped = plant_samples_dropped - o.plant_samples_dropped;
   d.swap_events = swap_events - o.swap_events;
   return d;
 }
@@ -133,6 +135,7 @@ struct PlantCounters {
   uint64_t controls_late = 0;
   uint64_t failsafe_entries = 0;
   uint64_t controls_duplicate = 0;
+  uint64_t samples_dropped = 0;
 
   void add(const PlantCounters& o) {
     deadline_misses += o.deadline_misses;
@@ -140,6 +143,7 @@ struct PlantCounters {
     controls_late += o.controls_late;
     failsafe_entries += o.failsafe_entries;
     controls_duplicate += o.controls_duplicate;
+    samples_dropped += o.samples_dropped;
   }
 };
 
@@ -487,6 +491,7 @@ void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   now.controls_late = r.controls_late();
   now.failsafe_entries = r.failsafe_entries();
   now.controls_duplicate = r.controls_duplicate();
+  now.samples_dropped = r.samples_dropped();
   // Counters that go down belong to a new plant run: keep the previous run's totals.
   if (v.have_report &&
       (now.report_index < v.plant_last.report_index || now.cycles < v.plant_last.cycles)) {
@@ -501,6 +506,7 @@ void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   v.counters.plant_controls_late = sum.controls_late;
   v.counters.failsafe_entries = sum.failsafe_entries;
   v.counters.plant_controls_duplicate = sum.controls_duplicate;
+  v.counters.plant_samples_dropped = sum.samples_dropped;
 }
 
 void MonitorStats::onEvent(const pb::MonitorEvent& e) {
@@ -725,6 +731,11 @@ std::string MonitorStats::finalSummary() const {
                   u(k.duplicates()), u(k.duplicate_states), u(k.duplicate_controls),
                   u(k.plant_controls_duplicate), u(k.state_repeats_before_loop));
     out += buf;
+    std::snprintf(buf, sizeof buf,
+                  "  loop_samples_dropped %llu (plant: loop-latency samples that did not fit a "
+                  "report; not in the latency figures)\n",
+                  u(k.plant_samples_dropped));
+    out += buf;
     std::snprintf(buf, sizeof buf, "  swap_events       %llu\n", u(k.swap_events));
     out += buf;
   }
@@ -782,6 +793,7 @@ std::string MonitorStats::keyValues(uint64_t records_written) const {
   kv("stale_controls", std::to_string(t.staleControls()));
   kv("failsafe_entries", std::to_string(t.failsafe_entries));
   kv("duplicates", std::to_string(t.duplicates()));
+  kv("loop_samples_dropped", std::to_string(t.plant_samples_dropped));
   kv("swap_events", std::to_string(t.swap_events));
   kv("vehicles", std::to_string(vehicles_.size()));
   kv("run_info", run_.present ? "1" : "0");

@@ -107,6 +107,8 @@ struct Counters {
   uint64_t state_repeats_before_loop = 0;
   uint64_t duplicate_controls = 0;
   uint64_t plant_controls_duplicate = 0;
+  /// Plant loop-latency samples that did not fit a PlantReport: not in the histograms.
+  uint64_t plant_samples_dropped = 0;
   uint64_t swap_events = 0;
 
   uint64_t deadlineMisses() const {
@@ -184,7 +186,7 @@ class MonitorStats {
   /// key=value lines (one per line): for controller c in {classic, modified}, over all
   /// vehicles: loop_samples_<c>, loop_latency_{p50,p99,max}_us_<c>, solve_samples_<c>,
   /// solve_time_{p50,p99}_us_<c>; then deadline_misses, lost_samples, stale_controls,
-  /// failsafe_entries, duplicates, swap_events, vehicles, run_info (1 if a RunInfo was seen),
+  /// failsafe_entries, duplicates, loop_samples_dropped, swap_events, vehicles, run_info (1 if a RunInfo was seen),
   /// records_written (the caller's count). Latencies in [us] with one decimal.
   std::string keyValues(uint64_t records_written) const;
 

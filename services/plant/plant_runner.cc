@@ -18,6 +18,7 @@
 #include "common/shutdown.h"
 #include "common/rate_limit.h"
 #include "common/realtime.h"
+#include "plant/periodic_schedule.h"
 
 namespace quad::plant {
 
@@ -206,7 +207,7 @@ class Loop {
     }
     services::applyFifoPriority(cfg_.plant.loop_thread_priority, "plant.loop_thread_priority",
                                 "loop thread");
-    int64_t next = steadyNowNs();
+    PeriodicSchedule schedule(cfg_.loop.dt_s * 1e9, steadyNowNs());
     while (true) {
       // Boundary of cycle n: step with its input, then publish state n+1.
       logStep(core_.step());
@@ -214,7 +215,7 @@ class Loop {
       node_.publishState(core_.state(), final ? kFlagFinal : 0u);
       core_.statePublished(steadyNowNs(), services::currentThreadRunQueueWaitNs());
       if (final) break;
-      next += period_ns_;
+      const int64_t next = schedule.next();
       if (!sleepUntil(next)) {
         result.outcome = RunOutcome::kInterrupted;
         return result;
@@ -229,7 +230,7 @@ class Loop {
           spdlog::warn("overrun at seq {}: woke {:.3f} ms late ({} more overruns not logged)",
                        core_.state().seq, static_cast<double>(now - next) * 1e-6, suppressed);
         }
-        next = now;
+        schedule.restartAt(now);
       }
     }
     result.outcome = RunOutcome::kCompleted;
@@ -240,17 +241,18 @@ class Loop {
     RunResult result;
     const int64_t timeout_ns = secondsToNs(cfg_.plant.lockstep_timeout_s);
     const int64_t resend_ns = std::max<int64_t>(1, secondsToNs(cfg_.plant.lockstep_resend_s));
-    int64_t next = steadyNowNs();
+    PeriodicSchedule schedule(cfg_.loop.dt_s * 1e9, steadyNowNs());
     while (!isFinal(core_.state().seq)) {
       logStep(core_.step());
       if (cfg_.plant.lockstep_paced) {
-        if (!sleepUntil(next)) {
+        if (!sleepUntil(schedule.current())) {
           result.outcome = RunOutcome::kInterrupted;
           return result;
         }
         const int64_t now = steadyNowNs();
-        if (now - next > period_ns_) next = now;  // behind: hold the rate, never catch up
-        next += period_ns_;
+        // Behind: hold the rate, never catch up.
+        if (now - schedule.current() > period_ns_) schedule.restartAt(now);
+        schedule.next();
       }
       const uint32_t flags = isFinal(core_.state().seq) ? kFlagFinal : 0u;
       node_.publishState(core_.state(), flags);

@@ -255,7 +255,8 @@ TEST_F(MonitorCli, SigintPrintsTheFinalSummaryAndExitsZero) {
   for (const char* key :
        {"loop_latency_p50_us_classic", "loop_latency_p99_us_classic", "loop_latency_max_us_classic",
         "solve_time_p50_us_modified", "solve_time_p99_us_modified", "deadline_misses",
-        "lost_samples", "stale_controls", "swap_events", "records_written"}) {
+        "lost_samples", "stale_controls", "loop_samples_dropped", "swap_events",
+        "records_written"}) {
     EXPECT_EQ(kv.count(key), 1u) << key << "\n" << out;
   }
   EXPECT_EQ(kv["records_written"], "1");  // the RunInfo

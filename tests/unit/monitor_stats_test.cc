@@ -329,6 +329,19 @@ TEST(MonitorStats, PlantCountersAddUpOverPlantRestarts) {
   EXPECT_EQ(stats.counters(1).duplicates(), 2u);
 }
 
+TEST(MonitorStats, DroppedLoopSamplesOfThePlantAreShown) {
+  MonitorStats stats;
+  pb::Record a = report(1, 5, 1000);
+  a.mutable_plant_report()->set_samples_dropped(7);
+  stats.add(a);
+  pb::Record b = report(1, 0, 10);  // a new plant run
+  b.mutable_plant_report()->set_samples_dropped(2);
+  stats.add(b);
+  EXPECT_EQ(stats.counters(1).plant_samples_dropped, 9u);
+  EXPECT_THAT(stats.keyValues(0), HasSubstr("loop_samples_dropped=9\n"));
+  EXPECT_THAT(stats.finalSummary(), HasSubstr("loop_samples_dropped 9 (plant:"));
+}
+
 TEST(MonitorStats, RepeatedStatusesAndControllerRestartsAreNoSwap) {
   MonitorStats stats;
   stats.add(status(1, "classic", 0, 0, false, 0));  // not answered yet

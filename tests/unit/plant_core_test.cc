@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "control/sdre.h"
+#include "plant/periodic_schedule.h"
 #include "plant/trajectory_writer.h"
 #include "sim/closed_loop.h"
 
@@ -282,6 +283,28 @@ TEST(PlantCoreRealtime, WithoutADeadlineNothingIsWatched) {
   PlantCoreOptions bad = realtimeOptions();
   bad.state_deadline_ns = -1;
   EXPECT_THROW(PlantCore{bad}, std::invalid_argument);
+}
+
+// At 3 kHz (333 333.3 ns) the ticks stay within 0.5 ns of k * period, however many there are:
+// adding the rounded period each tick would be 0.33 ns short per tick (333 us after 1e6 ticks).
+TEST(PeriodicSchedule, HasNoDriftForPeriodsThatAreNoWholeNumberOfNs) {
+  const double period = 1e9 / 3000.0;
+  PeriodicSchedule s(period, 1000);
+  EXPECT_EQ(s.current(), 1000);
+  for (uint64_t k = 1; k <= 3'000'000; ++k) {
+    const int64_t t = s.next();
+    if (k % 3000 == 0) {
+      ASSERT_EQ(t, 1000 + static_cast<int64_t>(k / 3000) * 1'000'000'000) << "tick " << k;
+    } else {
+      ASSERT_LE(std::abs(static_cast<double>(t - 1000) - static_cast<double>(k) * period), 0.5)
+          << "tick " << k;
+    }
+  }
+  s.restartAt(5'000'000'000'000);
+  EXPECT_EQ(s.current(), 5'000'000'000'000);
+  EXPECT_EQ(s.next(), 5'000'000'333'333);
+  EXPECT_THROW(PeriodicSchedule(0.0, 0), std::invalid_argument);
+  EXPECT_THROW(PeriodicSchedule(std::nan(""), 0), std::invalid_argument);
 }
 
 TEST(PlantCoreWait, WakesWhenAnotherThreadDeliversTheAnswer) {
