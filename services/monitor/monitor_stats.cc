@@ -159,6 +159,8 @@ struct MonitorStats::Vehicle {
   Histograms window;
   Counters counters;
   Counters window_start;  // counters at the start of the window
+  std::array<Counters, kControllerCount> by_law{};  // counters split by the active law
+  Counters attributed;  // the counters already split into by_law
 
   // Sequence tracking.
   bool have_state = false;
@@ -263,6 +265,23 @@ void MonitorStats::add(const pb::Record& record) {
     case pb::Record::kTransient:
     case pb::Record::BODY_NOT_SET: break;
   }
+  uint32_t id = 0;
+  switch (record.body_case()) {
+    case pb::Record::kState: id = record.state().vehicle_id(); break;
+    case pb::Record::kControl: id = record.control().vehicle_id(); break;
+    case pb::Record::kStatus: id = record.status().vehicle_id(); break;
+    case pb::Record::kPlantReport: id = record.plant_report().vehicle_id(); break;
+    case pb::Record::kEvent: id = record.event().vehicle_id(); break;
+    default: return;
+  }
+  const auto it = vehicles_.find(id);
+  if (it != vehicles_.end()) attribute(*it->second);
+}
+
+void MonitorStats::attribute(Vehicle& v) {
+  v.by_law[static_cast<std::size_t>(clampController(v.active_controller))] +=
+      v.counters - v.attributed;
+  v.attributed = v.counters;
 }
 
 void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
@@ -373,6 +392,10 @@ void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) 
   if (!swap) return;
 
   ++v.counters.swap_events;
+  if (idx >= 0) {  // to the law swapped to, whatever the active one is at this moment
+    ++v.by_law[static_cast<std::size_t>(idx)].swap_events;
+    ++v.attributed.swap_events;
+  }
   if (v.transient_open) closeTransient(v, false, monitor_time_ns);  // cut short by this swap
 
   SwapSummary sw;
@@ -612,6 +635,11 @@ Counters MonitorStats::counters(uint32_t vehicle_id) const {
   return v == nullptr ? Counters{} : v->counters;
 }
 
+Counters MonitorStats::countersOfLaw(uint32_t vehicle_id, int controller) const {
+  const Vehicle* v = findVehicle(vehicle_id);
+  return v == nullptr ? Counters{} : v->by_law[static_cast<std::size_t>(clampController(controller))];
+}
+
 Counters MonitorStats::totalCounters() const {
   Counters sum;
   for (const auto& [id, v] : vehicles_) sum += v->counters;
@@ -738,6 +766,16 @@ std::string MonitorStats::finalSummary() const {
     out += buf;
     std::snprintf(buf, sizeof buf, "  swap_events       %llu\n", u(k.swap_events));
     out += buf;
+    for (int c = 0; c < kControllerCount; ++c) {
+      const Counters& l = v->by_law[static_cast<std::size_t>(c)];
+      std::snprintf(buf, sizeof buf,
+                    "  while %-8s   deadline_misses %llu, lost_samples %llu, stale_controls "
+                    "%llu, failsafe_entries %llu, duplicates %llu, swaps to it %llu\n",
+                    controllerName(c), u(l.deadlineMisses()), u(l.lostSamples()),
+                    u(l.staleControls()), u(l.failsafe_entries), u(l.duplicates()),
+                    u(l.swap_events));
+      out += buf;
+    }
   }
 
   std::snprintf(buf, sizeof buf,
@@ -795,6 +833,14 @@ std::string MonitorStats::keyValues(uint64_t records_written) const {
   kv("duplicates", std::to_string(t.duplicates()));
   kv("loop_samples_dropped", std::to_string(t.plant_samples_dropped));
   kv("swap_events", std::to_string(t.swap_events));
+  for (int c = 0; c < kControllerCount; ++c) {
+    Counters l;
+    for (const auto& [id, v] : vehicles_) l += v->by_law[static_cast<std::size_t>(c)];
+    const std::string name = controllerName(c);
+    kv("deadline_misses_" + name, std::to_string(l.deadlineMisses()));
+    kv("lost_samples_" + name, std::to_string(l.lostSamples()));
+    kv("stale_controls_" + name, std::to_string(l.staleControls()));
+  }
   kv("vehicles", std::to_string(vehicles_.size()));
   kv("run_info", run_.present ? "1" : "0");
   kv("records_written", std::to_string(records_written));

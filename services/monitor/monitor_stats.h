@@ -186,7 +186,8 @@ class MonitorStats {
   /// key=value lines (one per line): for controller c in {classic, modified}, over all
   /// vehicles: loop_samples_<c>, loop_latency_{p50,p99,max}_us_<c>, solve_samples_<c>,
   /// solve_time_{p50,p99}_us_<c>; then deadline_misses, lost_samples, stale_controls,
-  /// failsafe_entries, duplicates, loop_samples_dropped, swap_events, vehicles, run_info (1 if a RunInfo was seen),
+  /// failsafe_entries, duplicates, loop_samples_dropped, swap_events, and per law
+  /// deadline_misses_<c>, lost_samples_<c>, stale_controls_<c>; then vehicles, run_info (1 if a RunInfo was seen),
   /// records_written (the caller's count). Latencies in [us] with one decimal.
   std::string keyValues(uint64_t records_written) const;
 
@@ -195,6 +196,11 @@ class MonitorStats {
   /// Zeros for an unknown vehicle.
   Counters counters(uint32_t vehicle_id) const;
   Counters totalCounters() const;
+  /// The part of counters(vehicle_id) counted while `controller` (0 classic, 1 modified) was the
+  /// active law: each record's increments go to the law active when it was consumed (the
+  /// newest control's law, before the first control the status's), a swap event to the law
+  /// swapped to. Zeros for an unknown vehicle.
+  Counters countersOfLaw(uint32_t vehicle_id, int controller) const;
   stats::Summary total(uint32_t vehicle_id, int controller, Figure figure) const;
   stats::Summary window(uint32_t vehicle_id, int controller, Figure figure) const;
   const std::vector<SwapSummary>& swaps() const { return swaps_; }
@@ -208,6 +214,8 @@ class MonitorStats {
 
   Vehicle& vehicle(uint32_t id);
   const Vehicle* findVehicle(uint32_t id) const;
+  /// Adds v's counter increments since the previous call to the active law's share.
+  static void attribute(Vehicle& v);
   void record(Vehicle& v, int controller, Figure figure, int64_t value_ns);
   void onState(const pb::StateRecord& s, int64_t monitor_time_ns);
   void onControl(const pb::ControlRecord& c);

@@ -329,6 +329,46 @@ TEST(MonitorStats, PlantCountersAddUpOverPlantRestarts) {
   EXPECT_EQ(stats.counters(1).duplicates(), 2u);
 }
 
+// GIVEN classic answering with one state lost and then, after a swap, modified answering with
+// two lost and a plant report of 3 writer misses WHEN split by law THEN each law gets the counts
+// of its own time, and the parts add up to the vehicle's counters.
+TEST(MonitorStats, CountersAreSplitByTheLawActiveWhenTheyWereCounted) {
+  MonitorStats stats;
+  stats.add(status(1, "classic", 0, 0, true, 1));
+  for (uint64_t seq : {0, 1, 3, 4}) {  // state 2 lost
+    stats.add(state(1, seq, 0.001 * static_cast<double>(seq)));
+    stats.add(control(1, seq, pb::CLASSIC));
+  }
+  stats.add(status(1, "modified", 1, 5, true, 5));
+  for (uint64_t seq : {5, 8, 9}) {  // states 6 and 7 lost
+    stats.add(state(1, seq, 0.001 * static_cast<double>(seq)));
+    stats.add(control(1, seq, pb::MODIFIED));
+  }
+  pb::Record r = report(1, 0, 10);
+  r.mutable_plant_report()->set_deadline_misses(3);
+  stats.add(r);
+
+  const Counters classic = stats.countersOfLaw(1, 0);
+  const Counters modified = stats.countersOfLaw(1, 1);
+  EXPECT_EQ(classic.lost_states, 1u);
+  EXPECT_EQ(modified.lost_states, 2u);
+  EXPECT_EQ(classic.deadlineMisses(), 0u);
+  EXPECT_EQ(modified.deadlineMisses(), 3u);
+  EXPECT_EQ(classic.swap_events, 0u);
+  EXPECT_EQ(modified.swap_events, 1u);
+  Counters sum = classic;
+  sum += modified;
+  const Counters all = stats.counters(1);
+  EXPECT_EQ(sum.lostSamples(), all.lostSamples());
+  EXPECT_EQ(sum.deadlineMisses(), all.deadlineMisses());
+  EXPECT_EQ(sum.swap_events, all.swap_events);
+  const std::string kv = stats.keyValues(0);
+  EXPECT_THAT(kv, HasSubstr("lost_samples_classic=2\n"));  // the state and its control
+  EXPECT_THAT(kv, HasSubstr("lost_samples_modified=4\n"));
+  EXPECT_THAT(kv, HasSubstr("deadline_misses_modified=3\n"));
+  EXPECT_THAT(stats.finalSummary(), HasSubstr("while modified   deadline_misses 3, lost_samples 4"));
+}
+
 TEST(MonitorStats, DroppedLoopSamplesOfThePlantAreShown) {
   MonitorStats stats;
   pb::Record a = report(1, 5, 1000);
