@@ -103,7 +103,7 @@ void ControllerNode::ControlWriterListener::on_offered_deadline_missed(
     dds::DataWriter*, const dds::OfferedDeadlineMissedStatus& status) {
   if (status.total_count_change > 0 && node_->plant_flying_.load(std::memory_order_relaxed)) {
     node_->dds_deadline_misses_.fetch_add(static_cast<uint64_t>(status.total_count_change),
-                                      std::memory_order_relaxed);
+                                          std::memory_order_relaxed);
   }
 }
 
@@ -179,8 +179,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
   uint64_t suppressed = 0;
   if (!control_writer_->write(&command_)) {
     if (write_warning_.allow(services::steadyNowNs(), &suppressed)) {
-      spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(),
-                   suppressed);
+      spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(), suppressed);
     }
     return;
   }
@@ -198,10 +197,11 @@ void ControllerNode::watchDeadline() {
   if (control_deadline_.published(now) > 0) {
     uint64_t suppressed = 0;
     if (deadline_warning_.allow(now, &suppressed)) {
-      spdlog::warn("no control for {:.3f} ms before the one for state seq {} (deadline {} ms; {} "
-                   "more not logged)",
-                   static_cast<double>(now - previous_ns) * 1e-6, state_.seq(),
-                   config_.loop.deadline_s * 1e3, suppressed);
+      spdlog::warn(
+          "no control for {:.3f} ms before the one for state seq {} (deadline {} ms; {} "
+          "more not logged)",
+          static_cast<double>(now - previous_ns) * 1e-6, state_.seq(),
+          config_.loop.deadline_s * 1e3, suppressed);
     }
   }
   have_answered_seq_ = true;

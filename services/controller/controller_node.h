@@ -106,7 +106,7 @@ class ControllerNode {
   std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> plant_flying_{false};  ///< a state arrived and it was not the final one
   services::DeadlineCounter control_deadline_;  ///< written by the control path only
-  bool have_answered_seq_ = false;  ///< control path: a real-time state was answered
+  bool have_answered_seq_ = false;              ///< control path: a real-time state was answered
   uint64_t last_answered_seq_ = 0;
   int64_t last_control_ns_ = 0;  ///< steady clock of the previous control written
 

@@ -265,9 +265,10 @@ int runSwap(const Options& o, fdds::DataReader* status_reader, fdds::DataWriter*
       // A status about a later request: this one's outcome is in the recent list.
       switch (recentResult(s, request.request_id())) {
         case quad::msg::REQUEST_APPLIED:
-          std::printf("applied: request %llu took effect; a later request has been handled "
-                      "since (current status below)\n",
-                      id);
+          std::printf(
+              "applied: request %llu took effect; a later request has been handled "
+              "since (current status below)\n",
+              id);
           printStatus(s);
           return 0;
         case quad::msg::REQUEST_REJECTED:

@@ -160,7 +160,7 @@ struct MonitorStats::Vehicle {
   Counters counters;
   Counters window_start;  // counters at the start of the window
   std::array<Counters, kControllerCount> by_law{};  // counters split by the active law
-  Counters attributed;  // the counters already split into by_law
+  Counters attributed;                              // the counters already split into by_law
 
   // Sequence tracking.
   bool have_state = false;
@@ -637,7 +637,8 @@ Counters MonitorStats::counters(uint32_t vehicle_id) const {
 
 Counters MonitorStats::countersOfLaw(uint32_t vehicle_id, int controller) const {
   const Vehicle* v = findVehicle(vehicle_id);
-  return v == nullptr ? Counters{} : v->by_law[static_cast<std::size_t>(clampController(controller))];
+  return v == nullptr ? Counters{}
+                      : v->by_law[static_cast<std::size_t>(clampController(controller))];
 }
 
 Counters MonitorStats::totalCounters() const {

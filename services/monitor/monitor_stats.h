@@ -187,8 +187,8 @@ class MonitorStats {
   /// vehicles: loop_samples_<c>, loop_latency_{p50,p99,max}_us_<c>, solve_samples_<c>,
   /// solve_time_{p50,p99}_us_<c>; then deadline_misses, lost_samples, stale_controls,
   /// failsafe_entries, duplicates, loop_samples_dropped, swap_events, and per law
-  /// deadline_misses_<c>, lost_samples_<c>, stale_controls_<c>; then vehicles, run_info (1 if a RunInfo was seen),
-  /// records_written (the caller's count). Latencies in [us] with one decimal.
+  /// deadline_misses_<c>, lost_samples_<c>, stale_controls_<c>; then vehicles, run_info (1 if a
+  /// RunInfo was seen), records_written (the caller's count). Latencies in [us] with one decimal.
   std::string keyValues(uint64_t records_written) const;
 
   // Queries (tests, tools).

@@ -277,12 +277,25 @@ int csv(const std::string& path, const std::string& outdir) {
                      s(ls.loop_latency_ns()), s(ls.control_one_way_ns()), s(ls.solve_time_ns()),
                      controllerName(ls.controller()), ls.late() ? "1" : "0"});
         }
-        reports.row({t, s(m.vehicle_id()), s(m.report_index()), s(m.samples_size()), s(m.cycles()),
-                     s(m.controls_on_time()), s(m.controls_late()), s(m.controls_missing()),
-                     s(m.controls_duplicate()), s(m.controls_rejected()), s(m.samples_dropped()),
-                     s(m.failsafe_entries()), s(m.failsafe_cycles()),
-                     m.failsafe_active() ? "1" : "0", s(m.overruns()), s(m.deadline_misses()),
-                     num(m.sim_time_s()), s(m.source_time_ns()), s(m.reception_time_ns()),
+        reports.row({t,
+                     s(m.vehicle_id()),
+                     s(m.report_index()),
+                     s(m.samples_size()),
+                     s(m.cycles()),
+                     s(m.controls_on_time()),
+                     s(m.controls_late()),
+                     s(m.controls_missing()),
+                     s(m.controls_duplicate()),
+                     s(m.controls_rejected()),
+                     s(m.samples_dropped()),
+                     s(m.failsafe_entries()),
+                     s(m.failsafe_cycles()),
+                     m.failsafe_active() ? "1" : "0",
+                     s(m.overruns()),
+                     s(m.deadline_misses()),
+                     num(m.sim_time_s()),
+                     s(m.source_time_ns()),
+                     s(m.reception_time_ns()),
                      s(m.dds_deadline_misses())});
         break;
       }

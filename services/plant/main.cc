@@ -156,8 +156,7 @@ void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
   std::printf("deadline_misses=%llu\n", static_cast<unsigned long long>(c.deadline_misses));
   std::printf("deadline_misses_queued=%llu\n",
               static_cast<unsigned long long>(c.deadline_misses_queued));
-  std::printf("dds_deadline_misses=%llu\n",
-              static_cast<unsigned long long>(c.dds_deadline_misses));
+  std::printf("dds_deadline_misses=%llu\n", static_cast<unsigned long long>(c.dds_deadline_misses));
   std::printf("state_gap_max_ms=%.3f\n", static_cast<double>(c.state_gap_max_ns) * 1e-6);
   std::printf("loop_latency_p50_us=%.3f\n", us(lat.p50));
   std::printf("loop_latency_p99_us=%.3f\n", us(lat.p99));

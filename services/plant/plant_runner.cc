@@ -8,16 +8,16 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <condition_variable>
+#include <cstring>
 #include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "common/clock.h"
-#include "common/shutdown.h"
 #include "common/rate_limit.h"
 #include "common/realtime.h"
+#include "common/shutdown.h"
 #include "plant/periodic_schedule.h"
 
 namespace quad::plant {

@@ -353,8 +353,8 @@ TEST_F(SystemTest, ConcurrentSwapsEachGetAFinalAnswer) {
     for (auto& t : requesters) t.join();
     int applied_this_round = 0;
     for (const auto& r : results) {
-      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4)
-          << "exit " << r.exit_code << "\n" << r.out << r.err << diagnostics();
+      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4) << "exit " << r.exit_code << "\n"
+                                                        << r.out << r.err << diagnostics();
       if (r.exit_code == 0) ++applied_this_round;
       if (r.exit_code == 4) {
         EXPECT_NE(r.err.find("superseded: request"), std::string::npos) << r.err;

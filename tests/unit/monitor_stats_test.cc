@@ -366,7 +366,8 @@ TEST(MonitorStats, CountersAreSplitByTheLawActiveWhenTheyWereCounted) {
   EXPECT_THAT(kv, HasSubstr("lost_samples_classic=2\n"));  // the state and its control
   EXPECT_THAT(kv, HasSubstr("lost_samples_modified=4\n"));
   EXPECT_THAT(kv, HasSubstr("deadline_misses_modified=3\n"));
-  EXPECT_THAT(stats.finalSummary(), HasSubstr("while modified   deadline_misses 3, lost_samples 4"));
+  EXPECT_THAT(stats.finalSummary(),
+              HasSubstr("while modified   deadline_misses 3, lost_samples 4"));
 }
 
 TEST(MonitorStats, DroppedLoopSamplesOfThePlantAreShown) {
