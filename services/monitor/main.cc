@@ -193,6 +193,8 @@ int run(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     args.fail(e.what());
   }
+  // stdout carries the key=value summary: Fast DDS's own messages go to stderr with the logs.
+  quad::services::routeFastDdsLogsToStderr();
   if (log_path.empty()) log_path = kDefaultLogPath;
   const auto& mon = config.monitor;
 

@@ -213,6 +213,8 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     args.fail(e.what());
   }
+  // stdout carries the key=value summary: Fast DDS's own messages go to stderr with the logs.
+  quad::services::routeFastDdsLogsToStderr();
 
   const bool lockstep = cfg.plant.mode == PlantMode::kLockstep;
   std::unique_ptr<quad::plant::TrajectoryWriter> csv;

@@ -187,6 +187,16 @@ TEST_F(PlantCli, BadConfigExitsTwoNamingTheField) {
   EXPECT_THAT(r.err, HasSubstr("missing.pb.txt"));
 }
 
+// stdout is the key=value summary: Fast DDS's own error messages go to stderr with ours.
+TEST_F(PlantCli, BrokenProfilesFileExitsOneWithFastDdsMessagesOnStderrOnly) {
+  const std::string xml = writeConfig(dir_, "bad.xml", "<?xml version=\"1.0\"?>\n<profiles><x>\n");
+  const auto r = runToCompletion({kPlant, "--profiles", xml, "--domain", "91"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_THAT(r.err, HasSubstr("bad.xml"));
+  EXPECT_THAT(r.err, HasSubstr("XMLPARSER"));  // Fast DDS's own message
+}
+
 TEST_F(PlantCli, RealtimeStartWithoutControllerExitsOneWithinTheTimeout) {
   const std::string cfg = writeConfig(dir_, "t.pb.txt", "plant { start_timeout_s: 0.5 }\n");
   const auto start = std::chrono::steady_clock::now();
