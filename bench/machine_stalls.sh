@@ -18,28 +18,53 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
 duration="${DURATION_S:-25}"
+case "$duration" in
+  '' | *[!0-9]*) echo "machine_stalls: DURATION_S must be whole seconds, got '$duration'" >&2; exit 2 ;;
+esac
 probe_s="${PROBE_S:-$((duration > 5 ? duration - 3 : 2))}"
 out="${OUT_DIR:-$root/results/stalls}"
 mkdir -p "$out"
 tracefs=/sys/kernel/tracing
-events="sched/sched_switch sched/sched_wakeup power/cpu_idle irq_vectors/local_timer_entry
+wanted="sched/sched_switch sched/sched_wakeup power/cpu_idle irq_vectors/local_timer_entry
         irq/irq_handler_entry irq/softirq_entry"
 tracing=0
+mounted=0
+events=""
 if [ "$(id -u)" = 0 ]; then
-  [ -e "$tracefs/trace_pipe" ] || mount -t tracefs nodev "$tracefs" 2>/dev/null || true
-  if [ -w "$tracefs/tracing_on" ]; then tracing=1; fi
+  if [ ! -e "$tracefs/trace_pipe" ] && mount -t tracefs nodev "$tracefs" 2>/dev/null; then
+    mounted=1
+  fi
+  if [ -w "$tracefs/tracing_on" ]; then
+    tracing=1
+    for e in $wanted; do  # an event this kernel lacks (irq_vectors is x86 only) is skipped
+      if [ -w "$tracefs/events/$e/enable" ]; then events="$events $e"; fi
+    done
+  fi
+fi
+# The tracefs settings this script changes, as they were, to be put back at the end.
+saved_on="" saved_clock="" saved_enables=""
+if [ "$tracing" = 1 ]; then
+  saved_on="$(cat "$tracefs/tracing_on")"
+  saved_clock="$(sed -n 's/.*\[\(.*\)\].*/\1/p' "$tracefs/trace_clock")"
+  for e in $events; do saved_enables="$saved_enables $(cat "$tracefs/events/$e/enable")"; done
 fi
 reader=""
 restore_trace() {
   [ "$tracing" = 1 ] || return 0
-  echo 0 >"$tracefs/tracing_on"
-  for e in $events; do echo 0 >"$tracefs/events/$e/enable" 2>/dev/null || true; done
+  tracing=0  # once
+  echo 0 >"$tracefs/tracing_on" 2>/dev/null || true
   [ -z "$reader" ] || kill "$reader" 2>/dev/null || true
+  reader=""
+  set -- $saved_enables
+  for e in $events; do echo "${1:-0}" >"$tracefs/events/$e/enable" 2>/dev/null || true; shift || true; done
+  [ -z "$saved_clock" ] || echo "$saved_clock" >"$tracefs/trace_clock" 2>/dev/null || true
+  [ -z "$saved_on" ] || echo "$saved_on" >"$tracefs/tracing_on" 2>/dev/null || true
+  if [ "$mounted" = 1 ]; then umount "$tracefs" 2>/dev/null || true; fi
 }
 system=""
 cleanup() {
-  restore_trace
   [ -z "$system" ] || { kill -TERM "$system" 2>/dev/null || true; wait "$system" 2>/dev/null || true; }
+  restore_trace
 }
 trap cleanup EXIT
 
@@ -48,14 +73,24 @@ BUILD_DIR="$build" SKIP_BUILD="${SKIP_BUILD:-0}" DURATION_S="$duration" OUT_DIR=
 system=$!
 # Wait until the loop runs (run_system.sh prints the first swap a few seconds after that).
 export QUAD_DDS_DOMAIN="${QUAD_DDS_DOMAIN:-0}"
-for _ in $(seq 1 600); do
-  "$build/services/controller/quadctl" --timeout 1 status 2>/dev/null |
-    grep -q '^states_received=[1-9]' && break
+flying=0
+for _ in $(seq 1 300); do
+  if "$build/services/controller/quadctl" --timeout 1 status 2>/dev/null |
+    grep -q '^states_received=[1-9]'; then
+    flying=1
+    break
+  fi
   kill -0 "$system" 2>/dev/null || { cat "$out/system.console"; exit 1; }
   sleep 0.1
 done
+if [ "$flying" != 1 ]; then
+  echo "machine_stalls: the controller answered no state; see $out/system.console" >&2
+  exit 1
+fi
 sleep 1
+trace_running=0
 if [ "$tracing" = 1 ]; then
+  trace_running=1
   echo 0 >"$tracefs/tracing_on"
   echo mono >"$tracefs/trace_clock"
   echo >"$tracefs/trace"
@@ -66,7 +101,6 @@ if [ "$tracing" = 1 ]; then
 fi
 "$build/bench/wakeup_latency" --seconds "$probe_s" >"$out/wakeup.out"
 restore_trace
-reader=""
 wait "$system" || { cat "$out/system.console"; exit 1; }
 system=""
 
@@ -74,8 +108,10 @@ pick() { grep -E "^($2)=" "$1" | sed 's/=/ = /' || true; }
 echo "== machine stalls while the system flies (${probe_s} s of a ${duration} s flight; outputs in $out)"
 echo "-- wake-ups of a 1 ms sleep loop beside the system (bench/wakeup_latency)"
 pick "$out/wakeup.out" 'wakeups|lateness_(p50|p99|max)_us|later_than_1_period|later_than_deadline(_queued|_timer_late)?'
-if [ "$tracing" = 1 ]; then
+if [ "$trace_running" = 1 ]; then
   echo "-- guest-wide silences: no CPU of this machine recorded an event (tracefs)"
+  # Events the ring buffer dropped would look like silences: say how many there were.
+  echo "lost_event_reports = $(grep -c 'LOST.*EVENTS' "$out/trace.txt" || true)"
   # The timestamp is the field ending in ':' after the flags field; sort all CPUs' events by it.
   awk '{ for (i = 1; i <= NF; ++i) if ($i ~ /^[0-9]+\.[0-9]+:$/) { sub(":", "", $i); print $i; break } }' \
     "$out/trace.txt" | sort -n | awk '

@@ -34,7 +34,8 @@ class DeadlineCounter {
   }
 
   /// A sample was written at `now_ns` (a steady clock [ns]). The first call after construction
-  /// or reset() starts the watch; a time before the previous one counts no gap. Returns the
+  /// or reset() starts the watch; a time before the newest one counts no gap (and the next gap
+  /// is measured from the newest). Returns the
   /// number of deadlines this gap missed (0 if none, or if it started the watch).
   uint64_t published(int64_t now_ns) {
     uint64_t missed = 0;
@@ -48,8 +49,8 @@ class DeadlineCounter {
         max_gap_ns_.store(gap, std::memory_order_relaxed);
       }
     }
+    if (!watching_ || now_ns > last_ns_) last_ns_ = now_ns;
     watching_ = true;
-    last_ns_ = now_ns;
     return missed;
   }
 

@@ -32,7 +32,10 @@ int64_t currentThreadRunQueueWaitNs() {
   if (n <= 0) return -1;
   buf[n] = '\0';
   long long on_cpu = 0, waited = 0;
-  if (std::sscanf(buf, "%lld %lld", &on_cpu, &waited) != 2 || waited < 0) return -1;
+  // A kernel that does not collect the figures prints zeros: a running thread has on_cpu > 0.
+  if (std::sscanf(buf, "%lld %lld", &on_cpu, &waited) != 2 || on_cpu <= 0 || waited < 0) {
+    return -1;
+  }
   return static_cast<int64_t>(waited);
 }
 

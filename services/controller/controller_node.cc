@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
+#include <type_traits>
+#include <utility>
 
 #include "common/clock.h"
 #include "common/realtime.h"
@@ -30,6 +33,12 @@ constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "
 // An idle controller thus wakes at the heartbeat, not 500 times a second.
 constexpr auto kApplyPollPeriod = std::chrono::milliseconds(2);
 constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
+
+static_assert(kRecentRequests == msg::RECENT_REQUESTS &&
+                  std::tuple_size<std::remove_reference_t<decltype(
+                          std::declval<msg::ControllerStatus&>().recent_request_ids())>>::value ==
+                      kRecentRequests,
+              "RecentRequests must match ControllerStatus.recent_request_* (idl/)");
 
 msg::ControllerType toMsg(control::ControllerKind kind) {
   return kind == control::ControllerKind::kClassic ? msg::CONTROLLER_CLASSIC
@@ -188,9 +197,14 @@ void ControllerNode::handleState(int64_t reception_ns) {
 
 void ControllerNode::watchDeadline() {
   if ((state_.flags() & msg::STATE_FLAG_LOCKSTEP) != 0) return;
-  // A lower seq than the last one answered is a new plant run: the silence before it is none of
-  // this controller's misses.
-  if (have_answered_seq_ && state_.seq() < last_answered_seq_) control_deadline_.reset();
+  // A plant run starts at state 1: the plant publishes state 0 every 10 ms until its first
+  // control arrives, so the answers to state 0 are no loop yet. A lower seq than the last one
+  // answered is a new plant run: the silence before it is none of this controller's misses.
+  if (state_.seq() == 0 || (have_answered_seq_ && state_.seq() < last_answered_seq_)) {
+    control_deadline_.reset();
+    have_answered_seq_ = false;
+    if (state_.seq() == 0) return;
+  }
   const int64_t now = services::steadyNowNs();
   const int64_t previous_ns = last_control_ns_;
   last_control_ns_ = now;
@@ -225,7 +239,7 @@ void ControllerNode::supervise() {
       awaiting_apply_ = false;
       last_request_id_ = pending_request_id_;
       last_request_result_ = msg::REQUEST_APPLIED;
-      recordOutcome(last_request_id_, msg::REQUEST_APPLIED);
+      outcomes_.record(last_request_id_, msg::REQUEST_APPLIED);
       last_request_message_ = std::string("applied: ") + control::toString(s.active) +
                               " (weight generation " + std::to_string(s.generation) +
                               ") from seq " + std::to_string(s.active_since_seq);
@@ -289,7 +303,7 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   if (o.result == SwapOutcome::Result::kRejected) {
     // A request still pending stays pending; its APPLIED is reported when it comes.
     last_request_result_ = msg::REQUEST_REJECTED;
-    recordOutcome(id, msg::REQUEST_REJECTED);
+    outcomes_.record(id, msg::REQUEST_REJECTED);
     spdlog::warn("swap request {} ('{}'{}) rejected: {}", id, name, weights ? ", new weights" : "",
                  o.message);
   } else {
@@ -298,13 +312,13 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
       // requestSwap took the pending selection back, or found that the control path had
       // already installed it (the supervisor had not polled since): either way its outcome is
       // final now.
-      recordOutcome(previous_pending,
+      outcomes_.record(previous_pending,
                     o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
       if (!o.superseded) {
         spdlog::info("request {} applied before request {} arrived", previous_pending, id);
       }
     }
-    recordOutcome(id, msg::REQUEST_PENDING);
+    outcomes_.record(id, msg::REQUEST_PENDING);
     awaiting_apply_ = true;
     pending_request_id_ = id;
     if (o.superseded) {
@@ -317,14 +331,6 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   publishStatus(loop_.status());
 }
 
-void ControllerNode::recordOutcome(uint64_t id, uint32_t result) {
-  auto it = std::find_if(outcomes_.begin(), outcomes_.end(),
-                         [id](const RequestOutcome& o) { return o.id == id; });
-  if (it == outcomes_.end()) it = outcomes_.end() - 1;  // new: the oldest entry goes
-  std::rotate(outcomes_.begin(), it, it + 1);           // to the front, the others shift back
-  outcomes_.front() = {id, result};
-}
-
 void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.vehicle_id(config_.vehicle_id);
   status_msg_.active_controller(control::toString(s.active));
@@ -334,9 +340,9 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.q_diag(s.q_diag);
   status_msg_.r_diag(s.r_diag);
   status_msg_.last_request_id(last_request_id_);
-  for (std::size_t i = 0; i < outcomes_.size(); ++i) {
-    status_msg_.recent_request_ids()[i] = outcomes_[i].id;
-    status_msg_.recent_request_results()[i] = outcomes_[i].result;
+  for (std::size_t i = 0; i < kRecentRequests; ++i) {
+    status_msg_.recent_request_ids()[i] = outcomes_.entries()[i].id;
+    status_msg_.recent_request_results()[i] = outcomes_.entries()[i].result;
   }
   status_msg_.last_request_result(last_request_result_);
   // string<256>: say so when the message does not fit.

@@ -18,6 +18,7 @@
 #include "common/rate_limit.h"
 #include "config/system_config.h"
 #include "controller/control_loop.h"
+#include "controller/recent_requests.h"
 #include "idl/control_command.h"
 #include "idl/controller_swap.h"
 #include "idl/vehicle_state.h"
@@ -41,9 +42,10 @@ class ControllerNode {
 
   ControlLoopStatus status() const { return loop_.status(); }
   /// Control writer DEADLINE (loop.deadline_s) on the controller's steady clock: deadlines that
-  /// passed between two controls of one real-time plant run (from its first state answered to
-  /// its final one; a plant that starts again, seq going back, starts a new watch). Lockstep
-  /// states are not watched: there the pace is the controller's own.
+  /// passed between two controls of one real-time plant run (from the answer to its state 1 to
+  /// the one to its final state; state 0, resent until answered, and a plant that starts again,
+  /// seq going back, start a new watch). Lockstep states are not watched: there the pace is the
+  /// controller's own.
   uint64_t deadlineMisses() const { return control_deadline_.misses(); }
   /// Longest time between two controls of one such run [ns].
   int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
@@ -89,8 +91,6 @@ class ControllerNode {
   void handleSwapRequest(const msg::SwapRequest& request);
   /// Publishes `s` (a loop_.status() snapshot) with the request bookkeeping.
   void publishStatus(const ControlLoopStatus& s);
-  /// Sets the outcome of request `id` in outcomes_ (moved to the front if new).
-  void recordOutcome(uint64_t id, uint32_t result);
 
   const config::SystemConfig config_;
   ControlLoop loop_;
@@ -120,12 +120,7 @@ class ControllerNode {
   bool awaiting_apply_ = false;  ///< pending_request_id_ accepted, not yet picked up
   uint64_t pending_request_id_ = 0;
   bool since_valid_published_ = false;
-  /// Outcome of the newest requests, newest first (ControllerStatus.recent_request_*).
-  struct RequestOutcome {
-    uint64_t id = 0;
-    uint32_t result = msg::REQUEST_NONE;
-  };
-  std::array<RequestOutcome, msg::RECENT_REQUESTS> outcomes_{};
+  RecentRequests outcomes_;  ///< ControllerStatus.recent_request_*
   std::array<uint64_t, 32> recent_requests_{};  ///< ids handled lately (resent requests)
   std::size_t recent_next_ = 0;
   std::size_t recent_count_ = 0;

@@ -91,27 +91,29 @@ Counters& Counters::operator+=(const Counters& o) {
   return *this;
 }
 
+// Saturating: a counter that went down (a process restart the monitor did not detect) gives 0,
+// not 2^64.
 Counters Counters::operator-(const Counters& o) const {
+  const auto sub = [](uint64_t a, uint64_t b) { return a > b ? a - b : uint64_t{0}; };
   Counters d;
-  d.deadline_missed_state = deadline_missed_state - o.deadline_missed_state;
-  d.deadline_missed_control = deadline_missed_control - o.deadline_missed_control;
-  d.deadline_missed_outside_loop = deadline_missed_outside_loop - o.deadline_missed_outside_loop;
-  d.plant_deadline_misses = plant_deadline_misses - o.plant_deadline_misses;
-  d.controller_deadline_misses = controller_deadline_misses - o.controller_deadline_misses;
-  d.plant_dds_deadline_misses = plant_dds_deadline_misses - o.plant_dds_deadline_misses;
-  d.controller_dds_deadline_misses =
-      controller_dds_deadline_misses - o.controller_dds_deadline_misses;
-  d.lost_states = lost_states - o.lost_states;
-  d.lost_controls = lost_controls - o.lost_controls;
-  d.stale_controls_monitor = stale_controls_monitor - o.stale_controls_monitor;
-  d.plant_controls_late = plant_controls_late - o.plant_controls_late;
-  d.failsafe_entries = failsafe_entries - o.failsafe_entries;
-  d.duplicate_states = duplicate_states - o.duplicate_states;
-  d.state_repeats_before_loop = state_repeats_before_loop - o.state_repeats_before_loop;
-  d.duplicate_controls = duplicate_controls - o.duplicate_controls;
-  d.plant_controls_duplicate = plant_controls_duplicate - o.plant_controls_duplicate;
-  d.plant_samples_dropped = plant_samples_dropped - o.plant_samples_dropped;
-  d.swap_events = swap_events - o.swap_events;
+  d.deadline_missed_state = sub(deadline_missed_state, o.deadline_missed_state);
+  d.deadline_missed_control = sub(deadline_missed_control, o.deadline_missed_control);
+  d.deadline_missed_outside_loop = sub(deadline_missed_outside_loop, o.deadline_missed_outside_loop);
+  d.plant_deadline_misses = sub(plant_deadline_misses, o.plant_deadline_misses);
+  d.controller_deadline_misses = sub(controller_deadline_misses, o.controller_deadline_misses);
+  d.plant_dds_deadline_misses = sub(plant_dds_deadline_misses, o.plant_dds_deadline_misses);
+  d.controller_dds_deadline_misses = sub(controller_dds_deadline_misses, o.controller_dds_deadline_misses);
+  d.lost_states = sub(lost_states, o.lost_states);
+  d.lost_controls = sub(lost_controls, o.lost_controls);
+  d.stale_controls_monitor = sub(stale_controls_monitor, o.stale_controls_monitor);
+  d.plant_controls_late = sub(plant_controls_late, o.plant_controls_late);
+  d.failsafe_entries = sub(failsafe_entries, o.failsafe_entries);
+  d.duplicate_states = sub(duplicate_states, o.duplicate_states);
+  d.state_repeats_before_loop = sub(state_repeats_before_loop, o.state_repeats_before_loop);
+  d.duplicate_controls = sub(duplicate_controls, o.duplicate_controls);
+  d.plant_controls_duplicate = sub(plant_controls_duplicate, o.plant_controls_duplicate);
+  d.plant_samples_dropped = sub(plant_samples_dropped, o.plant_samples_dropped);
+  d.swap_events = sub(swap_events, o.swap_events);
   return d;
 }
 

@@ -78,9 +78,10 @@ plant.lockstep_resend_ms without an answer), failsafe_entries, failsafe_exits, f
 overruns (woke > 1 period late),
 deadline_misses (the state writer's DEADLINE of loop.deadline_periods periods: deadlines that
 passed without a state published, on the plant's steady clock, one per full deadline; real time
-only), deadline_misses_queued (of those, the misses in gaps in which the loop thread waited on the
-run queue for at least half the gap: CPU contention in this OS; in the others its timer itself
-fired late: interrupts held off, or the host did not run the VM), dds_deadline_misses (the same
+only), deadline_misses_queued and deadline_misses_timer_late (of those, the misses of gaps
+in which the loop thread mostly waited on the run queue: CPU contention in this OS; or mostly
+woke late beyond that wait: its timer fired late, interrupts held off or the host did not run
+the VM; the rest: it ran or was blocked), dds_deadline_misses (the same
 as Fast DDS 2.9 counts it: its timer rounds the time left down to whole ms, and a process stalled
 as a whole counts once), state_gap_max_ms (longest time between two states
 published), loop_latency_p50_us,
@@ -156,6 +157,8 @@ void printSummary(const SystemConfig& cfg, const quad::plant::PlantCore& core,
   std::printf("deadline_misses=%llu\n", static_cast<unsigned long long>(c.deadline_misses));
   std::printf("deadline_misses_queued=%llu\n",
               static_cast<unsigned long long>(c.deadline_misses_queued));
+  std::printf("deadline_misses_timer_late=%llu\n",
+              static_cast<unsigned long long>(c.deadline_misses_timer_late));
   std::printf("dds_deadline_misses=%llu\n", static_cast<unsigned long long>(c.dds_deadline_misses));
   std::printf("state_gap_max_ms=%.3f\n", static_cast<double>(c.state_gap_max_ns) * 1e-6);
   std::printf("loop_latency_p50_us=%.3f\n", us(lat.p50));

@@ -128,10 +128,13 @@ struct Counters {
   /// The state writer's offered-deadline misses as Fast DDS 2.9 counts them (off both ways; see
   /// services/common/deadline_counter.h).
   uint64_t dds_deadline_misses = 0;
-  /// Of deadline_misses, those in gaps in which the loop thread waited on the run queue for at
-  /// least half the gap: CPU contention inside this OS. In the others the thread was not even
-  /// runnable: its timer fired late (interrupts held off, or the host did not run the VM).
+  /// deadline_misses split by what took the loop thread's time in the gap (each gap goes to the
+  /// part that took at least half of it): queued = it waited on the run queue (CPU contention
+  /// inside this OS); timer_late = its wake-up came late beyond that wait (the timer fired late:
+  /// interrupts held off, or the host did not run the VM); the rest (deadline_misses minus both)
+  /// = it ran or was blocked (step, publication, logging) or nothing took half the gap.
   uint64_t deadline_misses_queued = 0;
+  uint64_t deadline_misses_timer_late = 0;
   int64_t state_gap_max_ns = 0;  ///< longest time between two states published (real time)
   double sim_time_s = 0.0;  ///< t of the newest state [s]
 };
@@ -235,11 +238,13 @@ class PlantCore {
   /// else the held input. Returns whether that answer was taken.
   bool finish();
   void noteOverrun();
-  /// The real-time loop has published a state at `steady_now_ns` [ns]; `run_queue_wait_ns` is
-  /// the loop thread's services::currentThreadRunQueueWaitNs() then (-1: unknown). The deadline
-  /// is watched from the first call (Counters::deadline_misses, deadline_misses_queued,
+  /// The real-time loop has published a state at `steady_now_ns` [ns]. `run_queue_wait_ns` is
+  /// the loop thread's services::currentThreadRunQueueWaitNs() then (-1: unknown) and
+  /// `wake_lateness_ns` how late it woke from its last sleep (0 if it did not sleep). The
+  /// deadline is watched from the first call (Counters::deadline_misses and their split,
   /// state_gap_max_ns). No-op without a state_deadline_ns.
-  void statePublished(int64_t steady_now_ns, int64_t run_queue_wait_ns = -1);
+  void statePublished(int64_t steady_now_ns, int64_t run_queue_wait_ns = -1,
+                      int64_t wake_lateness_ns = 0);
   /// The open state was published again (its answer may then arrive twice).
   void noteResend();
   /// Rows go here (may be null: no trajectory). Set before the first step().
@@ -310,6 +315,7 @@ class PlantCore {
   int64_t last_published_ns_ = 0;   ///< loop thread: previous statePublished() time
   int64_t last_run_queue_ns_ = -1;  ///< loop thread: its run-queue wait then
   std::atomic<uint64_t> deadline_misses_queued_{0};
+  std::atomic<uint64_t> deadline_misses_timer_late_{0};
 };
 
 }  // namespace quad::plant

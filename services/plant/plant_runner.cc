@@ -208,12 +208,14 @@ class Loop {
     services::applyFifoPriority(cfg_.plant.loop_thread_priority, "plant.loop_thread_priority",
                                 "loop thread");
     PeriodicSchedule schedule(cfg_.loop.dt_s * 1e9, steadyNowNs());
+    int64_t wake_lateness = 0;
     while (true) {
       // Boundary of cycle n: step with its input, then publish state n+1.
       logStep(core_.step());
       const bool final = isFinal(core_.state().seq);
       node_.publishState(core_.state(), final ? kFlagFinal : 0u);
-      core_.statePublished(steadyNowNs(), services::currentThreadRunQueueWaitNs());
+      const int64_t published = steadyNowNs();
+      core_.statePublished(published, services::currentThreadRunQueueWaitNs(), wake_lateness);
       if (final) break;
       const int64_t next = schedule.next();
       if (!sleepUntil(next)) {
@@ -221,6 +223,7 @@ class Loop {
         return result;
       }
       const int64_t now = steadyNowNs();
+      wake_lateness = now - next;
       if (now - next > period_ns_) {
         // Woke more than one period late: count it and restart the schedule from now rather
         // than stepping several times in a burst.

@@ -271,14 +271,15 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   EXPECT_GT(number(mon_kv, "records_written"), 0.9 * sampled) << file("monitor.out");
   EXPECT_LT(number(mon_kv, "records_written"), sampled + 1000.0) << file("monitor.out");
   EXPECT_LE(number(mon_kv, "lost_samples"), 0.03 * sampled) << file("monitor.out");
-  // The writers' own deadline counts reach the monitor's table: the plant's through its last
-  // (acknowledged) report, the controller's through its status, which may lag by a heartbeat.
+  // The writers' own deadline counts reach the monitor's table through the plant's reports and
+  // the controller's status, either of which may lag the final count (a report lost at the
+  // end, a status heartbeat not yet sent): never more than the writer counted.
   const auto ctl_kv = parseKeyValues(file("controller.out"));
   const std::string table = file("monitor.out");
-  const std::string plant_part =
-      "(plant state writer " +
-      std::to_string(static_cast<long>(number(plant_kv, "deadline_misses"))) + ",";
-  EXPECT_NE(table.find(plant_part), std::string::npos) << table;
+  const auto plant_pos = table.find("(plant state writer ");
+  ASSERT_NE(plant_pos, std::string::npos) << table;
+  EXPECT_LE(std::stod(table.substr(plant_pos + 20)), number(plant_kv, "deadline_misses"))
+      << table;
   const auto ctl_pos = table.find("controller control writer ");
   ASSERT_NE(ctl_pos, std::string::npos) << table;
   EXPECT_LE(std::stod(table.substr(ctl_pos + 26)), number(ctl_kv, "deadline_misses")) << table;
@@ -336,7 +337,8 @@ TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
 // applied (exit 0) or superseded by a newer request before it took effect (exit 4), never a
 // timeout; and the controller applied exactly the requests reported applied.
 TEST_F(SystemTest, ConcurrentSwapsEachGetAFinalAnswer) {
-  setUpRun(69, lockstepConfig("CONTROLLER_CLASSIC", 30.0, true));
+  // Paced lockstep for longer than the test takes (the plant is stopped at the end).
+  setUpRun(69, lockstepConfig("CONTROLLER_CLASSIC", 120.0, true));
   ChildProcess controller, plant;
   startController(&controller);
   startPlant(&plant);

@@ -17,3 +17,4 @@ quad_add_gtest(monitor_stats_test SRC monitor_stats_test.cc LIBS quad_monitor_co
 quad_add_gtest(every_nth_filter_test SRC every_nth_filter_test.cc LIBS quad_service_common)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_common)
 quad_add_gtest(deadline_counter_test SRC deadline_counter_test.cc LIBS quad_service_common)
+quad_add_gtest(recent_requests_test SRC recent_requests_test.cc LIBS quad_control_loop)

@@ -57,12 +57,15 @@ TEST(DeadlineCounter, ResetEndsTheWatchAndKeepsTheCounts) {
   EXPECT_EQ(d.maxGapNs(), 11 * kMs);
 }
 
-TEST(DeadlineCounter, ATimeBeforeThePreviousOneCountsNoGap) {
+TEST(DeadlineCounter, ATimeBeforeThePreviousOneCountsNoGapAndMovesNothingBack) {
   DeadlineCounter d(5 * kMs);
   d.published(100 * kMs);
   d.published(50 * kMs);
   EXPECT_EQ(d.misses(), 0u);
   EXPECT_EQ(d.maxGapNs(), 0);
+  d.published(101 * kMs);  // 1 ms after the newest time, not 51 ms after the earlier one
+  EXPECT_EQ(d.misses(), 0u);
+  EXPECT_EQ(d.maxGapNs(), kMs);
 }
 
 TEST(DeadlineCounter, RefusesANonPositiveDeadline) {
@@ -74,13 +77,15 @@ TEST(DeadlineCounter, RefusesANonPositiveDeadline) {
 // controller's supervisor): the reader sees counts that only grow, up to the final ones.
 TEST(DeadlineCounter, ReadersOnOtherThreadsSeeGrowingCounts) {
   DeadlineCounter d(kMs);
-  std::atomic<bool> done{false};
+  std::atomic<bool> reading{false}, done{false};
   std::thread writer([&] {
+    while (!reading) std::this_thread::yield();
     for (int64_t i = 0; i <= 20000; ++i) d.published(i * 3 * kMs);  // each gap: 2 misses
     done = true;
   });
   uint64_t last = 0;
   bool grew_monotonically = true;
+  reading = true;
   while (!done) {
     const uint64_t m = d.misses();
     grew_monotonically = grew_monotonically && m >= last;

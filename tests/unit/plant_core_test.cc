@@ -258,19 +258,26 @@ TEST(PlantCoreRealtime, CountsStateDeadlineMissesFromThePublicationTimes) {
 }
 
 // A missed deadline is "queued" when the loop thread waited on the run queue for at least half
-// the gap (contention inside the OS), else its timer came late; unknown waits classify nothing.
-TEST(PlantCoreRealtime, SplitsDeadlineMissesByTheLoopThreadsRunQueueWait) {
+// the gap (contention inside the OS), "timer late" when its wake-up beyond that wait took at
+// least half, else neither (it ran or was blocked); unknown waits classify nothing.
+TEST(PlantCoreRealtime, SplitsDeadlineMissesByWhatTookTheLoopThreadsTime) {
   PlantCoreOptions o = realtimeOptions();
   o.state_deadline_ns = 5'000'000;
   PlantCore core(o);
   core.statePublished(0, 1'000);
-  core.statePublished(12'000'000, 7'001'000);  // 12 ms gap, 7 ms of it queued: 2 misses, queued
-  core.statePublished(19'000'000, 7'101'000);  // 7 ms gap, 0.1 ms queued: 1 miss, timer late
-  core.statePublished(30'000'000, -1);         // 11 ms, wait unknown: 2 misses, not classified
-  core.statePublished(37'000'000, 9'000'000);  // 7 ms after an unknown reading: not classified
+  // 12 ms gap, 7 ms of it on the run queue: 2 misses, queued.
+  core.statePublished(12'000'000, 7'001'000, 7'200'000);
+  // 7 ms gap, 0.1 ms queued, woke 5.1 ms late: 1 miss, timer late.
+  core.statePublished(19'000'000, 7'101'000, 5'100'000);
+  // 6 ms gap, nothing queued, woke on time: 1 miss, neither (the thread ran or was blocked).
+  core.statePublished(25'000'000, 7'101'000, 50'000);
+  // 11 ms, wait unknown: 2 misses, not classified; 7 ms after an unknown reading: the same.
+  core.statePublished(36'000'000, -1, 9'000'000);
+  core.statePublished(43'000'000, 9'000'000, 0);
   const Counters c = core.counters();
-  EXPECT_EQ(c.deadline_misses, 6u);
+  EXPECT_EQ(c.deadline_misses, 7u);
   EXPECT_EQ(c.deadline_misses_queued, 2u);
+  EXPECT_EQ(c.deadline_misses_timer_late, 1u);
   EXPECT_EQ(c.state_gap_max_ns, 12'000'000);
 }
 
