@@ -34,11 +34,12 @@ constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "
 constexpr auto kApplyPollPeriod = std::chrono::milliseconds(2);
 constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
 
-static_assert(kRecentRequests == msg::RECENT_REQUESTS &&
-                  std::tuple_size<std::remove_reference_t<decltype(
-                          std::declval<msg::ControllerStatus&>().recent_request_ids())>>::value ==
-                      kRecentRequests,
-              "RecentRequests must match ControllerStatus.recent_request_* (idl/)");
+static_assert(
+    kRecentRequests == msg::RECENT_REQUESTS &&
+        std::tuple_size<std::remove_reference_t<
+                decltype(std::declval<msg::ControllerStatus&>().recent_request_ids())>>::value ==
+            kRecentRequests,
+    "RecentRequests must match ControllerStatus.recent_request_* (idl/)");
 
 msg::ControllerType toMsg(control::ControllerKind kind) {
   return kind == control::ControllerKind::kClassic ? msg::CONTROLLER_CLASSIC
@@ -313,7 +314,7 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
       // already installed it (the supervisor had not polled since): either way its outcome is
       // final now.
       outcomes_.record(previous_pending,
-                    o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
+                       o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
       if (!o.superseded) {
         spdlog::info("request {} applied before request {} arrived", previous_pending, id);
       }

@@ -25,10 +25,10 @@ class RecentRequests {
 
   /// Sets the outcome of request `id` (> 0) and moves it to the front.
   void record(uint64_t id, uint32_t result) {
-    auto it = std::find_if(entries_.begin(), entries_.end(),
-                           [id](const Entry& e) { return e.id == id; });
+    auto it =
+        std::find_if(entries_.begin(), entries_.end(), [id](const Entry& e) { return e.id == id; });
     if (it == entries_.end()) it = entries_.end() - 1;  // new: the last entry drops out
-    std::rotate(entries_.begin(), it, it + 1);           // it goes to the front, the rest back
+    std::rotate(entries_.begin(), it, it + 1);          // it goes to the front, the rest back
     entries_.front() = {id, result};
   }
   /// The outcome of `id`, or `none` if it is not listed.

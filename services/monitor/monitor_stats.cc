@@ -98,11 +98,13 @@ Counters Counters::operator-(const Counters& o) const {
   Counters d;
   d.deadline_missed_state = sub(deadline_missed_state, o.deadline_missed_state);
   d.deadline_missed_control = sub(deadline_missed_control, o.deadline_missed_control);
-  d.deadline_missed_outside_loop = sub(deadline_missed_outside_loop, o.deadline_missed_outside_loop);
+  d.deadline_missed_outside_loop =
+      sub(deadline_missed_outside_loop, o.deadline_missed_outside_loop);
   d.plant_deadline_misses = sub(plant_deadline_misses, o.plant_deadline_misses);
   d.controller_deadline_misses = sub(controller_deadline_misses, o.controller_deadline_misses);
   d.plant_dds_deadline_misses = sub(plant_dds_deadline_misses, o.plant_dds_deadline_misses);
-  d.controller_dds_deadline_misses = sub(controller_dds_deadline_misses, o.controller_dds_deadline_misses);
+  d.controller_dds_deadline_misses =
+      sub(controller_dds_deadline_misses, o.controller_dds_deadline_misses);
   d.lost_states = sub(lost_states, o.lost_states);
   d.lost_controls = sub(lost_controls, o.lost_controls);
   d.stale_controls_monitor = sub(stale_controls_monitor, o.stale_controls_monitor);

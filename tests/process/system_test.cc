@@ -278,8 +278,7 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   const std::string table = file("monitor.out");
   const auto plant_pos = table.find("(plant state writer ");
   ASSERT_NE(plant_pos, std::string::npos) << table;
-  EXPECT_LE(std::stod(table.substr(plant_pos + 20)), number(plant_kv, "deadline_misses"))
-      << table;
+  EXPECT_LE(std::stod(table.substr(plant_pos + 20)), number(plant_kv, "deadline_misses")) << table;
   const auto ctl_pos = table.find("controller control writer ");
   ASSERT_NE(ctl_pos, std::string::npos) << table;
   EXPECT_LE(std::stod(table.substr(ctl_pos + 26)), number(ctl_kv, "deadline_misses")) << table;
