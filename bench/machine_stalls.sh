@@ -121,11 +121,20 @@ if [ "$trace_running" = 1 ]; then
       END { printf "events = %d\nsilences_over_1ms = %d\nsilences_over_2ms = %d\n", NR, n1, n2;
             printf "silences_over_5ms = %d\nsilence_max_ms = %.2f\nsilent_ms_in_silences_over_1ms = %.1f\n",
                    n5, mx, silent }'
+  echo "-- per-CPU silences: one CPU recorded no event while the others may have (a CPU with"
+  echo "   nothing to do is silent too; one that a due timer should have woken was not run)"
+  awk '{ for (i = 1; i <= NF; ++i) if ($i ~ /^\[[0-9]+\]$/) { cpu = $i; break }
+         for (; i <= NF; ++i) if ($i ~ /^[0-9]+\.[0-9]+:$/) { sub(":", "", $i); print cpu, $i; break } }' \
+    "$out/trace.txt" | sort -k1,1 -k2,2n | awk '
+      $1 == c { g = ($2 - p) * 1e3; if (g > 5) { ++n5[c] } if (g > mx[c]) mx[c] = g }
+      { c = $1; p = $2; seen[c] = 1 }
+      END { for (k in seen) printf "cpu %s: silences_over_5ms = %d, silence_max_ms = %.2f\n",
+                                   k, n5[k], mx[k] }' | sort
 else
   echo "-- guest-wide silences: not measured (needs root and tracefs)"
 fi
 echo "-- deadline misses (5 ms) over the whole flight, each writer on its own clock"
 echo "-- plant (state writer)"
-pick "$out/plant.out" 'deadline_misses(_queued)?|state_gap_max_ms|controls_missing|overruns'
+pick "$out/plant.out" 'deadline_misses(_queued|_timer_late)?|state_gap_max_ms|controls_missing|overruns'
 echo "-- controller (control writer)"
 pick "$out/controller.out" 'deadline_misses|control_gap_max_ms'

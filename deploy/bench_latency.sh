@@ -30,7 +30,7 @@ echo "== latency benchmark: ${duration} s at 1 kHz over loopback (outputs in $ou
 echo "-- monitor (loop latency on the plant's clock; solve time on the controller's)"
 pick "$out/monitor.out" 'loop_latency_(p50|p99|max)_us_[a-z]+|solve_time_(p50|p99)_us_[a-z]+|deadline_misses|lost_samples|stale_controls|swap_events'
 echo "-- plant (deadline_misses: state writer, on the plant's clock; dds_: as Fast DDS counts it)"
-pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|(dds_)?deadline_misses(_queued)?|state_gap_max_ms|overruns|failsafe_entries'
+pick "$out/plant.out" 'cycles|controls_(on_time|late|missing|duplicate|rejected)|(dds_)?deadline_misses(_queued|_timer_late)?|state_gap_max_ms|overruns|failsafe_entries'
 echo "-- controller (deadline_misses: control writer, on the controller's clock; dds_: Fast DDS's)"
 pick "$out/controller.out" '(dds_)?deadline_misses|control_gap_max_ms'
 echo "-- CPU per process [% of one core over the process's lifetime]"
