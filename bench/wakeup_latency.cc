@@ -31,15 +31,12 @@
 #include <string>
 #include <vector>
 
+#include "common/clock.h"
 #include "common/realtime.h"
 
 namespace {
 
-int64_t nowNs() {
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
-}
+using quad::services::steadyNowNs;
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
@@ -92,7 +89,7 @@ int main(int argc, char** argv) {
   long queued = 0, timer_late = 0;
   std::vector<int64_t> late;
   late.reserve(n);
-  int64_t next = nowNs();
+  int64_t next = steadyNowNs();
   for (std::size_t i = 0; i < n; ++i) {
     next += period;
     const timespec ts{static_cast<time_t>(next / 1'000'000'000),
@@ -100,7 +97,7 @@ int main(int argc, char** argv) {
     const int64_t waited_before = currentThreadRunQueueWaitNs();
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
-    const int64_t l = nowNs() - next;
+    const int64_t l = steadyNowNs() - next;
     const int64_t waited_after = currentThreadRunQueueWaitNs();
     late.push_back(l);
     if (static_cast<double>(l) > deadline_ns) {
@@ -112,7 +109,7 @@ int main(int argc, char** argv) {
         ++timer_late;
       }
     }
-    if (l > period) next = nowNs();  // behind: hold the rate, as the plant does
+    if (l > period) next = steadyNowNs();  // behind: hold the rate, as the plant does
   }
   std::sort(late.begin(), late.end());
   const auto count_over = [&](double limit_ns) {

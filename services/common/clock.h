@@ -1,6 +1,7 @@
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 
 namespace quad::services {
@@ -11,6 +12,11 @@ inline int64_t steadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+/// A duration in seconds as whole nanoseconds (rounded to the nearest).
+inline int64_t secondsToNs(double s) {
+  return static_cast<int64_t>(std::llround(s * 1e9));
 }
 
 /// CLOCK_REALTIME [ns since the Unix epoch]: the clock DDS source/reception timestamps use;

@@ -33,25 +33,32 @@ class DeadlineCounter {
     }
   }
 
+  /// What one publication found: the time since the previous one of the watch and the
+  /// deadlines that passed in it.
+  struct Gap {
+    int64_t gap_ns = 0;   ///< 0 if this publication started the watch
+    uint64_t missed = 0;  ///< deadlines this gap missed
+  };
+
   /// A sample was written at `now_ns` (a steady clock [ns]). The first call after construction
   /// or reset() starts the watch; a time before the newest one counts no gap (and the next gap
-  /// is measured from the newest). Returns the
-  /// number of deadlines this gap missed (0 if none, or if it started the watch).
-  uint64_t published(int64_t now_ns) {
-    uint64_t missed = 0;
+  /// is measured from the newest).
+  Gap published(int64_t now_ns) {
+    Gap g;
     if (watching_) {
-      const int64_t gap = now_ns - last_ns_;
-      if (gap > period_ns_) {
-        missed = static_cast<uint64_t>(gap / period_ns_) - (gap % period_ns_ == 0 ? 1u : 0u);
-        misses_.fetch_add(missed, std::memory_order_relaxed);
+      g.gap_ns = now_ns - last_ns_;
+      if (g.gap_ns > period_ns_) {
+        g.missed =
+            static_cast<uint64_t>(g.gap_ns / period_ns_) - (g.gap_ns % period_ns_ == 0 ? 1u : 0u);
+        misses_.fetch_add(g.missed, std::memory_order_relaxed);
       }
-      if (gap > max_gap_ns_.load(std::memory_order_relaxed)) {
-        max_gap_ns_.store(gap, std::memory_order_relaxed);
+      if (g.gap_ns > max_gap_ns_.load(std::memory_order_relaxed)) {
+        max_gap_ns_.store(g.gap_ns, std::memory_order_relaxed);
       }
     }
     if (!watching_ || now_ns > last_ns_) last_ns_ = now_ns;
     watching_ = true;
-    return missed;
+    return g;
   }
 
   /// The writer has nothing to publish from now on (end of a run): the next publication starts

@@ -53,7 +53,7 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
     : config_(config),
       loop_(config.params, config.controller.altitude, initial,
             WeightDiagonals{config.controller.q_diag, config.controller.r_diag}),
-      control_deadline_(std::max<int64_t>(1, std::llround(config.loop.deadline_s * 1e9))) {
+      control_deadline_(services::secondsToNs(config.loop.deadline_s)) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
   auto* state_topic =
@@ -207,16 +207,15 @@ void ControllerNode::watchDeadline() {
     if (state_.seq() == 0) return;
   }
   const int64_t now = services::steadyNowNs();
-  const int64_t previous_ns = last_control_ns_;
-  last_control_ns_ = now;
-  if (control_deadline_.published(now) > 0) {
+  const services::DeadlineCounter::Gap g = control_deadline_.published(now);
+  if (g.missed > 0) {
     uint64_t suppressed = 0;
     if (deadline_warning_.allow(now, &suppressed)) {
       spdlog::warn(
           "no control for {:.3f} ms before the one for state seq {} (deadline {} ms; {} "
           "more not logged)",
-          static_cast<double>(now - previous_ns) * 1e-6, state_.seq(),
-          config_.loop.deadline_s * 1e3, suppressed);
+          static_cast<double>(g.gap_ns) * 1e-6, state_.seq(), config_.loop.deadline_s * 1e3,
+          suppressed);
     }
   }
   have_answered_seq_ = true;

@@ -108,7 +108,6 @@ class ControllerNode {
   services::DeadlineCounter control_deadline_;  ///< written by the control path only
   bool have_answered_seq_ = false;              ///< control path: a real-time state was answered
   uint64_t last_answered_seq_ = 0;
-  int64_t last_control_ns_ = 0;  ///< steady clock of the previous control written
 
   // Supervisor state.
   msg::SwapRequest swap_;

@@ -186,8 +186,7 @@ struct MonitorStats::Vehicle {
   std::string status_controller;
   uint32_t status_generation = 0;
   uint64_t status_controls_published = 0;
-  // The running controller's deadline counters and the sum over the previous controllers.
-  uint64_t status_deadline_misses = 0, status_dds_deadline_misses = 0;
+  // The controllers' deadline counts before the running one (process restarts).
   uint64_t controller_base_misses = 0, controller_base_dds_misses = 0;
   bool have_valid = false;
   std::string valid_controller;
@@ -246,6 +245,7 @@ void MonitorStats::add(const pb::Record& record) {
     ++records_by_body_[body];
   }
   if (record.monitor_time_ns() != 0) last_monitor_time_ns_ = record.monitor_time_ns();
+  Vehicle* touched = nullptr;
   switch (record.body_case()) {
     case pb::Record::kRunInfo: {
       const auto& ri = record.run_info();
@@ -259,27 +259,17 @@ void MonitorStats::add(const pb::Record& record) {
       }
       break;
     }
-    case pb::Record::kState: onState(record.state(), record.monitor_time_ns()); break;
-    case pb::Record::kControl: onControl(record.control()); break;
-    case pb::Record::kStatus: onStatus(record.status(), record.monitor_time_ns()); break;
-    case pb::Record::kPlantReport: onPlantReport(record.plant_report()); break;
-    case pb::Record::kEvent: onEvent(record.event()); break;
+    case pb::Record::kState: touched = onState(record.state(), record.monitor_time_ns()); break;
+    case pb::Record::kControl: touched = onControl(record.control()); break;
+    case pb::Record::kStatus: touched = onStatus(record.status(), record.monitor_time_ns()); break;
+    case pb::Record::kPlantReport: touched = onPlantReport(record.plant_report()); break;
+    case pb::Record::kEvent: touched = onEvent(record.event()); break;
     // Derived by an aggregator: recomputed here, never counted twice.
     case pb::Record::kSwap:
     case pb::Record::kTransient:
     case pb::Record::BODY_NOT_SET: break;
   }
-  uint32_t id = 0;
-  switch (record.body_case()) {
-    case pb::Record::kState: id = record.state().vehicle_id(); break;
-    case pb::Record::kControl: id = record.control().vehicle_id(); break;
-    case pb::Record::kStatus: id = record.status().vehicle_id(); break;
-    case pb::Record::kPlantReport: id = record.plant_report().vehicle_id(); break;
-    case pb::Record::kEvent: id = record.event().vehicle_id(); break;
-    default: return;
-  }
-  const auto it = vehicles_.find(id);
-  if (it != vehicles_.end()) attribute(*it->second);
+  if (touched != nullptr) attribute(*touched);
 }
 
 void MonitorStats::attribute(Vehicle& v) {
@@ -288,7 +278,7 @@ void MonitorStats::attribute(Vehicle& v) {
   v.attributed = v.counters;
 }
 
-void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
+MonitorStats::Vehicle* MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
   Vehicle& v = vehicle(s.vehicle_id());
   if (s.source_time_ns() != 0 && s.reception_time_ns() != 0) {
     record(v, v.active_controller, Figure::kStateOneWayMonitor,
@@ -324,9 +314,10 @@ void MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
   if (v.transient_open) {
     feedTransient(v, seq, lite.t, lite.x.data(), lite.u.data(), monitor_time_ns);
   }
+  return &v;
 }
 
-void MonitorStats::onControl(const pb::ControlRecord& c) {
+MonitorStats::Vehicle* MonitorStats::onControl(const pb::ControlRecord& c) {
   Vehicle& v = vehicle(c.vehicle_id());
   const int ctl = clampController(static_cast<int>(c.controller()));
   v.active_controller = ctl;
@@ -352,9 +343,10 @@ void MonitorStats::onControl(const pb::ControlRecord& c) {
   v.have_control = true;
   v.last_control_seq = seq;
   if (v.have_state && seq < v.last_state_seq) ++v.counters.stale_controls_monitor;
+  return &v;
 }
 
-void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) {
+MonitorStats::Vehicle* MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) {
   Vehicle& v = vehicle(s.vehicle_id());
   const int idx = controllerIndex(s.active_controller());
   if (!v.controller_from_control && idx >= 0) v.active_controller = idx;
@@ -363,11 +355,9 @@ void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) 
   const bool restart = v.have_status && s.controls_published() < v.status_controls_published;
   if (restart) {
     v.have_valid = false;
-    v.controller_base_misses += v.status_deadline_misses;
-    v.controller_base_dds_misses += v.status_dds_deadline_misses;
+    v.controller_base_misses = v.counters.controller_deadline_misses;
+    v.controller_base_dds_misses = v.counters.controller_dds_deadline_misses;
   }
-  v.status_deadline_misses = s.deadline_misses();
-  v.status_dds_deadline_misses = s.dds_deadline_misses();
   v.counters.controller_deadline_misses = v.controller_base_misses + s.deadline_misses();
   v.counters.controller_dds_deadline_misses =
       v.controller_base_dds_misses + s.dds_deadline_misses();
@@ -393,7 +383,7 @@ void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) 
   v.status_controller = s.active_controller();
   v.status_generation = s.law_generation();
   v.status_controls_published = s.controls_published();
-  if (!swap) return;
+  if (!swap) return &v;
 
   ++v.counters.swap_events;
   if (idx >= 0) {  // to the law swapped to, whatever the active one is at this moment
@@ -434,6 +424,7 @@ void MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) 
     const StateLite& st = v.ring[(oldest + k) % n];
     feedTransient(v, st.seq, st.t, st.x.data(), st.u.data(), monitor_time_ns);
   }
+  return &v;
 }
 
 void MonitorStats::feedTransient(Vehicle& v, uint64_t seq, double t, const double* x_i,
@@ -503,7 +494,7 @@ void MonitorStats::closeTransient(Vehicle& v, bool complete, int64_t monitor_tim
   derived_.push_back(std::move(ev_rec));
 }
 
-void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
+MonitorStats::Vehicle* MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   Vehicle& v = vehicle(r.vehicle_id());
   for (const auto& s : r.samples()) {
     const int ctl = clampController(static_cast<int>(s.controller()));
@@ -534,12 +525,13 @@ void MonitorStats::onPlantReport(const pb::PlantReportRecord& r) {
   v.counters.failsafe_entries = sum.failsafe_entries;
   v.counters.plant_controls_duplicate = sum.controls_duplicate;
   v.counters.plant_samples_dropped = sum.samples_dropped;
+  return &v;
 }
 
-void MonitorStats::onEvent(const pb::MonitorEvent& e) {
+MonitorStats::Vehicle* MonitorStats::onEvent(const pb::MonitorEvent& e) {
   const bool state = e.kind() == kEventDeadlineMissedState;
   const bool control = e.kind() == kEventDeadlineMissedControl;
-  if (!state && !control) return;  // derived: recomputed, not counted twice
+  if (!state && !control) return nullptr;  // derived: recomputed, not counted twice
   ++records_by_body_[static_cast<std::size_t>(pb::Record::kEvent)];
   Vehicle& v = vehicle(e.vehicle_id());
   if (!v.loop_started || v.ended) {
@@ -549,6 +541,7 @@ void MonitorStats::onEvent(const pb::MonitorEvent& e) {
   } else {
     v.counters.deadline_missed_control += e.count();
   }
+  return &v;
 }
 
 void MonitorStats::drainDerived(const std::function<void(const pb::Record&)>& sink) {

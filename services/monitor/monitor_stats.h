@@ -217,11 +217,12 @@ class MonitorStats {
   /// Adds v's counter increments since the previous call to the active law's share.
   static void attribute(Vehicle& v);
   void record(Vehicle& v, int controller, Figure figure, int64_t value_ns);
-  void onState(const pb::StateRecord& s, int64_t monitor_time_ns);
-  void onControl(const pb::ControlRecord& c);
-  void onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns);
-  void onPlantReport(const pb::PlantReportRecord& r);
-  void onEvent(const pb::MonitorEvent& e);
+  // Each returns the vehicle whose counters it may have changed (null: none).
+  Vehicle* onState(const pb::StateRecord& s, int64_t monitor_time_ns);
+  Vehicle* onControl(const pb::ControlRecord& c);
+  Vehicle* onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns);
+  Vehicle* onPlantReport(const pb::PlantReportRecord& r);
+  Vehicle* onEvent(const pb::MonitorEvent& e);
   /// Multiples of every_nth_cycle strictly between seqs a < b: the samples missing between them.
   uint64_t missedBetween(uint64_t a, uint64_t b) const {
     const uint64_t n = options_.every_nth_cycle;

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "common/cli.h"
+#include "common/clock.h"
 #include "common/dds_node.h"
 #include "common/resource_usage.h"
 #include "common/shutdown.h"
@@ -132,7 +133,7 @@ quad::plant::PlantCoreOptions coreOptions(const SystemConfig& cfg) {
   o.x0 = cfg.plant.x0;
   o.lockstep = cfg.plant.mode == PlantMode::kLockstep;
   o.steps = cfg.plant.steps;
-  if (!o.lockstep) o.state_deadline_ns = std::llround(cfg.loop.deadline_s * 1e9);
+  if (!o.lockstep) o.state_deadline_ns = quad::services::secondsToNs(cfg.loop.deadline_s);
   return o;
 }
 

@@ -36,7 +36,6 @@ class PeriodicSchedule {
     base_ns_ = now_ns;
     ticks_ = 0;
   }
-  double periodNs() const { return period_ns_; }
 
  private:
   double period_ns_;

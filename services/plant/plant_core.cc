@@ -323,17 +323,15 @@ void PlantCore::noteOverrun() {
 void PlantCore::statePublished(int64_t steady_now_ns, int64_t run_queue_wait_ns,
                                int64_t wake_lateness_ns) {
   if (!state_deadline_) return;
-  const int64_t gap = steady_now_ns - last_published_ns_;
-  const uint64_t missed = state_deadline_->published(steady_now_ns);
-  if (missed > 0 && run_queue_wait_ns >= 0 && last_run_queue_ns_ >= 0) {
+  const services::DeadlineCounter::Gap g = state_deadline_->published(steady_now_ns);
+  if (g.missed > 0 && run_queue_wait_ns >= 0 && last_run_queue_ns_ >= 0) {
     const int64_t queued = run_queue_wait_ns - last_run_queue_ns_;
-    if (2 * queued >= gap) {
-      deadline_misses_queued_.fetch_add(missed, std::memory_order_relaxed);
-    } else if (2 * (wake_lateness_ns - std::max<int64_t>(0, queued)) >= gap) {
-      deadline_misses_timer_late_.fetch_add(missed, std::memory_order_relaxed);
+    if (2 * queued >= g.gap_ns) {
+      deadline_misses_queued_.fetch_add(g.missed, std::memory_order_relaxed);
+    } else if (2 * (wake_lateness_ns - std::max<int64_t>(0, queued)) >= g.gap_ns) {
+      deadline_misses_timer_late_.fetch_add(g.missed, std::memory_order_relaxed);
     }
   }
-  last_published_ns_ = steady_now_ns;
   last_run_queue_ns_ = run_queue_wait_ns;
 }
 

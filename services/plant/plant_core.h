@@ -312,7 +312,6 @@ class PlantCore {
   std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> counting_deadlines_{false};  ///< from the first step() to the end
   std::optional<services::DeadlineCounter> state_deadline_;  ///< loop thread writes
-  int64_t last_published_ns_ = 0;   ///< loop thread: previous statePublished() time
   int64_t last_run_queue_ns_ = -1;  ///< loop thread: its run-queue wait then
   std::atomic<uint64_t> deadline_misses_queued_{0};
   std::atomic<uint64_t> deadline_misses_timer_late_{0};

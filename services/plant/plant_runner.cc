@@ -24,6 +24,7 @@ namespace quad::plant {
 
 namespace {
 
+using services::secondsToNs;
 using services::Shutdown;
 using services::steadyNowNs;
 using SteadyTime = std::chrono::steady_clock::time_point;
@@ -34,10 +35,6 @@ constexpr int64_t kMaxSleepChunkNs = 50'000'000;
 
 SteadyTime toTimePoint(int64_t steady_ns) {
   return SteadyTime(std::chrono::nanoseconds(steady_ns));
-}
-
-int64_t secondsToNs(double s) {
-  return static_cast<int64_t>(std::llround(s * 1e9));
 }
 
 /// Sleeps on CLOCK_MONOTONIC until `deadline_ns` (absolute, the clock of steadyNowNs), in chunks
@@ -224,14 +221,14 @@ class Loop {
       }
       const int64_t now = steadyNowNs();
       wake_lateness = now - next;
-      if (now - next > period_ns_) {
+      if (wake_lateness > period_ns_) {
         // Woke more than one period late: count it and restart the schedule from now rather
         // than stepping several times in a burst.
         core_.noteOverrun();
         uint64_t suppressed = 0;
         if (overrun_warn_.allow(now, &suppressed)) {
           spdlog::warn("overrun at seq {}: woke {:.3f} ms late ({} more overruns not logged)",
-                       core_.state().seq, static_cast<double>(now - next) * 1e-6, suppressed);
+                       core_.state().seq, static_cast<double>(wake_lateness) * 1e-6, suppressed);
         }
         schedule.restartAt(now);
       }

@@ -10,7 +10,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fstream>
 #include <functional>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>

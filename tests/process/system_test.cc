@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "config/system_config.h"
@@ -276,12 +277,13 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sNeverEntersFailsafe) {
   // end, a status heartbeat not yet sent): never more than the writer counted.
   const auto ctl_kv = parseKeyValues(file("controller.out"));
   const std::string table = file("monitor.out");
-  const auto plant_pos = table.find("(plant state writer ");
-  ASSERT_NE(plant_pos, std::string::npos) << table;
-  EXPECT_LE(std::stod(table.substr(plant_pos + 20)), number(plant_kv, "deadline_misses")) << table;
-  const auto ctl_pos = table.find("controller control writer ");
-  ASSERT_NE(ctl_pos, std::string::npos) << table;
-  EXPECT_LE(std::stod(table.substr(ctl_pos + 26)), number(ctl_kv, "deadline_misses")) << table;
+  for (const auto& [needle, kv] : {std::pair{std::string("(plant state writer "), &plant_kv},
+                                   std::pair{std::string("controller control writer "), &ctl_kv}}) {
+    const auto pos = table.find(needle);
+    ASSERT_NE(pos, std::string::npos) << table;
+    EXPECT_LE(std::stod(table.substr(pos + needle.size())), number(*kv, "deadline_misses"))
+        << table;
+  }
   EXPECT_GE(number(ctl_kv, "control_gap_max_ms"), 0.5);  // 1 kHz: gaps of about 1 ms
   EXPECT_GE(number(plant_kv, "state_gap_max_ms"), 0.5);
 }
