@@ -5,4 +5,4 @@ target_link_libraries(sdre_bench PRIVATE quad_control quad_model quad_math bench
 # The machine's wake-up lateness floor under the plant's loop (deploy/bench_latency.sh prints it).
 add_executable(wakeup_latency wakeup_latency.cc)
 quad_warnings(wakeup_latency)
-target_link_libraries(wakeup_latency PRIVATE quad_service_common)
+target_link_libraries(wakeup_latency PRIVATE quad_service_runtime)

@@ -8,10 +8,10 @@
 #include <cmath>
 #include <vector>
 
-#include "control/sdre.h"
-#include "math/care.h"
-#include "model/attitude_sdc.h"
-#include "model/quadrotor.h"
+#include "common/control/sdre.h"
+#include "common/math/care.h"
+#include "common/model/attitude_sdc.h"
+#include "common/model/quadrotor.h"
 
 namespace {
 

@@ -31,8 +31,8 @@
 #include <string>
 #include <vector>
 
-#include "common/clock.h"
-#include "common/realtime.h"
+#include "services/runtime/clock.h"
+#include "services/runtime/realtime.h"
 
 namespace {
 

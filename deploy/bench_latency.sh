@@ -3,7 +3,7 @@
 # DURATION_S (default 30) seconds, classic SDRE for the first half and modified for the second,
 # and prints loop-latency p50/p99/max and solve-time p50/p99 per controller (from the monitor),
 # deadline misses (each writer's own count on its own clock, and Fast DDS's count beside it,
-# which is off both ways: services/common/deadline_counter.h), missed/late controls (from the plant)
+# which is off both ways: services/runtime/deadline_counter.h), missed/late controls (from the plant)
 # and the CPU use of each process.
 # Targets on this machine: loop latency p50 <= 150 us, p99 <= 500 us, zero deadline misses, each
 # service under 15 % of one core.

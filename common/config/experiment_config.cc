@@ -1,10 +1,10 @@
-#include "config/experiment_config.h"
+#include "common/config/experiment_config.h"
 
 #include <cmath>
 #include <map>
 
-#include "config/experiment.pb.h"
-#include "config/validation.h"
+#include "common/config/experiment.pb.h"
+#include "common/config/validation.h"
 
 namespace quad::config {
 namespace {

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "config/config_error.h"
-#include "control/weights.h"
-#include "model/quadrotor_params.h"
+#include "common/config/config_error.h"
+#include "common/control/weights.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::config {
 

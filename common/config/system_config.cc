@@ -1,12 +1,12 @@
-#include "config/system_config.h"
+#include "common/config/system_config.h"
 
 #include <algorithm>
 
 #include <cmath>
 #include <stdexcept>
 
-#include "config/system.pb.h"
-#include "config/validation.h"
+#include "common/config/system.pb.h"
+#include "common/config/validation.h"
 
 namespace quad::config {
 namespace {

@@ -5,10 +5,10 @@
 #include <cstdint>
 #include <string>
 
-#include "config/config_error.h"
-#include "control/controller.h"
-#include "control/weights.h"
-#include "model/quadrotor_params.h"
+#include "common/config/config_error.h"
+#include "common/control/controller.h"
+#include "common/control/weights.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::config {
 

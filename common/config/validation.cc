@@ -1,4 +1,4 @@
-#include "config/validation.h"
+#include "common/config/validation.h"
 
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
@@ -13,7 +13,7 @@
 #include <sstream>
 #include <system_error>
 
-#include "config/config_error.h"
+#include "common/config/config_error.h"
 
 namespace quad::config::detail {
 namespace {

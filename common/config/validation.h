@@ -12,10 +12,10 @@
 #include <utility>
 #include <vector>
 
-#include "config/experiment.pb.h"
-#include "control/weights.h"
-#include "model/quadrotor.h"
-#include "model/quadrotor_params.h"
+#include "common/config/experiment.pb.h"
+#include "common/control/weights.h"
+#include "common/model/quadrotor.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::config::detail {
 

@@ -1,11 +1,11 @@
-#include "control/altitude.h"
+#include "common/control/altitude.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "math/care.h"
+#include "common/math/care.h"
 
 namespace quad::control {
 

@@ -2,8 +2,8 @@
 
 #include <Eigen/Core>
 
-#include "control/weights.h"
-#include "model/quadrotor.h"
+#include "common/control/weights.h"
+#include "common/model/quadrotor.h"
 
 namespace quad::control {
 

@@ -1,4 +1,4 @@
-#include "control/controller.h"
+#include "common/control/controller.h"
 
 #include <chrono>
 #include <stdexcept>

@@ -3,7 +3,7 @@
 #include <limits>
 #include <string>
 
-#include "model/quadrotor.h"
+#include "common/model/quadrotor.h"
 
 namespace quad::control {
 

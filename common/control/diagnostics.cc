@@ -1,4 +1,4 @@
-#include "control/diagnostics.h"
+#include "common/control/diagnostics.h"
 
 #include <Eigen/SVD>
 

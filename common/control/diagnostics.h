@@ -2,7 +2,7 @@
 
 #include <Eigen/Core>
 
-#include "model/attitude_sdc.h"
+#include "common/model/attitude_sdc.h"
 
 namespace quad::control {
 

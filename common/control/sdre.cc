@@ -1,4 +1,4 @@
-#include "control/sdre.h"
+#include "common/control/sdre.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "math/pinv.h"
+#include "common/math/pinv.h"
 
 namespace quad::control {
 

@@ -3,12 +3,12 @@
 #include <Eigen/Core>
 #include <complex>
 
-#include "control/altitude.h"
-#include "control/controller.h"
-#include "control/diagnostics.h"
-#include "control/weights.h"
-#include "math/care.h"
-#include "model/attitude_sdc.h"
+#include "common/control/altitude.h"
+#include "common/control/controller.h"
+#include "common/control/diagnostics.h"
+#include "common/control/weights.h"
+#include "common/math/care.h"
+#include "common/model/attitude_sdc.h"
 
 namespace quad::control {
 

@@ -1,4 +1,4 @@
-#include "math/care.h"
+#include "common/math/care.h"
 
 namespace quad::math {
 

@@ -34,8 +34,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "math/lyapunov.h"
-#include "math/riccati_error.h"
+#include "common/math/lyapunov.h"
+#include "common/math/riccati_error.h"
 
 namespace quad::math {
 

@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-#include "math/riccati_error.h"
+#include "common/math/riccati_error.h"
 
 namespace quad::math {
 

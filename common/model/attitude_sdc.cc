@@ -1,4 +1,4 @@
-#include "model/attitude_sdc.h"
+#include "common/model/attitude_sdc.h"
 
 namespace quad::model {
 

@@ -2,8 +2,8 @@
 
 #include <Eigen/Core>
 
-#include "model/quadrotor.h"
-#include "model/quadrotor_params.h"
+#include "common/model/quadrotor.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::model {
 

@@ -1,4 +1,4 @@
-#include "model/quadrotor.h"
+#include "common/model/quadrotor.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,7 +2,7 @@
 
 #include <Eigen/Core>
 
-#include "model/quadrotor_params.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::model {
 

@@ -1,4 +1,4 @@
-#include "runlog/run_log.h"
+#include "common/runlog/run_log.h"
 
 #include <fcntl.h>
 #include <google/protobuf/io/coded_stream.h>

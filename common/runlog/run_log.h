@@ -18,7 +18,7 @@
 #include <mutex>
 #include <string>
 
-#include "runlog/runlog.pb.h"
+#include "common/runlog/runlog.pb.h"
 
 namespace quad::runlog {
 

@@ -1,4 +1,4 @@
-#include "sim/closed_loop.h"
+#include "common/sim/closed_loop.h"
 
 #include <algorithm>
 #include <chrono>

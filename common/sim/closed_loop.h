@@ -3,9 +3,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "control/controller.h"
-#include "control/weights.h"
-#include "model/quadrotor.h"
+#include "common/control/controller.h"
+#include "common/control/weights.h"
+#include "common/model/quadrotor.h"
 
 namespace quad::sim {
 

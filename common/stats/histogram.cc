@@ -1,4 +1,4 @@
-#include "stats/histogram.h"
+#include "common/stats/histogram.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,13 +2,13 @@
 # quad_controller service around it, and the quadctl command-line client.
 add_library(quad_control_loop STATIC control_loop.cc)
 quad_warnings(quad_control_loop)
-target_include_directories(quad_control_loop PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_include_directories(quad_control_loop PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_control_loop PUBLIC quad_control quad_config)
 
 add_executable(quad_controller main.cc controller_node.cc)
 quad_warnings(quad_controller)
-target_link_libraries(quad_controller PRIVATE quad_control_loop quad_service_common)
+target_link_libraries(quad_controller PRIVATE quad_control_loop quad_service_dds)
 
 add_executable(quadctl quadctl.cc)
 quad_warnings(quadctl)
-target_link_libraries(quadctl PRIVATE quad_service_common quad_config)
+target_link_libraries(quadctl PRIVATE quad_service_dds quad_config)

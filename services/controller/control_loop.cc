@@ -1,4 +1,4 @@
-#include "controller/control_loop.h"
+#include "services/controller/control_loop.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <exception>
 #include <stdexcept>
 
-#include "config/system_config.h"
-#include "control/sdre.h"
-#include "math/riccati_error.h"
+#include "common/config/system_config.h"
+#include "common/control/sdre.h"
+#include "common/math/riccati_error.h"
 
 namespace quad::controller {
 

@@ -30,12 +30,12 @@
 #include <utility>
 #include <vector>
 
-#include "control/altitude.h"
-#include "control/controller.h"
-#include "control/weights.h"
-#include "math/care.h"
-#include "model/quadrotor.h"
-#include "model/quadrotor_params.h"
+#include "common/control/altitude.h"
+#include "common/control/controller.h"
+#include "common/control/weights.h"
+#include "common/math/care.h"
+#include "common/model/quadrotor.h"
+#include "common/model/quadrotor_params.h"
 
 namespace quad::controller {
 

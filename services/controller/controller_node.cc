@@ -1,4 +1,4 @@
-#include "controller/controller_node.h"
+#include "services/controller/controller_node.h"
 
 #include <spdlog/spdlog.h>
 
@@ -9,9 +9,9 @@
 #include <type_traits>
 #include <utility>
 
-#include "common/clock.h"
-#include "common/realtime.h"
-#include "common/request_result.h"
+#include "services/runtime/clock.h"
+#include "services/runtime/realtime.h"
+#include "services/dds/request_result.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swapPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"

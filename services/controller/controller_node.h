@@ -13,12 +13,12 @@
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
-#include "common/dds_node.h"
-#include "common/deadline_counter.h"
-#include "common/rate_limit.h"
-#include "config/system_config.h"
-#include "controller/control_loop.h"
-#include "controller/recent_requests.h"
+#include "services/dds/dds_node.h"
+#include "services/runtime/deadline_counter.h"
+#include "services/runtime/rate_limit.h"
+#include "common/config/system_config.h"
+#include "services/controller/control_loop.h"
+#include "services/controller/recent_requests.h"
 #include "idl/control_command.h"
 #include "idl/controller_swap.h"
 #include "idl/vehicle_state.h"
@@ -50,7 +50,7 @@ class ControllerNode {
   /// Longest time between two controls of one such run [ns].
   int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
-  /// flies (off both ways: services/common/deadline_counter.h).
+  /// flies (off both ways: services/runtime/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {
     return dds_deadline_misses_.load(std::memory_order_relaxed);
   }

@@ -12,12 +12,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "common/cli.h"
-#include "common/dds_node.h"
-#include "common/resource_usage.h"
-#include "common/shutdown.h"
-#include "config/system_config.h"
-#include "controller/controller_node.h"
+#include "services/runtime/cli.h"
+#include "services/dds/dds_node.h"
+#include "services/runtime/resource_usage.h"
+#include "services/runtime/shutdown.h"
+#include "common/config/system_config.h"
+#include "services/controller/controller_node.h"
 
 namespace {
 

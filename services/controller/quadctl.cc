@@ -18,12 +18,12 @@
 #include <thread>
 #include <vector>
 
-#include "common/cli.h"
-#include "common/clock.h"
-#include "common/dds_node.h"
-#include "common/request_result.h"
-#include "common/shutdown.h"
-#include "config/system_config.h"
+#include "services/runtime/cli.h"
+#include "services/runtime/clock.h"
+#include "services/dds/dds_node.h"
+#include "services/dds/request_result.h"
+#include "services/runtime/shutdown.h"
+#include "common/config/system_config.h"
 #include "idl/controller_swap.h"
 #include "idl/controller_swapPubSubTypes.h"
 

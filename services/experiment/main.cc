@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
-#include "config/experiment_config.h"
-#include "control/sdre.h"
-#include "sim/closed_loop.h"
+#include "common/config/experiment_config.h"
+#include "common/control/sdre.h"
+#include "common/sim/closed_loop.h"
 
 namespace {
 

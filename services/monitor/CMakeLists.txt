@@ -4,14 +4,14 @@
 # run logs is already called quad_runlog) that replays a log into the same aggregator.
 add_library(quad_monitor_core STATIC monitor_stats.cc)
 quad_warnings(quad_monitor_core)
-target_include_directories(quad_monitor_core PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_include_directories(quad_monitor_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog)
 
 add_executable(quad_monitor main.cc monitor_node.cc)
 quad_warnings(quad_monitor)
-target_link_libraries(quad_monitor PRIVATE quad_monitor_core quad_service_common quad_config)
+target_link_libraries(quad_monitor PRIVATE quad_monitor_core quad_service_dds quad_config)
 
 add_executable(quad_runlog_cli runlog_main.cc)
 set_target_properties(quad_runlog_cli PROPERTIES OUTPUT_NAME quad_runlog)
 quad_warnings(quad_runlog_cli)
-target_link_libraries(quad_runlog_cli PRIVATE quad_monitor_core quad_service_common quad_config)
+target_link_libraries(quad_runlog_cli PRIVATE quad_monitor_core quad_service_dds quad_config)

@@ -19,15 +19,15 @@
 #include <sstream>
 #include <string>
 
-#include "common/cli.h"
-#include "common/clock.h"
-#include "common/dds_node.h"
-#include "common/resource_usage.h"
-#include "common/shutdown.h"
-#include "config/system_config.h"
-#include "monitor/monitor_node.h"
-#include "monitor/monitor_stats.h"
-#include "runlog/run_log.h"
+#include "services/runtime/cli.h"
+#include "services/runtime/clock.h"
+#include "services/dds/dds_node.h"
+#include "services/runtime/resource_usage.h"
+#include "services/runtime/shutdown.h"
+#include "common/config/system_config.h"
+#include "services/monitor/monitor_node.h"
+#include "services/monitor/monitor_stats.h"
+#include "common/runlog/run_log.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "monitor/monitor_node.h"
+#include "services/monitor/monitor_node.h"
 
 #include <spdlog/spdlog.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-#include "common/clock.h"
+#include "services/runtime/clock.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swap.h"
@@ -18,7 +18,7 @@
 #include "idl/plant_reportPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
-#include "monitor/monitor_stats.h"
+#include "services/monitor/monitor_stats.h"
 
 namespace quad::monitor {
 namespace {

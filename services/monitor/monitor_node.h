@@ -17,8 +17,8 @@
 #include <functional>
 #include <memory>
 
-#include "common/dds_node.h"
-#include "runlog/runlog.pb.h"
+#include "services/dds/dds_node.h"
+#include "common/runlog/runlog.pb.h"
 
 namespace quad::monitor {
 
@@ -30,7 +30,7 @@ struct MonitorNodeOptions {
   /// be 0 when the writers offer none (lockstep), or the readers would not match.
   double deadline_s = 0.0;
   /// The state and control readers receive the cycles whose seq is a multiple of this (>= 1),
-  /// filtered by the writers (services/common/every_nth_filter.h). Their deadline is then
+  /// filtered by the writers (services/dds/every_nth_filter.h). Their deadline is then
   /// deadline_s * every_nth_cycle (a sample every N periods).
   uint64_t every_nth_cycle = 1;
   /// Vehicle of a deadline miss on an instance whose first sample has not been seen.

@@ -1,4 +1,4 @@
-#include "monitor/monitor_stats.h"
+#include "services/monitor/monitor_stats.h"
 
 #include <time.h>
 

@@ -37,8 +37,8 @@
 #include <string>
 #include <vector>
 
-#include "runlog/runlog.pb.h"
-#include "stats/histogram.h"
+#include "common/runlog/runlog.pb.h"
+#include "common/stats/histogram.h"
 
 namespace quad::monitor {
 
@@ -93,7 +93,7 @@ struct Counters {
   uint64_t plant_deadline_misses = 0;
   uint64_t controller_deadline_misses = 0;
   /// The same two as Fast DDS 2.9 counts them (dds_deadline_misses; off both ways, see
-  /// services/common/deadline_counter.h, so shown beside the others, not in deadlineMisses()).
+  /// services/runtime/deadline_counter.h, so shown beside the others, not in deadlineMisses()).
   uint64_t plant_dds_deadline_misses = 0;
   uint64_t controller_dds_deadline_misses = 0;
   /// States that should have come (seq a multiple of every_nth_cycle) but did not.

@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "common/cli.h"
-#include "config/system_config.h"
-#include "monitor/monitor_stats.h"
-#include "runlog/run_log.h"
+#include "services/runtime/cli.h"
+#include "common/config/system_config.h"
+#include "services/monitor/monitor_stats.h"
+#include "common/runlog/run_log.h"
 
 namespace {
 

@@ -3,9 +3,9 @@
 # counters, trajectory CSV) with no middleware in it, unit-tested in tests/unit/plant_core_test.cc.
 add_library(quad_plant_core STATIC plant_core.cc trajectory_writer.cc)
 quad_warnings(quad_plant_core)
-target_include_directories(quad_plant_core PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_include_directories(quad_plant_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_plant_core PUBLIC quad_model quad_stats Eigen3::Eigen Threads::Threads)
 
 add_executable(quad_plant main.cc plant_node.cc plant_runner.cc)
 quad_warnings(quad_plant)
-target_link_libraries(quad_plant PRIVATE quad_plant_core quad_service_common quad_config)
+target_link_libraries(quad_plant PRIVATE quad_plant_core quad_service_dds quad_config)

@@ -12,16 +12,16 @@
 #include <sstream>
 #include <string>
 
-#include "common/cli.h"
-#include "common/clock.h"
-#include "common/dds_node.h"
-#include "common/resource_usage.h"
-#include "common/shutdown.h"
-#include "config/system_config.h"
-#include "plant/plant_core.h"
-#include "plant/plant_node.h"
-#include "plant/plant_runner.h"
-#include "plant/trajectory_writer.h"
+#include "services/runtime/cli.h"
+#include "services/runtime/clock.h"
+#include "services/dds/dds_node.h"
+#include "services/runtime/resource_usage.h"
+#include "services/runtime/shutdown.h"
+#include "common/config/system_config.h"
+#include "services/plant/plant_core.h"
+#include "services/plant/plant_node.h"
+#include "services/plant/plant_runner.h"
+#include "services/plant/trajectory_writer.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "plant/plant_core.h"
+#include "services/plant/plant_core.h"
 
 #include <algorithm>
 #include <cmath>

@@ -31,10 +31,10 @@
 #include <mutex>
 #include <optional>
 
-#include "common/deadline_counter.h"
-#include "model/quadrotor.h"
-#include "model/quadrotor_params.h"
-#include "stats/histogram.h"
+#include "services/runtime/deadline_counter.h"
+#include "common/model/quadrotor.h"
+#include "common/model/quadrotor_params.h"
+#include "common/stats/histogram.h"
 
 namespace quad::plant {
 
@@ -126,7 +126,7 @@ struct Counters {
   /// published, on the plant's steady clock (services::DeadlineCounter).
   uint64_t deadline_misses = 0;
   /// The state writer's offered-deadline misses as Fast DDS 2.9 counts them (off both ways; see
-  /// services/common/deadline_counter.h).
+  /// services/runtime/deadline_counter.h).
   uint64_t dds_deadline_misses = 0;
   /// deadline_misses split by what took the loop thread's time in the gap (each gap goes to the
   /// part that took at least half of it): queued = it waited on the run queue (CPU contention

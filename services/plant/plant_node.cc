@@ -1,10 +1,10 @@
-#include "plant/plant_node.h"
+#include "services/plant/plant_node.h"
 
 #include <spdlog/spdlog.h>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
-#include "common/clock.h"
+#include "services/runtime/clock.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/plant_reportPubSubTypes.h"
@@ -18,7 +18,7 @@ using eprosima::fastrtps::types::ReturnCode_t;
 /// Runs on a DDS thread: converts each sample and classifies it; logs (rate-limited) what was
 /// discarded. Holds no lock of its own.
 // Passes on Fast DDS's count of the state writer's offered-deadline misses (reported as
-// dds_deadline_misses beside the plant's own count; see services/common/deadline_counter.h).
+// dds_deadline_misses beside the plant's own count; see services/runtime/deadline_counter.h).
 class PlantNode::StateWriterListener : public dds::DataWriterListener {
  public:
   explicit StateWriterListener(PlantCore& core) : core_(core) {}

@@ -10,11 +10,11 @@
 #include <memory>
 #include <string>
 
-#include "common/dds_node.h"
+#include "services/dds/dds_node.h"
 #include "idl/plant_report.h"
 #include "idl/vehicle_state.h"
-#include "plant/plant_core.h"
-#include "common/rate_limit.h"
+#include "services/plant/plant_core.h"
+#include "services/runtime/rate_limit.h"
 
 namespace quad::plant {
 

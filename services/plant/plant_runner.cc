@@ -1,4 +1,4 @@
-#include "plant/plant_runner.h"
+#include "services/plant/plant_runner.h"
 
 #include <spdlog/spdlog.h>
 #include <sys/prctl.h>
@@ -14,11 +14,11 @@
 #include <sstream>
 #include <thread>
 
-#include "common/clock.h"
-#include "common/rate_limit.h"
-#include "common/realtime.h"
-#include "common/shutdown.h"
-#include "plant/periodic_schedule.h"
+#include "services/runtime/clock.h"
+#include "services/runtime/rate_limit.h"
+#include "services/runtime/realtime.h"
+#include "services/runtime/shutdown.h"
+#include "services/plant/periodic_schedule.h"
 
 namespace quad::plant {
 

@@ -7,9 +7,9 @@
 
 #include <string>
 
-#include "config/system_config.h"
-#include "plant/plant_core.h"
-#include "plant/plant_node.h"
+#include "common/config/system_config.h"
+#include "services/plant/plant_core.h"
+#include "services/plant/plant_node.h"
 
 namespace quad::plant {
 

@@ -1,4 +1,4 @@
-#include "plant/trajectory_writer.h"
+#include "services/plant/trajectory_writer.h"
 
 #include <cerrno>
 #include <cstring>

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "plant/plant_core.h"
+#include "services/plant/plant_core.h"
 
 namespace quad::plant {
 

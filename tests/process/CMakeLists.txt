@@ -5,7 +5,7 @@ target_compile_definitions(experiment_cli_test PRIVATE
 add_dependencies(experiment_cli_test sdre_experiment)
 quad_add_gtest(process_util_test SRC process_util_test.cc LABELS process)
 quad_add_gtest(plant_cli_test SRC plant_cli_test.cc
-               LIBS quad_service_common quad_sim quad_control LABELS process)
+               LIBS quad_service_dds quad_sim quad_control LABELS process)
 target_compile_definitions(plant_cli_test PRIVATE QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>")
 add_dependencies(plant_cli_test quad_plant)
 
@@ -26,7 +26,7 @@ target_compile_definitions(monitor_cli_test PRIVATE QUAD_MONITOR_BIN="$<TARGET_F
                                                     QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
 add_dependencies(monitor_cli_test quad_monitor quad_runlog_cli)
 quad_add_gtest(controller_cli_test SRC controller_cli_test.cc
-               LIBS quad_service_common quad_model LABELS process)
+               LIBS quad_service_dds quad_model LABELS process)
 target_compile_definitions(controller_cli_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>" QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>")
 add_dependencies(controller_cli_test quad_controller quadctl)

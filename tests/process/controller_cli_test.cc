@@ -17,12 +17,12 @@
 #include <thread>
 #include <vector>
 
-#include "common/dds_node.h"
+#include "services/dds/dds_node.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
-#include "model/quadrotor.h"
+#include "common/model/quadrotor.h"
 #include "process_util.h"
 
 namespace {

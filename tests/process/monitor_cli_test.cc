@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "process_util.h"
-#include "runlog/run_log.h"
+#include "common/runlog/run_log.h"
 
 namespace {
 

@@ -16,14 +16,14 @@
 #include <string>
 #include <vector>
 
-#include "common/dds_node.h"
-#include "control/sdre.h"
+#include "services/dds/dds_node.h"
+#include "common/control/sdre.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
 #include "process_util.h"
-#include "sim/closed_loop.h"
+#include "common/sim/closed_loop.h"
 
 namespace {
 

@@ -20,11 +20,11 @@
 #include <utility>
 #include <vector>
 
-#include "config/system_config.h"
-#include "control/sdre.h"
-#include "model/quadrotor.h"
+#include "common/config/system_config.h"
+#include "common/control/sdre.h"
+#include "common/model/quadrotor.h"
 #include "process_util.h"
-#include "sim/closed_loop.h"
+#include "common/sim/closed_loop.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "control/altitude.h"
+#include "common/control/altitude.h"
 
 #include <gtest/gtest.h>
 

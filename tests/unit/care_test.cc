@@ -1,7 +1,7 @@
 // Tests of the CARE solver: known solutions (scalar, double integrator, CAREX examples),
 // properties on random systems (residual, symmetry, PSD, closed-loop stability), warm starts and
 // every refusal.
-#include "math/care.h"
+#include "common/math/care.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -19,7 +19,7 @@
 #include <initializer_list>
 #include <limits>
 
-#include "math/care.h"
+#include "common/math/care.h"
 
 namespace quad::math {
 namespace {

@@ -1,11 +1,11 @@
 // Metrics and simulation driver: hand-computable cases.
-#include "sim/closed_loop.h"
+#include "common/sim/closed_loop.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "control/sdre.h"
+#include "common/control/sdre.h"
 
 namespace quad::sim {
 namespace {

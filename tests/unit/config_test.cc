@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "config/experiment_config.h"
+#include "common/config/experiment_config.h"
 
 namespace {
 

@@ -2,7 +2,7 @@
 // take effect exactly at the next step, never skip a step or let the old law answer after the
 // switch, answer the first state after it exactly as a fresh law would, and leave the running
 // law untouched when a request is refused.
-#include "controller/control_loop.h"
+#include "services/controller/control_loop.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -16,8 +16,8 @@
 #include <thread>
 #include <vector>
 
-#include "control/sdre.h"
-#include "model/quadrotor.h"
+#include "common/control/sdre.h"
+#include "common/model/quadrotor.h"
 
 namespace quad::controller {
 namespace {

@@ -1,6 +1,6 @@
 // DeadlineCounter: one miss per full deadline elapsed between two publications, none at or
 // under the deadline, no gap across reset(), the longest gap, and a refused period.
-#include "common/deadline_counter.h"
+#include "services/runtime/deadline_counter.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
-// The every-n-th-cycle content filter (services/common/every_nth_filter.h): the expression
+// The every-n-th-cycle content filter (services/dds/every_nth_filter.h): the expression
 // grammar, the factory's refusals, and evaluate() on real serialized samples of both loop types.
-#include "common/every_nth_filter.h"
+#include "services/dds/every_nth_filter.h"
 
 #include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>

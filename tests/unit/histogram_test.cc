@@ -1,7 +1,7 @@
 // Tests of the latency histogram: percentiles against the exact nearest-rank percentile of the
 // recorded data (relative error bound, one-sided), monotonicity, exact min/max/mean, merge,
 // overflow and rejection accounting, reset, the empty histogram, and fixed memory.
-#include "stats/histogram.h"
+#include "common/stats/histogram.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

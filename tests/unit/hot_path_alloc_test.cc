@@ -8,8 +8,8 @@
 #include <atomic>
 #include <cstddef>
 
-#include "control/sdre.h"
-#include "controller/control_loop.h"
+#include "common/control/sdre.h"
+#include "services/controller/control_loop.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

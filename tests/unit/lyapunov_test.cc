@@ -1,4 +1,4 @@
-#include "math/lyapunov.h"
+#include "common/math/lyapunov.h"
 
 #include <gtest/gtest.h>
 

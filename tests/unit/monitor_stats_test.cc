@@ -1,7 +1,7 @@
 // MonitorStats on synthetic run-log records: latency figures per vehicle and controller,
 // counters, swap detection and transients, window lines, the replay property (derived records
 // fed back change nothing) and no heap allocation per sample.
-#include "monitor/monitor_stats.h"
+#include "services/monitor/monitor_stats.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "math/pinv.h"
+#include "common/math/pinv.h"
 
 #include <gtest/gtest.h>
 

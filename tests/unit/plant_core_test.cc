@@ -1,6 +1,6 @@
 // PlantCore without a network: control classification, zero-order hold, failsafe, reports, the
 // trajectory CSV, and that a lockstep run reproduces sim::simulate bit for bit.
-#include "plant/plant_core.h"
+#include "services/plant/plant_core.h"
 
 #include <gtest/gtest.h>
 
@@ -16,10 +16,10 @@
 #include <thread>
 #include <vector>
 
-#include "control/sdre.h"
-#include "plant/periodic_schedule.h"
-#include "plant/trajectory_writer.h"
-#include "sim/closed_loop.h"
+#include "common/control/sdre.h"
+#include "services/plant/periodic_schedule.h"
+#include "services/plant/trajectory_writer.h"
+#include "common/sim/closed_loop.h"
 
 namespace quad::plant {
 namespace {

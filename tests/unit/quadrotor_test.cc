@@ -1,13 +1,13 @@
 // Model tests: the SDC factorization against the dynamics, equilibria, the actuator models and
 // the integrator's order of accuracy.
-#include "model/quadrotor.h"
+#include "common/model/quadrotor.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "model/attitude_sdc.h"
+#include "common/model/attitude_sdc.h"
 
 namespace quad::model {
 namespace {

@@ -1,6 +1,6 @@
 // setCurrentThreadFifoPriority: 0 is a no-op, out-of-range priorities are refused with the
 // range, and a valid one either takes effect on the calling thread only or says why not.
-#include "common/realtime.h"
+#include "services/runtime/realtime.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // RecentRequests: the outcome list of ControllerStatus.recent_request_*: most recently updated
 // first, an update moves a listed request to the front, a new one evicts the least recently
 // updated, and unknown ids (and id 0) are not listed.
-#include "controller/recent_requests.h"
+#include "services/controller/recent_requests.h"
 
 #include <gtest/gtest.h>
 

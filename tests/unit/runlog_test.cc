@@ -24,7 +24,7 @@
 #include <thread>
 #include <vector>
 
-#include "runlog/run_log.h"
+#include "common/runlog/run_log.h"
 
 namespace quad::runlog {
 namespace {

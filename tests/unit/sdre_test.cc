@@ -2,7 +2,7 @@
 // weight sets of eq. (81), agreement between them, the properties the paper's derivation relies
 // on (exact cancellation of A2, linear closed loop, Lyapunov decrease), the stability report
 // and the refusals.
-#include "control/sdre.h"
+#include "common/control/sdre.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 #include <memory>
 #include <random>
 
-#include "sim/closed_loop.h"
+#include "common/sim/closed_loop.h"
 
 namespace quad::control {
 namespace {

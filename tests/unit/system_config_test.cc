@@ -1,4 +1,4 @@
-#include "config/system_config.h"
+#include "common/config/system_config.h"
 
 #include <gtest/gtest.h>
 

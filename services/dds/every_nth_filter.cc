@@ -1,4 +1,4 @@
-#include "common/every_nth_filter.h"
+#include "services/dds/every_nth_filter.h"
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 

@@ -1,4 +1,4 @@
-#include "common/cli.h"
+#include "services/runtime/cli.h"
 
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>

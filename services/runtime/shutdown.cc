@@ -1,4 +1,4 @@
-#include "common/shutdown.h"
+#include "services/runtime/shutdown.h"
 
 #include <pthread.h>
 

@@ -1,4 +1,4 @@
-#include "common/realtime.h"
+#include "services/runtime/realtime.h"
 
 #include <fcntl.h>
 #include <pthread.h>

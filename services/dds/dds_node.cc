@@ -1,4 +1,4 @@
-#include "common/dds_node.h"
+#include "services/dds/dds_node.h"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
@@ -13,7 +13,7 @@
 #include <memory>
 #include <thread>
 
-#include "common/every_nth_filter.h"
+#include "services/dds/every_nth_filter.h"
 
 namespace quad::services {
 

@@ -1,0 +1,8 @@
+# The DDS glue every service shares: the participant wrapper (profiles, domain), the topic
+# contract and the writer-side every-N-th-cycle content filter.
+add_library(quad_service_dds STATIC dds_node.cc every_nth_filter.cc)
+quad_warnings(quad_service_dds)
+target_include_directories(quad_service_dds PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(quad_service_dds PRIVATE
+  QUAD_DEFAULT_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+target_link_libraries(quad_service_dds PUBLIC quad_service_runtime quad_idl fastrtps fastcdr)
