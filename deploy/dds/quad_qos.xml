@@ -15,15 +15,12 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-    <!-- One transport, UDPv4, within a host (loopback) and between hosts. Fast DDS's builtin
-         transports (shared memory + UDPv4) made every writer send each sample through both to a
-         reader on the same host, which took the first copy and dropped the second. 10 s runs of
-         deploy/bench_latency.sh on this project's 2-core VM, one each: CPU plant / controller
-         13.2 / 10.1 % and loop latency p50 110 us with the builtin pair, 9.5 / 6.5 % and 85 us
-         with UDPv4 alone, 9.2 / 6.7 % and 95 us with shared memory alone (README, "The
-         distributed system"). Shared memory alone cannot reach another host; to try it on one
-         host, make the descriptor below type SHM. For a network without multicast, add initial
-         peers or a discovery server. -->
+    <!-- One transport, UDPv4, within a host (loopback) and between hosts: Fast DDS's builtin
+         pair (shared memory + UDPv4) sends each sample through both to a reader on the same
+         host, and shared memory alone cannot reach another host (see docs/architecture.md,
+         Transports; measured in docs/benchmarks.md, Design measurements). To try shared memory
+         on one host, make the descriptor below type SHM. For a network without multicast, add
+         initial peers or a discovery server. -->
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>udp</transport_id>
@@ -55,11 +52,9 @@
 
     <!-- 1 kHz loop topics: the newest sample is the only one worth having; a lost sample is
          counted by the receiver (sequence gap), never retransmitted late. Data sharing is off:
-         on this project's 2-core VM, 10 s runs of deploy/bench_latency.sh with it on gave loop
-         latency p50 189 us and CPU 20 / 16 / 13 % (plant / controller / monitor), against
-         171 / 150 us and 17 / 14 / 11 % with it off (both with the builtin transports and a
-         full-rate monitor). The DEADLINE is set in code from loop.deadline_periods, on the
-         writers and on the monitor's readers only (common/config/system.proto, LoopTiming). -->
+         it cost latency and CPU (docs/benchmarks.md, Design measurements). The DEADLINE is set
+         in code from loop.deadline_periods, on the writers and on the monitor's readers only
+         (common/config/system.proto, LoopTiming; docs/architecture.md, Deadlines). -->
     <data_writer profile_name="state_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

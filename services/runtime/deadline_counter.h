@@ -6,14 +6,9 @@
 // is 2 misses, a gap of exactly 5 ms none (as the DDS specification counts
 // offered-deadline-missed).
 //
-// Why not Fast DDS's own count: it is off both ways. Fast DDS 2.9 re-arms the writer's deadline
-// timer after each write with the time left rounded down to whole milliseconds (DataWriterImpl::
-// deadline_timer_reschedule, duration_cast<milliseconds>), so at a 5 ms deadline its
-// on_offered_deadline_missed fires after about 4 ms without a write; and the timer runs on the
-// participant's event thread, so a stall of the whole process counts once however long it
-// lasts. Measured here: runs whose longest gap between two states was 4.4-4.8 ms got 3-7
-// "misses" from Fast DDS, and a run with an 18 ms stall got 1 where 3 deadlines had passed. The
-// services still report Fast DDS's count beside this one, as dds_deadline_misses.
+// Why not Fast DDS's own count: in Fast DDS 2.9 it fires early (the timer rounds the time left
+// down to whole ms) and counts a stall of the whole process once; see docs/benchmarks.md, Fast
+// DDS deadline count. The services report it beside this one, as dds_deadline_misses.
 //
 // Threads: published() and reset() from one thread (the writer's); misses() and maxGapNs()
 // from any thread.
