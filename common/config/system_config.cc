@@ -1,7 +1,6 @@
 #include "common/config/system_config.h"
 
 #include <algorithm>
-
 #include <cmath>
 #include <stdexcept>
 
@@ -140,10 +139,13 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
 
 }  // namespace
 
-SystemConfig parseSystemConfig(const std::string& text, const std::string& source_name) {
+pb::SystemConfig parseSystemConfigText(const std::string& text, const std::string& source_name) {
   pb::SystemConfig msg;
   detail::parseText(text, source_name, &msg);
+  return msg;
+}
 
+SystemConfig validateSystemConfig(const pb::SystemConfig& msg, const std::string& source_name) {
   Validator v(source_name);
   SystemConfig out{};
   v.require("vehicle_id", msg.vehicle_id(), msg.vehicle_id() <= kMaxVehicleId,
@@ -159,8 +161,16 @@ SystemConfig parseSystemConfig(const std::string& text, const std::string& sourc
   return out;
 }
 
+SystemConfig parseSystemConfig(const std::string& text, const std::string& source_name) {
+  return validateSystemConfig(parseSystemConfigText(text, source_name), source_name);
+}
+
 SystemConfig loadSystemConfig(const std::string& path) {
   return parseSystemConfig(detail::readConfigFile(path, "system config"), path);
+}
+
+std::string readSystemConfigFile(const std::string& path) {
+  return detail::readConfigFile(path, "system config");
 }
 
 SystemConfig defaultSystemConfig() {

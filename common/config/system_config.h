@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/config/config_error.h"
+#include "common/config/system.pb.h"
 #include "common/control/controller.h"
 #include "common/control/weights.h"
 #include "common/model/quadrotor_params.h"
@@ -53,15 +54,15 @@ struct ControllerConfig {
   std::array<double, 6> q_diag;           ///< diagonal of Q (a single configured q repeated)
   std::array<double, 3> r_diag;           ///< diagonal of R (a single configured r repeated)
   quad::control::AltitudeConfig altitude;
-  double status_period_s;  ///< ControllerStatus heartbeat period [s]
+  double status_period_s;       ///< ControllerStatus heartbeat period [s]
   int control_thread_priority;  ///< control-path thread SCHED_FIFO priority, 0 = normal
 };
 
 struct MonitorConfig {
-  double window_s;        ///< statistics window [s], in [0.1, 3600]
+  double window_s;           ///< statistics window [s], in [0.1, 3600]
   uint32_t every_nth_cycle;  ///< the monitor receives the loop topics of every N-th cycle, >= 1
-  double flush_period_s;  ///< run-log flush period [s]
-  double transient_s;     ///< transient measured after each controller switch [s], in (0, 60]
+  double flush_period_s;     ///< run-log flush period [s]
+  double transient_s;        ///< transient measured after each controller switch [s], in (0, 60]
 };
 
 struct SystemConfig {
@@ -74,7 +75,19 @@ struct SystemConfig {
   MonitorConfig monitor;
 };
 
-/// Parses protobuf text format (message quad.config.pb.SystemConfig) and validates it.
+/// Parses protobuf text format into the schema message, without range checks (a caller may
+/// change fields, e.g. from command-line flags, before the one validation). Throws ConfigError
+/// "<source>:<line>:<col>: <message>" for syntax errors and unknown fields.
+pb::SystemConfig parseSystemConfigText(const std::string& text, const std::string& source_name);
+
+/// Validates the schema message and converts it to the typed form. Throws ConfigError, one line
+/// per violated field: "<source>: <field path> = <value>: must be <allowed range>".
+SystemConfig validateSystemConfig(const pb::SystemConfig& msg, const std::string& source_name);
+
+/// The text of the config file at path. Throws ConfigError "<path>: cannot read ...".
+std::string readSystemConfigFile(const std::string& path);
+
+/// parseSystemConfigText, then validateSystemConfig.
 /// source_name is only used to prefix error messages. Throws ConfigError, one line per problem:
 /// "<source>:<line>:<col>: <message>" for syntax errors and unknown fields,
 /// "<source>: <field path> = <value>: must be <allowed range>" for validation errors.

@@ -9,12 +9,12 @@
 #include <type_traits>
 #include <utility>
 
-#include "services/runtime/clock.h"
-#include "services/runtime/realtime.h"
-#include "services/dds/request_result.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swapPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
+#include "services/dds/idl_codes.h"
+#include "services/runtime/clock.h"
+#include "services/runtime/realtime.h"
 
 namespace quad::controller {
 
@@ -34,18 +34,6 @@ constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "
 constexpr auto kApplyPollPeriod = std::chrono::milliseconds(2);
 constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
 
-static_assert(
-    kRecentRequests == msg::RECENT_REQUESTS &&
-        std::tuple_size<std::remove_reference_t<
-                decltype(std::declval<msg::ControllerStatus&>().recent_request_ids())>>::value ==
-            kRecentRequests,
-    "RecentRequests must match ControllerStatus.recent_request_* (idl/)");
-
-msg::ControllerType toMsg(control::ControllerKind kind) {
-  return kind == control::ControllerKind::kClassic ? msg::CONTROLLER_CLASSIC
-                                                   : msg::CONTROLLER_MODIFIED;
-}
-
 }  // namespace
 
 ControllerNode::ControllerNode(const config::SystemConfig& config, control::ControllerKind initial,
@@ -56,28 +44,19 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
       control_deadline_(services::secondsToNs(config.loop.deadline_s)) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
-  auto* state_topic =
-      dds_->topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
-  auto* control_topic =
-      dds_->topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
-  auto* swap_topic =
-      dds_->topic(services::kSwapTopic, dds::TypeSupport(new msg::SwapRequestPubSubType()));
-  auto* status_topic =
-      dds_->topic(services::kStatusTopic, dds::TypeSupport(new msg::ControllerStatusPubSubType()));
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
   // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.
-  // The state reader requests none: Fast DDS 2.9 restarts a reader's deadline timer on every
-  // sample, a wake-up of its event thread per cycle on the control path (README, "The
-  // distributed system"); a silent plant shows in the plant's and the monitor's figures.
-  control_writer_ = dds_->createWriter(control_topic, "control_writer", deadline,
-                                       &control_listener_,
+  // The state reader requests none: a reader deadline costs a timer restart per sample on the
+  // control path (docs/architecture.md, Deadlines); a silent plant shows in the plant's and the
+  // monitor's figures.
+  control_writer_ = dds_->createWriter(services::kControlCommandTopic, deadline, &control_listener_,
                                        dds::StatusMask::offered_deadline_missed());
-  status_writer_ = dds_->createWriter(status_topic, "status_writer");
-  swap_reader_ = dds_->createReader(swap_topic, "swap_reader");
+  status_writer_ = dds_->createWriter(services::kControllerStatusTopic);
+  swap_reader_ = dds_->createReader(services::kSwapRequestTopic);
   // Last: its listener may run (the control path) as soon as it exists.
   dds::StatusMask mask = dds::StatusMask::data_available();
   mask << dds::StatusMask::subscription_matched();
-  state_reader_ = dds_->createReader(state_topic, "state_reader", {}, &state_listener_, mask);
+  state_reader_ = dds_->createReader(services::kVehicleStateTopic, {}, &state_listener_, mask);
 }
 
 ControllerNode::~ControllerNode() {
@@ -181,7 +160,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
   command_.state_reception_time_ns(reception_ns);
   for (int i = 0; i < 4; ++i) command_.u()[i] = result_.u(i);
   command_.solve_time_ns(result_.solve_time_ns);
-  command_.controller(toMsg(result_.kind));
+  command_.controller(services::toMsg(result_.kind));
   command_.law_generation(result_.generation);
   // A resent state gets the same answer with the same cycle number: one cycle, sent again.
   if (!result_.repeated) ++cycle_;
@@ -266,7 +245,8 @@ void ControllerNode::supervise() {
     if (wait.count() > 0) {
       // Returns on a swap request, on stop() or at the timeout; which one does not matter.
       dds::ConditionSeq active;
-      (void)waitset_.wait(active, services::toDuration(std::chrono::duration<double>(wait).count()));
+      (void)waitset_.wait(active,
+                          services::toDuration(std::chrono::duration<double>(wait).count()));
     }
   }
 }
@@ -367,7 +347,7 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   }
   spdlog::debug("status: {} gen {} since {} request {} {}", control::toString(s.active),
                 s.generation, s.active_since_seq, last_request_id_,
-                services::requestResultName(last_request_result_));
+                contract::requestResultName(last_request_result_));
 }
 
 }  // namespace quad::controller

@@ -11,16 +11,18 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "services/contract/codes.h"
+
 namespace quad::controller {
 
 /// Entries of ControllerStatus.recent_request_* (idl/controller_swap.idl: RECENT_REQUESTS).
-inline constexpr std::size_t kRecentRequests = 8;
+inline constexpr std::size_t kRecentRequests = contract::kRecentRequests;
 
 class RecentRequests {
  public:
   struct Entry {
     uint64_t id = 0;
-    uint32_t result = 0;  ///< msg::REQUEST_*
+    uint32_t result = 0;  ///< contract::RequestResult
   };
 
   /// Sets the outcome of request `id` (> 0) and moves it to the front.

@@ -5,4 +5,5 @@ quad_warnings(quad_service_dds)
 target_include_directories(quad_service_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(quad_service_dds PRIVATE
   QUAD_DEFAULT_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
-target_link_libraries(quad_service_dds PUBLIC quad_service_runtime quad_idl fastrtps fastcdr)
+target_link_libraries(quad_service_dds PUBLIC quad_service_runtime quad_contract quad_idl quad_runlog
+                                              fastrtps fastcdr)

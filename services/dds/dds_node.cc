@@ -1,14 +1,14 @@
 #include "services/dds/dds_node.h"
 
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
-#include <chrono>
-#include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <thread>
@@ -37,7 +37,9 @@ int parseDomain(const std::string& text, const std::string& source) {
   return static_cast<int>(value);
 }
 
-bool hasDeadline(Deadline d) { return d.period_s > 0.0 && std::isfinite(d.period_s); }
+bool hasDeadline(Deadline d) {
+  return d.period_s > 0.0 && std::isfinite(d.period_s);
+}
 
 }  // namespace
 
@@ -88,9 +90,8 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(
   }
   // Before any writer exists: a writer filters for a filtered reader only if its own
   // participant knows the filter class.
-  if (participant_->register_content_filter_factory(kEveryNthFilterClass,
-                                                    everyNthFilterFactory()) !=
-      ReturnCode_t::RETCODE_OK) {
+  if (participant_->register_content_filter_factory(
+          kEveryNthFilterClass, everyNthFilterFactory()) != ReturnCode_t::RETCODE_OK) {
     shutdown();
     throw DdsError(std::string("cannot register the content filter ") + kEveryNthFilterClass);
   }
@@ -102,7 +103,9 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(
   }
 }
 
-DdsNode::~DdsNode() { shutdown(); }
+DdsNode::~DdsNode() {
+  shutdown();
+}
 
 void DdsNode::shutdown() {
   if (participant_ == nullptr) return;
@@ -125,32 +128,35 @@ void DdsNode::shutdown() {
   topics_.clear();
 }
 
-dds::Topic* DdsNode::topic(const std::string& topic_name, dds::TypeSupport type) {
-  auto it = topics_.find(topic_name);
+dds::Topic* DdsNode::topic(const TopicSpec& spec) {
+  auto it = topics_.find(spec.name);
   if (it != topics_.end()) return it->second;
+  dds::TypeSupport type(spec.make_type());
   const std::string type_name = type.get_type_name();
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot register DDS type " + type_name);
   }
-  dds::Topic* t = participant_->create_topic(topic_name, type_name, dds::TOPIC_QOS_DEFAULT);
-  if (t == nullptr) throw DdsError("cannot create DDS topic " + topic_name);
-  topics_[topic_name] = t;
+  dds::Topic* t = participant_->create_topic(spec.name, type_name, dds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError(std::string("cannot create DDS topic ") + spec.name);
+  topics_[spec.name] = t;
   return t;
 }
 
-dds::DataWriter* DdsNode::createWriter(dds::Topic* topic, const std::string& profile,
-                                       Deadline deadline, dds::DataWriterListener* listener,
+dds::DataWriter* DdsNode::createWriter(const TopicSpec& spec, Deadline deadline,
+                                       dds::DataWriterListener* listener,
                                        const dds::StatusMask& mask) {
+  dds::Topic* t = topic(spec);
+  const std::string profile = spec.writer_profile;
   dds::DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("data_writer profile '" + profile + "' missing in '" +
-                   options_.profiles_file + "'");
+    throw DdsError("data_writer profile '" + profile + "' missing in '" + options_.profiles_file +
+                   "'");
   }
   if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
-  dds::DataWriter* w = publisher_->create_datawriter(topic, qos, listener, mask);
+  dds::DataWriter* w = publisher_->create_datawriter(t, qos, listener, mask);
   if (w == nullptr) {
-    throw DdsError("cannot create the writer of " + topic->get_name() + " with profile '" +
-                   profile + "' (inconsistent QoS?)");
+    throw DdsError("cannot create the writer of " + t->get_name() + " with profile '" + profile +
+                   "' (inconsistent QoS?)");
   }
   return w;
 }
@@ -166,25 +172,27 @@ dds::TopicDescription* DdsNode::everyNthCycle(dds::Topic* topic, uint64_t n) {
   dds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
       name, topic, std::to_string(n), {}, kEveryNthFilterClass);
   if (cft == nullptr) {
-    throw DdsError("cannot create the filtered topic " + name + " (filter " +
-                   kEveryNthFilterClass + " accepts vehicle_state and control_command only)");
+    throw DdsError("cannot create the filtered topic " + name + " (filter " + kEveryNthFilterClass +
+                   " accepts vehicle_state and control_command only)");
   }
   return cft;
 }
 
-dds::DataReader* DdsNode::createReader(dds::TopicDescription* topic, const std::string& profile,
-                                       Deadline deadline, dds::DataReaderListener* listener,
-                                       const dds::StatusMask& mask) {
+dds::DataReader* DdsNode::createReader(const TopicSpec& spec, Deadline deadline,
+                                       dds::DataReaderListener* listener,
+                                       const dds::StatusMask& mask, uint64_t every_nth) {
+  dds::TopicDescription* t = everyNthCycle(topic(spec), every_nth);
+  const std::string profile = spec.reader_profile;
   dds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("data_reader profile '" + profile + "' missing in '" +
-                   options_.profiles_file + "'");
+    throw DdsError("data_reader profile '" + profile + "' missing in '" + options_.profiles_file +
+                   "'");
   }
   if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
-  dds::DataReader* r = subscriber_->create_datareader(topic, qos, listener, mask);
+  dds::DataReader* r = subscriber_->create_datareader(t, qos, listener, mask);
   if (r == nullptr) {
-    throw DdsError("cannot create the reader of " + topic->get_name() + " with profile '" +
-                   profile + "' (inconsistent QoS?)");
+    throw DdsError("cannot create the reader of " + t->get_name() + " with profile '" + profile +
+                   "' (inconsistent QoS?)");
   }
   return r;
 }
@@ -217,11 +225,19 @@ eprosima::fastrtps::Duration_t toDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole), nanos);
 }
 
-void routeFastDdsLogsToStderr() {
+DdsOptions ddsOptions(const Startup& startup) {
+  DdsOptions options;
+  try {
+    options = resolveDdsOptions(startup.domainFlag(), startup.profilesFlag());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs.
   auto consumer = std::make_unique<dds::StdoutErrConsumer>();
   consumer->stderr_threshold(dds::Log::Kind::Info);
   dds::Log::ClearConsumers();
   dds::Log::RegisterConsumer(std::move(consumer));
+  return options;
 }
 
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {

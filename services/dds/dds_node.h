@@ -3,6 +3,7 @@
 // RAII wrapper of one DDS participant with one publisher and one subscriber, created from the
 // XML profiles of deploy/dds/quad_qos.xml. Every service owns exactly one DdsNode.
 
+#include <cstdint>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -13,23 +14,15 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <cstdint>
 #include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+#include "services/dds/topics.h"
+#include "services/runtime/startup.h"
+
 namespace quad::services {
-
-// Topic names (the contract's other half is idl/).
-inline constexpr const char* kStateTopic = "quad/vehicle_state";
-inline constexpr const char* kControlTopic = "quad/control_command";
-inline constexpr const char* kSwapTopic = "quad/swap_request";
-inline constexpr const char* kStatusTopic = "quad/controller_status";
-inline constexpr const char* kReportTopic = "quad/plant_report";
-
-// Profile names in deploy/dds/quad_qos.xml.
-inline constexpr const char* kParticipantProfile = "quad_participant";
 
 /// Where a process finds its DDS domain and QoS profiles: flag, else environment, else default.
 struct DdsOptions {
@@ -55,6 +48,11 @@ class DdsError : public std::runtime_error {
 /// environment) of the bad value.
 DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag);
 
+/// The DDS options of an executable from its --domain / --profiles flags (startup.h), with
+/// Fast DDS's own log messages routed to stderr (stdout carries the key=value summary). Throws
+/// UsageError naming the flag or variable of a bad value.
+DdsOptions ddsOptions(const Startup& startup);
+
 /// Deadline of a topic [s]; <= 0 or infinite means none.
 struct Deadline {
   double period_s = 0.0;
@@ -69,31 +67,26 @@ class DdsNode {
   DdsNode(const DdsNode&) = delete;
   DdsNode& operator=(const DdsNode&) = delete;
 
-  /// Registers the type (once) and creates or returns the topic `topic_name`.
-  eprosima::fastdds::dds::Topic* topic(const std::string& topic_name,
-                                       eprosima::fastdds::dds::TypeSupport type);
+  /// Registers the topic's type (once) and creates or returns the topic.
+  eprosima::fastdds::dds::Topic* topic(const TopicSpec& spec);
 
-  /// Creates a writer from the XML profile, with `deadline` on top when given. The listener
-  /// must outlive the node (or be detached before its destruction). Throws DdsError.
+  /// Creates a writer of the topic from its writer profile, with `deadline` on top when given.
+  /// The listener must outlive the node (or be detached before its destruction). Throws
+  /// DdsError.
   eprosima::fastdds::dds::DataWriter* createWriter(
-      eprosima::fastdds::dds::Topic* topic, const std::string& profile, Deadline deadline = {},
+      const TopicSpec& spec, Deadline deadline = {},
       eprosima::fastdds::dds::DataWriterListener* listener = nullptr,
-      const eprosima::fastdds::dds::StatusMask& mask =
-          eprosima::fastdds::dds::StatusMask::all());
-  /// `topic` may be a Topic or a filtered view of one (everyNthCycle).
+      const eprosima::fastdds::dds::StatusMask& mask = eprosima::fastdds::dds::StatusMask::all());
+  /// Creates a reader of the topic from its reader profile. every_nth > 1 (vehicle_state and
+  /// control_command only) reads the samples of every n-th cycle only, filtered by the writers
+  /// (services/dds/every_nth_filter.h), which then send this reader one sample in n. Throws
+  /// DdsError (also for every_nth outside [1, kMaxEveryNth] or another topic).
   eprosima::fastdds::dds::DataReader* createReader(
-      eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile,
-      Deadline deadline = {},
+      const TopicSpec& spec, Deadline deadline = {},
       eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
-      const eprosima::fastdds::dds::StatusMask& mask =
-          eprosima::fastdds::dds::StatusMask::all());
+      const eprosima::fastdds::dds::StatusMask& mask = eprosima::fastdds::dds::StatusMask::all(),
+      uint64_t every_nth = 1);
 
-  /// A view of `topic` (quad/vehicle_state or quad/control_command) that passes the samples of
-  /// every n-th cycle only (common/every_nth_filter.h), filtered by the writers, which then send
-  /// a reader of it one sample in n; n = 1 returns `topic` itself. Throws DdsError (n out of
-  /// [1, kMaxEveryNth], another type).
-  eprosima::fastdds::dds::TopicDescription* everyNthCycle(eprosima::fastdds::dds::Topic* topic,
-                                                          uint64_t n);
   /// Removes the listeners and deletes every entity; called by the destructor. After it, no
   /// listener callback runs. Safe to call twice.
   void shutdown();
@@ -103,6 +96,9 @@ class DdsNode {
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
 
  private:
+  eprosima::fastdds::dds::TopicDescription* everyNthCycle(eprosima::fastdds::dds::Topic* topic,
+                                                          uint64_t n);
+
   DdsOptions options_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
@@ -118,10 +114,6 @@ bool waitForWriters(eprosima::fastdds::dds::DataReader* reader, int count, doubl
 
 /// [s] to a DDS duration (nanoseconds rounded). seconds >= 0, finite.
 eprosima::fastrtps::Duration_t toDuration(double seconds);
-
-/// Fast DDS logs to stdout by default; a service whose stdout carries its key=value summary sends
-/// them to stderr instead (Info and above).
-void routeFastDdsLogsToStderr();
 
 /// DDS time (SampleInfo timestamps) to [ns since the Unix epoch].
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t);

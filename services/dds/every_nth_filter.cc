@@ -1,9 +1,8 @@
 #include "services/dds/every_nth_filter.h"
 
-#include <fastdds/dds/topic/TopicDataType.hpp>
-
 #include <cctype>
 #include <cstring>
+#include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
@@ -32,8 +31,12 @@ std::optional<uint64_t> parseEveryNth(const char* expression) {
 namespace {
 
 // The cycle a sample belongs to.
-uint64_t cycleOf(const msg::VehicleState& s) { return s.seq(); }
-uint64_t cycleOf(const msg::ControlCommand& c) { return c.state_seq(); }
+uint64_t cycleOf(const msg::VehicleState& s) {
+  return s.seq();
+}
+uint64_t cycleOf(const msg::ControlCommand& c) {
+  return c.state_seq();
+}
 
 // IContentFilter has no virtual destructor: every instance this factory makes derives from this
 // base, through which delete_content_filter deletes it.

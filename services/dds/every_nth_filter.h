@@ -18,9 +18,8 @@
 // (1 = every sample); no parameters. Topics: quad::msg::VehicleState and quad::msg::ControlCommand
 // only (create_content_filter refuses other types with RETCODE_BAD_PARAMETER).
 
-#include <fastdds/dds/topic/IContentFilterFactory.hpp>
-
 #include <cstdint>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <optional>
 #include <string>
 

@@ -4,8 +4,6 @@
 // loop from the configured initial state, writes <out>/<weights>_<method>.csv and prints a
 // summary table (the analogue of the paper's Table 2 plus quality measures).
 
-#include <sys/stat.h>
-
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -21,6 +19,8 @@
 #include "common/config/experiment_config.h"
 #include "common/control/sdre.h"
 #include "common/sim/closed_loop.h"
+#include "services/runtime/files.h"
+#include "services/runtime/startup.h"
 
 namespace {
 
@@ -41,58 +41,6 @@ it; the last row is the final state.
 
 Exit status: 0 on success, 2 on bad arguments or config, 1 on a runtime failure.
 )";
-
-struct Args {
-  std::string config;
-  std::string out;
-};
-
-[[noreturn]] void usageError(const std::string& message) {
-  std::cerr << "sdre_experiment: " << message << "\n(see sdre_experiment --help)\n";
-  std::exit(2);
-}
-
-Args parseArgs(int argc, char** argv) {
-  Args args;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      std::exit(0);
-    }
-    auto value = [&](const char* flag) -> std::string {
-      if (i + 1 >= argc) usageError(std::string(flag) + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--config") {
-      args.config = value("--config");
-    } else if (a == "--out") {
-      args.out = value("--out");
-    } else {
-      usageError("unknown argument '" + a + "'");
-    }
-  }
-  if (args.config.empty()) usageError("--config FILE is required");
-  if (args.out.empty()) usageError("--out DIR is required");
-  return args;
-}
-
-void makeDirectories(const std::string& path) {
-  std::string partial;
-  for (std::size_t i = 0; i <= path.size(); ++i) {
-    if (i == path.size() || path[i] == '/') {
-      if (!partial.empty() && ::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) {
-        throw std::runtime_error("cannot create output folder '" + partial +
-                                 "': " + std::strerror(errno));
-      }
-    }
-    if (i < path.size()) partial += path[i];
-  }
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
-    throw std::runtime_error("output path '" + path + "' is not a folder");
-  }
-}
 
 void writeCsv(const std::string& path, const quad::sim::Trajectory& traj) {
   std::ofstream f(path);
@@ -146,17 +94,15 @@ std::string stabilityReport(const std::string& name, const quad::control::Modifi
   return out + buf;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Args args = parseArgs(argc, argv);
-  quad::config::ExperimentConfig cfg;
-  try {
-    cfg = quad::config::loadExperimentConfig(args.config);
-  } catch (const std::exception& e) {
-    std::cerr << "sdre_experiment: invalid config:\n" << e.what() << "\n";
-    return 2;
-  }
+int run(int argc, char** argv) {
+  quad::services::Startup startup("sdre_experiment", kUsage, {true, false, nullptr});
+  std::string out;
+  startup.args().option("--out", &out);
+  startup.parse(argc, argv);
+  if (startup.configPath().empty()) throw quad::services::UsageError("--config FILE is required");
+  if (out.empty()) throw quad::services::UsageError("--out DIR is required");
+  const quad::config::ExperimentConfig cfg =
+      quad::config::loadExperimentConfig(startup.configPath());
   const quad::control::ControllerKind kinds[2] = {quad::control::ControllerKind::kClassic,
                                                   quad::control::ControllerKind::kModified};
   // Build every controller before flying anything, so that a weight set the laws cannot use
@@ -168,15 +114,15 @@ int main(int argc, char** argv) {
       try {
         controllers.back()[i] = makeController(kinds[i], cfg, cfg.weights[w].weights);
       } catch (const std::exception& e) {
-        std::cerr << "sdre_experiment: invalid config: " << args.config << ": weights[" << w
-                  << "] (\"" << cfg.weights[w].name << "\"): cannot build the "
-                  << quad::control::toString(kinds[i]) << " controller: " << e.what() << "\n";
-        return 2;
+        throw quad::config::ConfigError(startup.configPath() + ": weights[" + std::to_string(w) +
+                                        "] (\"" + cfg.weights[w].name + "\"): cannot build the " +
+                                        quad::control::toString(kinds[i]) +
+                                        " controller: " + e.what());
       }
     }
   }
-  try {
-    makeDirectories(args.out);
+  {
+    quad::services::createDirectories(out);
     const quad::model::Quadrotor plant(cfg.params, cfg.actuator);
     const auto& sim = cfg.simulation;
     std::printf(
@@ -196,7 +142,7 @@ int main(int argc, char** argv) {
         quad::control::Controller& controller = *controllers[w][i];
         runs[i] = quad::sim::simulate(plant, controller, sim.x0, sim.dt_s, sim.steps);
         metrics[i] = quad::sim::computeMetrics(runs[i], named.weights);
-        writeCsv(args.out + "/" + named.name + "_" + quad::control::toString(kinds[i]) + ".csv",
+        writeCsv(out + "/" + named.name + "_" + quad::control::toString(kinds[i]) + ".csv",
                  runs[i]);
         if (const auto* modified = dynamic_cast<const quad::control::ModifiedSdre*>(&controller)) {
           reports.push_back(
@@ -230,10 +176,13 @@ int main(int argc, char** argv) {
         "[rad, rad/s]; med/p99: per-step controller time;\nNK/step: Lyapunov solves per "
         "step (classic, warm-started Newton-Kleinman); total: wall time of the run "
         "(controller + plant), the analogue of Table 2.\nCSV files in %s\n",
-        args.out.c_str());
-  } catch (const std::exception& e) {
-    std::cerr << "sdre_experiment: " << e.what() << "\n";
-    return 1;
+        out.c_str());
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return quad::services::runMain("sdre_experiment", [&] { return run(argc, argv); });
 }

@@ -7,11 +7,11 @@ quad_warnings(quad_monitor_core)
 target_include_directories(quad_monitor_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog)
 
-add_executable(quad_monitor main.cc monitor_node.cc)
+add_executable(quad_monitor main.cc monitor_node.cc recorder.cc)
 quad_warnings(quad_monitor)
 target_link_libraries(quad_monitor PRIVATE quad_monitor_core quad_service_dds quad_config)
 
 add_executable(quad_runlog_cli runlog_main.cc)
 set_target_properties(quad_runlog_cli PROPERTIES OUTPUT_NAME quad_runlog)
 quad_warnings(quad_runlog_cli)
-target_link_libraries(quad_runlog_cli PRIVATE quad_monitor_core quad_service_dds quad_config)
+target_link_libraries(quad_runlog_cli PRIVATE quad_monitor_core quad_service_runtime quad_config)

@@ -9,7 +9,6 @@
 #include <string>
 #include <utility>
 
-#include "services/runtime/clock.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swap.h"
@@ -18,7 +17,9 @@
 #include "idl/plant_reportPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
+#include "services/dds/idl_codes.h"
 #include "services/monitor/monitor_stats.h"
+#include "services/runtime/clock.h"
 
 namespace quad::monitor {
 namespace {
@@ -36,6 +37,11 @@ std::string asciiOnly(const char* text) {
     if (u >= 0x80 || (u < 0x20 && ch != '\t')) ch = '?';
   }
   return s;
+}
+
+// The run log's law of a wire law code; a code that names no law is recorded as classic.
+pb::ControllerType lawOf(uint32_t code) {
+  return services::toRunlog(code).value_or(pb::CLASSIC);
 }
 
 int64_t receptionNs(const dds::SampleInfo& info, int64_t monitor_time_ns) {
@@ -66,7 +72,7 @@ void convert(const msg::ControlCommand& m, const dds::SampleInfo& info, pb::Reco
   c->set_state_reception_time_ns(m.state_reception_time_ns());
   for (double u : m.u()) c->add_u(u);
   c->set_solve_time_ns(m.solve_time_ns());
-  c->set_controller(m.controller() == msg::CONTROLLER_MODIFIED ? pb::MODIFIED : pb::CLASSIC);
+  c->set_controller(lawOf(static_cast<uint32_t>(m.controller())));
   c->set_law_generation(m.law_generation());
   c->set_cycle(m.cycle());
   c->set_source_time_ns(toNanoseconds(info.source_timestamp));
@@ -109,7 +115,7 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
     o->set_loop_latency_ns(s.loop_latency_ns());
     o->set_control_one_way_ns(s.control_one_way_ns());
     o->set_solve_time_ns(s.solve_time_ns());
-    o->set_controller(s.controller() == 1 ? pb::MODIFIED : pb::CLASSIC);
+    o->set_controller(lawOf(s.controller()));
     o->set_late(s.late());
   }
   r->set_cycles(m.cycles());
@@ -252,23 +258,15 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
       node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor")) {
   const services::Deadline deadline{options.deadline_s *
                                     static_cast<double>(options.every_nth_cycle)};
-  auto* state_topic =
-      node_->topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
-  auto* control_topic =
-      node_->topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
-  auto* status_topic =
-      node_->topic(services::kStatusTopic, dds::TypeSupport(new msg::ControllerStatusPubSubType()));
-  auto* report_topic =
-      node_->topic(services::kReportTopic, dds::TypeSupport(new msg::PlantReportPubSubType()));
   const dds::StatusMask data_and_deadline = dds::StatusMask::data_available()
                                             << dds::StatusMask::requested_deadline_missed();
-  node_->createReader(node_->everyNthCycle(state_topic, options.every_nth_cycle), "state_reader",
-                      deadline, &listeners_->state, data_and_deadline);
-  node_->createReader(node_->everyNthCycle(control_topic, options.every_nth_cycle),
-                      "control_reader", deadline, &listeners_->control, data_and_deadline);
-  node_->createReader(status_topic, "status_reader", {}, &listeners_->status,
+  node_->createReader(services::kVehicleStateTopic, deadline, &listeners_->state, data_and_deadline,
+                      options.every_nth_cycle);
+  node_->createReader(services::kControlCommandTopic, deadline, &listeners_->control,
+                      data_and_deadline, options.every_nth_cycle);
+  node_->createReader(services::kControllerStatusTopic, {}, &listeners_->status,
                       dds::StatusMask::data_available());
-  node_->createReader(report_topic, "report_reader", {}, &listeners_->report,
+  node_->createReader(services::kPlantReportTopic, {}, &listeners_->report,
                       dds::StatusMask::data_available());
 }
 

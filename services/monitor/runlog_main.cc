@@ -14,10 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "services/runtime/cli.h"
 #include "common/config/system_config.h"
-#include "services/monitor/monitor_stats.h"
 #include "common/runlog/run_log.h"
+#include "services/monitor/monitor_stats.h"
+#include "services/runtime/cli.h"
+#include "services/runtime/files.h"
+#include "services/runtime/startup.h"
+#include "services/runtime/summary.h"
 
 namespace {
 
@@ -104,22 +107,6 @@ int summary(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // CSV
 
-void makeDirectories(const std::string& path) {
-  std::string partial;
-  for (std::size_t i = 0; i <= path.size(); ++i) {
-    if (i == path.size() || path[i] == '/') {
-      if (!partial.empty() && ::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) {
-        throw std::runtime_error("cannot create '" + partial + "': " + std::strerror(errno));
-      }
-    }
-    if (i < path.size()) partial += path[i];
-  }
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
-    throw std::runtime_error("'" + path + "' is not a folder");
-  }
-}
-
 std::string num(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -183,7 +170,7 @@ std::string header(const std::string& prefix, const char* name, int n, const std
 
 int csv(const std::string& path, const std::string& outdir) {
   RunLogReader reader(path);  // first: a missing log is reported before anything is created
-  makeDirectories(outdir);
+  quad::services::createDirectories(outdir);
   CsvFile states(outdir, "states.csv",
                  header("monitor_time_ns,vehicle_id,seq,sim_time_s,stamp_ns", "x", 12, "") +
                      header("", "u", 4, ",answered_seq,flags,source_time_ns,reception_time_ns"));
@@ -325,20 +312,22 @@ int csv(const std::string& path, const std::string& outdir) {
   for (CsvFile* file : {&states, &controls, &loops, &status, &reports, &events}) file->close();
   warnTail(reader);
   if (run_infos == 0) std::cerr << "quad_runlog: warning: the log holds no RunInfo record\n";
-  std::cout << "records_read=" << reader.recordsRead() << "\n"
-            << "run_info=" << run_infos << "\n"
-            << "states_rows=" << states.rows() << "\n"
-            << "controls_rows=" << controls.rows() << "\n"
-            << "loop_samples_rows=" << loops.rows() << "\n"
-            << "status_rows=" << status.rows() << "\n"
-            << "plant_reports_rows=" << reports.rows() << "\n"
-            << "events_rows=" << events.rows() << "\n";
+  quad::services::KeyValueSummary kv;
+  kv.count("records_read", reader.recordsRead())
+      .count("run_info", run_infos)
+      .count("states_rows", states.rows())
+      .count("controls_rows", controls.rows())
+      .count("loop_samples_rows", loops.rows())
+      .count("status_rows", status.rows())
+      .count("plant_reports_rows", reports.rows())
+      .count("events_rows", events.rows());
+  kv.print(stdout);
   return 0;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run(int argc, char** argv) {
   quad::services::ArgParser args("quad_runlog", kUsage);
   std::vector<std::string> words;
   args.positional(&words);
@@ -352,10 +341,9 @@ int main(int argc, char** argv) {
   } else {
     args.fail("unknown command '" + command + "': use summary or csv");
   }
-  try {
-    return command == "summary" ? summary(words[1]) : csv(words[1], words[2]);
-  } catch (const std::exception& e) {
-    std::cerr << "quad_runlog: " << e.what() << "\n";
-    return 1;
-  }
+  return command == "summary" ? summary(words[1]) : csv(words[1], words[2]);
+}
+
+int main(int argc, char** argv) {
+  return quad::services::runMain("quad_runlog", [&] { return run(argc, argv); });
 }

@@ -6,6 +6,6 @@ quad_warnings(quad_plant_core)
 target_include_directories(quad_plant_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_plant_core PUBLIC quad_model quad_stats Eigen3::Eigen Threads::Threads)
 
-add_executable(quad_plant main.cc plant_node.cc plant_runner.cc)
+add_executable(quad_plant main.cc plant_node.cc plant_runner.cc plant_setup.cc)
 quad_warnings(quad_plant)
 target_link_libraries(quad_plant PRIVATE quad_plant_core quad_service_dds quad_config)

@@ -4,11 +4,11 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
-#include "services/runtime/clock.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/plant_reportPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
+#include "services/runtime/clock.h"
 
 namespace quad::plant {
 
@@ -115,21 +115,15 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
     : listener_(std::make_unique<ControlListener>(core)),
       state_listener_(std::make_unique<StateWriterListener>(core)),
       node_(options.dds, "quad_plant") {
-  auto* state_topic =
-      node_.topic(services::kStateTopic, dds::TypeSupport(new msg::VehicleStatePubSubType()));
-  auto* control_topic =
-      node_.topic(services::kControlTopic, dds::TypeSupport(new msg::ControlCommandPubSubType()));
-  auto* report_topic =
-      node_.topic(services::kReportTopic, dds::TypeSupport(new msg::PlantReportPubSubType()));
-  state_writer_ = node_.createWriter(
-      state_topic, "state_writer", {options.state_deadline_s},
-      options.count_deadline_misses ? state_listener_.get() : nullptr,
-      options.count_deadline_misses ? dds::StatusMask::offered_deadline_missed()
-                                    : dds::StatusMask::none());
+  state_writer_ =
+      node_.createWriter(services::kVehicleStateTopic, {options.state_deadline_s},
+                         options.count_deadline_misses ? state_listener_.get() : nullptr,
+                         options.count_deadline_misses ? dds::StatusMask::offered_deadline_missed()
+                                                       : dds::StatusMask::none());
   report_writer_ =
-      node_.createWriter(report_topic, "report_writer", {}, nullptr, dds::StatusMask::none());
-  node_.createReader(control_topic, "control_reader", {}, listener_.get(),
-                                       dds::StatusMask::data_available());
+      node_.createWriter(services::kPlantReportTopic, {}, nullptr, dds::StatusMask::none());
+  node_.createReader(services::kControlCommandTopic, {}, listener_.get(),
+                     dds::StatusMask::data_available());
   state_msg_.vehicle_id(options.vehicle_id);
   report_msg_.vehicle_id(options.vehicle_id);
   report_msg_.samples().reserve(kMaxReportSamples);

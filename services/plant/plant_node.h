@@ -10,9 +10,9 @@
 #include <memory>
 #include <string>
 
-#include "services/dds/dds_node.h"
 #include "idl/plant_report.h"
 #include "idl/vehicle_state.h"
+#include "services/dds/dds_node.h"
 #include "services/plant/plant_core.h"
 #include "services/runtime/rate_limit.h"
 
@@ -28,10 +28,8 @@ struct PlantNodeOptions {
   /// Whether the state writer's offered-deadline misses count (PlantCore::addDeadlineMisses):
   /// real time only; in lockstep the pace is the controller's.
   bool count_deadline_misses = false;
-  // The control reader requests no DEADLINE: the plant classifies every period's control itself
-  // (missing = a one-period deadline), and Fast DDS 2.9 restarts a deadline timer on every
-  // sample received, which costs the loop a wake-up of its event thread per cycle (README,
-  // "The distributed system").
+  // The control reader requests no DEADLINE: the plant classifies every period's control itself,
+  // and a reader deadline costs a timer restart per sample (docs/architecture.md, Deadlines).
 };
 
 class PlantNode {
@@ -59,7 +57,7 @@ class PlantNode {
   class ControlListener;
   class StateWriterListener;
 
-  std::unique_ptr<ControlListener> listener_;  // outlives node_ (declared first)
+  std::unique_ptr<ControlListener> listener_;            // outlives node_ (declared first)
   std::unique_ptr<StateWriterListener> state_listener_;  // likewise
   services::DdsNode node_;
   eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;

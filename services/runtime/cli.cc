@@ -1,12 +1,9 @@
 #include "services/runtime/cli.h"
 
-#include <spdlog/sinks/stdout_sinks.h>
-#include <spdlog/spdlog.h>
-
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
-#include <stdexcept>
 
 namespace quad::services {
 
@@ -21,11 +18,12 @@ void ArgParser::flag(const std::string& name, bool* target) {
   options_.push_back({name, nullptr, target});
 }
 
-void ArgParser::positional(std::vector<std::string>* target) { positional_ = target; }
+void ArgParser::positional(std::vector<std::string>* target) {
+  positional_ = target;
+}
 
 void ArgParser::fail(const std::string& message) const {
-  std::cerr << program_ << ": " << message << "\n(see " << program_ << " --help)\n";
-  std::exit(2);
+  throw UsageError(message);
 }
 
 void ArgParser::parse(int argc, char** argv) {
@@ -49,7 +47,7 @@ void ArgParser::parse(int argc, char** argv) {
       for (const auto& o : options_) {
         if (o.name == name) found = &o;
       }
-      if (found == nullptr) fail("unknown option '" + name + "'");
+      if (found == nullptr) fail("unknown argument '" + name + "'");
       if (found->flag != nullptr) {
         if (has_inline) fail(name + " takes no value");
         *found->flag = true;
@@ -69,18 +67,19 @@ void ArgParser::parse(int argc, char** argv) {
   }
 }
 
-void setupLogging(const std::string& service, const std::string& level) {
-  const std::string l = level.empty() ? "info" : level;
-  const auto parsed = spdlog::level::from_str(l);
-  if (parsed == spdlog::level::off && l != "off") {
-    throw std::invalid_argument("--log-level '" + l +
-                                "': allowed trace, debug, info, warn, error, off");
+double parseNumber(const std::string& flag, const std::string& text, double min, double max,
+                   const std::string& rule) {
+  std::size_t used = 0;
+  double value = std::nan("");
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
   }
-  auto logger = spdlog::stderr_logger_mt(service);
-  logger->set_pattern("[%H:%M:%S.%e] [%n] [%l] %v");
-  logger->set_level(parsed);
-  logger->flush_on(spdlog::level::info);
-  spdlog::set_default_logger(logger);
+  if (used != text.size() || !std::isfinite(value) || value < min || value > max) {
+    throw UsageError(flag + " '" + text + "': must be " + rule);
+  }
+  return value;
 }
 
 }  // namespace quad::services

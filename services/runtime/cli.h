@@ -1,13 +1,20 @@
 #pragma once
 
-// A small command-line parser shared by the services: --flag VALUE options and switches,
-// --help text, and errors that name the flag (exit status 2).
+// The command-line parser of every executable: --flag VALUE (or --flag=VALUE) options, switches,
+// positional words, --help; errors are UsageError, which runMain (startup.h) turns into
+// "<program>: <what>", the --help hint and exit status 2.
 
-#include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace quad::services {
+
+/// A bad command line. what() names the flag and what is allowed.
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
 
 class ArgParser {
  public:
@@ -21,13 +28,14 @@ class ArgParser {
   /// Non-flag arguments, in order (e.g. quadctl's command words).
   void positional(std::vector<std::string>* target);
 
-  /// Parses argv. On -h/--help prints usage and exits 0; on an unknown flag, a missing value or
-  /// unexpected positional arguments prints "<program>: <what>" and "(see <program> --help)" to
-  /// stderr and exits 2.
+  /// Parses argv. On -h/--help prints the usage and exits 0. Throws UsageError on an unknown
+  /// flag, a missing or empty value, or positional arguments nobody takes.
   void parse(int argc, char** argv);
 
-  /// Prints "<program>: <message>" and the --help hint to stderr, exits 2.
+  /// Throws UsageError(message).
   [[noreturn]] void fail(const std::string& message) const;
+
+  const std::string& program() const { return program_; }
 
  private:
   struct Option {
@@ -41,19 +49,9 @@ class ArgParser {
   std::vector<std::string>* positional_ = nullptr;
 };
 
-/// Sets up spdlog's default logger for a service ("[time] [service] [level] message" on stderr)
-/// with level from "trace|debug|info|warn|error|off" (default info). Throws
-/// std::invalid_argument naming the allowed levels.
-void setupLogging(const std::string& service, const std::string& level);
-
-/// The flags every service shares, documented once for the --help texts.
-inline constexpr const char* kCommonFlagsHelp =
-    R"(  --domain N        DDS domain id in [0, 232] (default $QUAD_DDS_DOMAIN, else 0); separate
-                    runs on one network must use different domains
-  --profiles FILE   Fast DDS XML QoS profiles (default $QUAD_DDS_PROFILES, else the installed
-                    deploy/dds/quad_qos.xml)
-  --log-level L     trace, debug, info, warn, error or off (default info)
-  -h, --help        this text
-)";
+/// The whole of `text` as a finite number; throws UsageError "<flag> '<text>': must be <rule>"
+/// when it is not one or lies outside [min, max].
+double parseNumber(const std::string& flag, const std::string& text, double min, double max,
+                   const std::string& rule);
 
 }  // namespace quad::services

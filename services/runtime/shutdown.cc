@@ -49,9 +49,13 @@ void Shutdown::install() {
   }).detach();
 }
 
-bool Shutdown::requested() { return g_requested.load(); }
+bool Shutdown::requested() {
+  return g_requested.load();
+}
 
-void Shutdown::request() { notifyAll(); }
+void Shutdown::request() {
+  notifyAll();
+}
 
 bool Shutdown::waitFor(std::chrono::nanoseconds timeout) {
   Wakeup& w = wakeup();
@@ -60,6 +64,8 @@ bool Shutdown::waitFor(std::chrono::nanoseconds timeout) {
   return g_requested.load();
 }
 
-int Shutdown::signalNumber() { return g_signal.load(); }
+int Shutdown::signalNumber() {
+  return g_signal.load();
+}
 
 }  // namespace quad::services

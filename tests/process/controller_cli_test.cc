@@ -17,13 +17,13 @@
 #include <thread>
 #include <vector>
 
-#include "services/dds/dds_node.h"
+#include "common/model/quadrotor.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
-#include "common/model/quadrotor.h"
 #include "process_util.h"
+#include "services/dds/dds_node.h"
 
 namespace {
 
@@ -187,13 +187,9 @@ class TestPlant {
   explicit TestPlant(int domain) {
     node_ = std::make_unique<quad::services::DdsNode>(
         quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_plant");
-    auto* state_topic = node_->topic(quad::services::kStateTopic,
-                                     dds::TypeSupport(new quad::msg::VehicleStatePubSubType()));
-    auto* control_topic = node_->topic(quad::services::kControlTopic,
-                                       dds::TypeSupport(new quad::msg::ControlCommandPubSubType()));
     // Offers the default config's 5 ms deadline, as the plant does (the controller requests none).
-    writer_ = node_->createWriter(state_topic, "state_writer", {0.005});
-    reader_ = node_->createReader(control_topic, "control_reader");
+    writer_ = node_->createWriter(quad::services::kVehicleStateTopic, {0.005});
+    reader_ = node_->createReader(quad::services::kControlCommandTopic);
     thread_ = std::thread([this] { run(); });
   }
   ~TestPlant() {

@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
-#include "process_util.h"
 #include "common/runlog/run_log.h"
+#include "process_util.h"
 
 namespace {
 

@@ -16,14 +16,14 @@
 #include <string>
 #include <vector>
 
-#include "services/dds/dds_node.h"
 #include "common/control/sdre.h"
+#include "common/sim/closed_loop.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_state.h"
 #include "idl/vehicle_statePubSubTypes.h"
 #include "process_util.h"
-#include "common/sim/closed_loop.h"
+#include "services/dds/dds_node.h"
 
 namespace {
 
@@ -78,12 +78,8 @@ class TestController : public dds::DataReaderListener {
              quad::control::AltitudeConfig{}) {
     node_ = std::make_unique<quad::services::DdsNode>(
         quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_controller");
-    auto* state_topic = node_->topic(quad::services::kStateTopic,
-                                     dds::TypeSupport(new quad::msg::VehicleStatePubSubType()));
-    auto* control_topic = node_->topic(quad::services::kControlTopic,
-                                       dds::TypeSupport(new quad::msg::ControlCommandPubSubType()));
-    writer_ = node_->createWriter(control_topic, "control_writer", {deadline_s});
-    reader_ = node_->createReader(state_topic, "state_reader", {}, this,
+    writer_ = node_->createWriter(quad::services::kControlCommandTopic, {deadline_s});
+    reader_ = node_->createReader(quad::services::kVehicleStateTopic, {}, this,
                                   dds::StatusMask::data_available());
   }
   ~TestController() override { node_->shutdown(); }

@@ -15,6 +15,7 @@ quad_add_gtest(control_loop_test SRC control_loop_test.cc LIBS quad_control_loop
 quad_add_gtest(plant_core_test SRC plant_core_test.cc LIBS quad_plant_core quad_sim quad_control)
 quad_add_gtest(monitor_stats_test SRC monitor_stats_test.cc LIBS quad_monitor_core)
 quad_add_gtest(every_nth_filter_test SRC every_nth_filter_test.cc LIBS quad_service_dds)
+quad_add_gtest(topics_test SRC topics_test.cc LIBS quad_service_dds LABELS dds)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_runtime)
 quad_add_gtest(deadline_counter_test SRC deadline_counter_test.cc LIBS quad_service_runtime)
 quad_add_gtest(recent_requests_test SRC recent_requests_test.cc LIBS quad_control_loop)

@@ -10,7 +10,9 @@
 namespace quad::controller {
 namespace {
 
-constexpr uint32_t kPending = 1, kApplied = 2, kSuperseded = 4;  // msg::REQUEST_*
+constexpr auto kPending = static_cast<uint32_t>(contract::RequestResult::kPending);
+constexpr auto kApplied = static_cast<uint32_t>(contract::RequestResult::kApplied);
+constexpr auto kSuperseded = static_cast<uint32_t>(contract::RequestResult::kSuperseded);
 
 TEST(RecentRequests, NewestFirstAndAnUpdateMovesARequestToTheFront) {
   RecentRequests r;

@@ -1,0 +1,49 @@
+#include "services/plant/plant_setup.h"
+
+#include "services/runtime/clock.h"
+
+namespace quad::plant {
+
+PlantCoreOptions coreOptions(const config::SystemConfig& cfg) {
+  PlantCoreOptions o;
+  o.vehicle_id = cfg.vehicle_id;
+  o.params = cfg.params;
+  o.actuator = cfg.actuator;
+  o.dt_s = cfg.loop.dt_s;
+  o.failsafe_after_periods = cfg.plant.failsafe_after_periods;
+  o.x0 = cfg.plant.x0;
+  o.lockstep = cfg.plant.mode == config::PlantMode::kLockstep;
+  o.steps = cfg.plant.steps;
+  if (!o.lockstep) o.state_deadline_ns = services::secondsToNs(cfg.loop.deadline_s);
+  return o;
+}
+
+void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Counters& c,
+                services::KeyValueSummary* out) {
+  const stats::Summary lat = core.latency();
+  const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
+  out->text("mode", cfg.plant.mode == config::PlantMode::kLockstep ? "lockstep" : "realtime")
+      .count("cycles", c.cycles)
+      .count("controls_on_time", c.controls_on_time)
+      .count("controls_late", c.controls_late)
+      .count("controls_missing", c.controls_missing)
+      .count("controls_duplicate", c.controls_duplicate)
+      .count("controls_rejected", c.controls_rejected)
+      .count("states_resent", c.states_resent)
+      .count("failsafe_entries", c.failsafe_entries)
+      .count("failsafe_exits", c.failsafe_exits)
+      .count("failsafe_cycles", c.failsafe_cycles)
+      .count("overruns", c.overruns)
+      .count("deadline_misses", c.deadline_misses)
+      .count("deadline_misses_queued", c.deadline_misses_queued)
+      .count("deadline_misses_timer_late", c.deadline_misses_timer_late)
+      .count("dds_deadline_misses", c.dds_deadline_misses)
+      .fixed("state_gap_max_ms", static_cast<double>(c.state_gap_max_ns) * 1e-6, 3)
+      .fixed("loop_latency_p50_us", us(lat.p50), 3)
+      .fixed("loop_latency_p99_us", us(lat.p99), 3)
+      .fixed("loop_latency_max_us", us(lat.max), 3)
+      .exact("final_attitude_norm", core.state().x.segment<6>(6).norm())
+      .exact("sim_time_s", core.state().t);
+}
+
+}  // namespace quad::plant
