@@ -10,9 +10,9 @@
 #include <memory>
 #include <string>
 
-#include "services/dds/dds_node.h"
 #include "idl/plant_report.h"
 #include "idl/vehicle_state.h"
+#include "services/dds/dds_node.h"
 #include "services/plant/plant_core.h"
 #include "services/runtime/rate_limit.h"
 
@@ -43,7 +43,7 @@ class PlantNode {
   PlantNode& operator=(const PlantNode&) = delete;
 
   /// Publishes a state stamped with the steady clock now; `extra_flags` is or-ed into its flags
-  /// (kFlagFinal). Loop thread only. Returns false if the write failed.
+  /// (contract::kStateFinal). Loop thread only. Returns false if the write failed.
   bool publishState(const StateOut& state, uint32_t extra_flags = 0);
   /// Publishes one PlantReport. Report thread only.
   bool publishReport(uint64_t report_index, const ReportBatch& batch);
@@ -59,7 +59,7 @@ class PlantNode {
   class ControlListener;
   class StateWriterListener;
 
-  std::unique_ptr<ControlListener> listener_;  // outlives node_ (declared first)
+  std::unique_ptr<ControlListener> listener_;            // outlives node_ (declared first)
   std::unique_ptr<StateWriterListener> state_listener_;  // likewise
   services::DdsNode node_;
   eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;

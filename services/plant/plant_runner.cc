@@ -14,11 +14,12 @@
 #include <sstream>
 #include <thread>
 
+#include "services/contract/codes.h"
+#include "services/plant/periodic_schedule.h"
 #include "services/runtime/clock.h"
 #include "services/runtime/rate_limit.h"
 #include "services/runtime/realtime.h"
 #include "services/runtime/shutdown.h"
-#include "services/plant/periodic_schedule.h"
 
 namespace quad::plant {
 
@@ -160,7 +161,7 @@ class Loop {
     const bool took_final = core_.finish();
     const bool final_published =
         result.outcome == RunOutcome::kCompleted && !(lockstep() && !took_final);
-    if (!final_published) node_.publishState(core_.state(), kFlagFinal);
+    if (!final_published) node_.publishState(core_.state(), contract::kStateFinal);
     return result;
   }
 
@@ -196,9 +197,8 @@ class Loop {
 
   RunResult runRealtime() {
     RunResult result;
-    // The kernel may defer a sleeping thread's wake-up by its timer slack (50 us by default) to
-    // batch timers; the loop period is 1 ms, so ask for none. bench/wakeup_latency on this
-    // project's VM: wake-up lateness p50 86 us with --slack-ns 50000, 37-59 us with 1.
+    // The kernel may defer a sleeping thread's wake-up by its timer slack to batch timers, which
+    // adds to the wake-up lateness of every cycle (docs/benchmarks.md), so ask for none.
     if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
       spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
     }
@@ -210,7 +210,7 @@ class Loop {
       // Boundary of cycle n: step with its input, then publish state n+1.
       logStep(core_.step());
       const bool final = isFinal(core_.state().seq);
-      node_.publishState(core_.state(), final ? kFlagFinal : 0u);
+      node_.publishState(core_.state(), final ? contract::kStateFinal : 0u);
       const int64_t published = steadyNowNs();
       core_.statePublished(published, services::currentThreadRunQueueWaitNs(), wake_lateness);
       if (final) break;
@@ -254,7 +254,7 @@ class Loop {
         if (now - schedule.current() > period_ns_) schedule.restartAt(now);
         schedule.next();
       }
-      const uint32_t flags = isFinal(core_.state().seq) ? kFlagFinal : 0u;
+      const uint32_t flags = isFinal(core_.state().seq) ? contract::kStateFinal : 0u;
       node_.publishState(core_.state(), flags);
       const WaitResult w = waitForAnswer(core_, node_, flags, timeout_ns, resend_ns);
       if (w == WaitResult::kShutdown) {

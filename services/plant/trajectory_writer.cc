@@ -4,11 +4,19 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "services/contract/codes.h"
+
 namespace quad::plant {
 
 namespace {
 constexpr std::size_t kIoBufferBytes = 1 << 20;
 }  // namespace
+
+const char* controllerName(uint8_t controller) {
+  const auto law = contract::lawFromCode(controller);
+  if (!law) return "none";
+  return *law == control::ControllerKind::kClassic ? "classic" : "modified";
+}
 
 std::string trajectoryCsvHeader() {
   std::string h = "seq,t";

@@ -17,6 +17,10 @@
 
 namespace quad::plant {
 
+/// The controller column: "classic", "modified" or "none" (kNoController or any code that
+/// names no law).
+const char* controllerName(uint8_t controller);
+
 /// The header row (without the newline).
 std::string trajectoryCsvHeader();
 

@@ -17,9 +17,10 @@
 #include <vector>
 
 #include "common/control/sdre.h"
+#include "common/sim/closed_loop.h"
+#include "services/contract/codes.h"
 #include "services/plant/periodic_schedule.h"
 #include "services/plant/trajectory_writer.h"
-#include "common/sim/closed_loop.h"
 
 namespace quad::plant {
 namespace {
@@ -45,7 +46,7 @@ ControlSample control(uint64_t seq, double u1 = 5.0, double u2 = 0.1) {
   c.state_stamp_ns = 1000;
   c.u = {u1, u2, -0.2, 0.05};
   c.solve_time_ns = 42;
-  c.controller = kControllerModified;
+  c.controller = contract::kLawModified;
   c.source_time_ns = 5000;
   return c;
 }
@@ -142,7 +143,7 @@ TEST(PlantCoreStep, HoldsThePreviousInputWhenAControlIsMissing) {
   ASSERT_EQ(rows.rows.size(), 2u);
   EXPECT_EQ(rows.rows[1].u, u0);
   EXPECT_EQ(rows.rows[1].answered_seq, 0);
-  EXPECT_EQ(rows.rows[1].controller, kControllerModified);
+  EXPECT_EQ(rows.rows[1].controller, contract::kLawModified);
   EXPECT_FALSE(rows.rows[1].failsafe);
   EXPECT_DOUBLE_EQ(core.state().t, 2e-3);
   EXPECT_EQ(core.counters().controls_missing, 1u);
@@ -167,8 +168,8 @@ TEST(PlantCoreFailsafe, HoversAfterKMissingPeriodsAndLeavesAtTheFirstOnTimeContr
   EXPECT_EQ(rows.rows[3].u, hover);
   EXPECT_TRUE(rows.rows[3].failsafe);
   EXPECT_EQ(rows.rows[3].answered_seq, -1);
-  EXPECT_EQ(rows.rows[3].controller, kControllerNone);
-  EXPECT_TRUE(core.state().flags & kFlagFailsafe);
+  EXPECT_EQ(rows.rows[3].controller, kNoController);
+  EXPECT_TRUE(core.state().flags & contract::kStateFailsafe);
   EXPECT_EQ(core.state().answered_seq, 0u);  // the last answered seq
   core.step();                               // 4: still failsafe
   EXPECT_TRUE(core.counters().failsafe_active);
@@ -179,7 +180,7 @@ TEST(PlantCoreFailsafe, HoversAfterKMissingPeriodsAndLeavesAtTheFirstOnTimeContr
   EXPECT_TRUE(left.failsafe_left);
   EXPECT_EQ(left.seq, 5u);
   EXPECT_EQ(left.failsafe_run, 2u);
-  EXPECT_FALSE(core.state().flags & kFlagFailsafe);
+  EXPECT_FALSE(core.state().flags & contract::kStateFailsafe);
   EXPECT_EQ(rows.rows[5].u(0), 6.0);
   const Counters c = core.counters();
   EXPECT_EQ(c.failsafe_entries, 1u);
@@ -203,7 +204,7 @@ TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
   EXPECT_EQ(first.loop_latency_ns, 500);     // 1500 - echoed stamp 1000
   EXPECT_EQ(first.control_one_way_ns, 300);  // 5300 - source time 5000
   EXPECT_EQ(first.solve_time_ns, 42);
-  EXPECT_EQ(first.controller, kControllerModified);
+  EXPECT_EQ(first.controller, contract::kLawModified);
   EXPECT_FALSE(first.late);
   EXPECT_EQ(core.takeReport().count, 0u);
 
@@ -425,13 +426,13 @@ TEST(PlantCoreLockstep, ReproducesSimulateBitForBit) {
       c.vehicle_id = 1;
       c.state_seq = core.state().seq;
       c.u = {out.u(0), out.u(1), out.u(2), out.u(3)};
-      c.controller = kControllerClassic;
+      c.controller = contract::kLawClassic;
       ASSERT_EQ(core.onControl(c, 0, 0).verdict, Verdict::kOnTime);
     };
     answer();
     while (core.state().seq < static_cast<uint64_t>(steps)) {
       core.step();
-      EXPECT_TRUE(core.state().flags & kFlagLockstep);
+      EXPECT_TRUE(core.state().flags & contract::kStateLockstep);
       answer();
     }
     EXPECT_TRUE(core.finish());
@@ -464,12 +465,12 @@ TEST(TrajectoryWriter, WritesTheHeaderAndRoundTrippableRows) {
       r.x = model::paperInitialState();
       r.u = model::Input(4.905, 0.1, 1.0 / 3.0, -2e-9);
       r.answered_seq = 0;
-      r.controller = kControllerClassic;
+      r.controller = contract::kLawClassic;
       w.append(r);
       r.seq = 1;
       r.t = 1e-3;
       r.answered_seq = -1;
-      r.controller = kControllerNone;
+      r.controller = kNoController;
       r.failsafe = true;
       w.append(r);
       w.append(r);  // one more than announced: still written
