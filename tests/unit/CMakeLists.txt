@@ -5,7 +5,8 @@ quad_add_gtest(control_test SRC sdre_test.cc altitude_test.cc closed_loop_test.c
 quad_add_gtest(histogram_test SRC histogram_test.cc LIBS quad_stats)
 # Its own binary: it interposes malloc to count allocations, which sanitizers also do.
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Asan|Tsan)$")
-  quad_add_gtest(hot_path_alloc_test SRC hot_path_alloc_test.cc LIBS quad_control quad_control_loop)
+  quad_add_gtest(hot_path_alloc_test SRC hot_path_alloc_test.cc
+                 LIBS quad_control quad_control_loop quad_plant_core)
 endif()
 include(config_tests.cmake)
 quad_add_gtest(runlog_test SRC runlog_test.cc LIBS quad_runlog)

@@ -1,8 +1,9 @@
 // The control path must not touch the heap: this binary counts every heap allocation
 // (malloc, calloc, realloc, which operator new and Eigen's aligned_malloc both go through) and
 // checks that warm classic steps and modified steps allocate nothing, and that neither does the
-// controller service's control loop, including the step that picks up a swap. It interposes glibc's
-// allocator, so it is not built with sanitizers (which interpose it themselves).
+// controller service's control loop, including the step that picks up a swap, nor the plant
+// core's per-cycle calls. It interposes glibc's allocator, so it is not built with sanitizers
+// (which interpose it themselves).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,6 +11,7 @@
 
 #include "common/control/sdre.h"
 #include "services/controller/control_loop.h"
+#include "services/plant/plant_core.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -124,6 +126,41 @@ TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
   EXPECT_EQ(r.kind, ControllerKind::kClassic);
   fly(3);
   EXPECT_EQ(fly(500), 0);
+}
+
+TEST(HotPath, PlantCyclesDoNotAllocate) {
+  // GIVEN a real-time plant core watching a 1 ms deadline, failsafe after 3 missing periods
+  plant::PlantCoreOptions o;
+  o.vehicle_id = 1;
+  o.failsafe_after_periods = 3;
+  o.state_deadline_ns = 1'000'000;
+  plant::PlantCore core(o);
+  plant::ControlSample c;
+  c.vehicle_id = 1;
+  c.state_stamp_ns = 1;
+  c.u = {4.9, 0.0, 0.0, 0.0};
+  // WHEN it flies cycles with on-time, late, duplicate and missing answers (runs long enough for
+  // the failsafe), deadline misses and reports taken
+  const long before = g_allocations.load();
+  for (uint64_t n = 0; n < 2000; ++n) {
+    if (n % 100 < 95) {
+      c.state_seq = n;
+      core.onControl(c, 1000, 1000);
+    }
+    if (n % 7 == 0 && n >= 2) {
+      c.state_seq = n - 2;
+      core.onControl(c, 1000, 1000);
+    }
+    core.step();
+    core.statePublished(static_cast<int64_t>(n) * 1'500'000, static_cast<int64_t>(n) * 1000, 0);
+    if (n % 50 == 0) core.takeReport();
+  }
+  // THEN nothing touched the heap, and every path was taken
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  const plant::Counters counters = core.counters();
+  EXPECT_GT(counters.failsafe_entries, 0u);
+  EXPECT_GT(counters.controls_late + counters.controls_duplicate, 0u);
+  EXPECT_GT(counters.deadline_misses, 0u);
 }
 
 }  // namespace
