@@ -31,9 +31,8 @@ struct LoopSampleData {
   bool late = false;
 };
 
-/// The sample of a control received at `steady_now_ns` / `system_now_ns` (plant clocks) [ns].
-/// Values that come from the network and would give no meaningful time (an echoed stamp that is
-/// not one of our past ones, an overflowing difference) give -1.
+/// The sample of an answered control received at `steady_now_ns` / `system_now_ns` (plant
+/// clocks) [ns]; a time the control's fields cannot give is -1.
 LoopSampleData makeLoopSample(const ControlSample& c, bool late, int64_t steady_now_ns,
                               int64_t system_now_ns);
 

@@ -241,7 +241,8 @@ TEST(PlantCoreRealtime, IgnoresControlsOnceTheFinalStateIsPublished) {
 }
 
 // The state writer's deadline is kept on the plant's clock from the published states, apart
-// from Fast DDS's own count, which is passed through as it comes (it runs 1 ms early).
+// from Fast DDS's own count, which is passed through as it comes (services/runtime/
+// deadline_counter.h says why the two differ).
 TEST(PlantCoreRealtime, CountsStateDeadlineMissesFromThePublicationTimes) {
   PlantCoreOptions o = realtimeOptions();
   o.state_deadline_ns = 5'000'000;
