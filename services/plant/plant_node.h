@@ -41,7 +41,7 @@ class PlantNode {
   PlantNode& operator=(const PlantNode&) = delete;
 
   /// Publishes a state stamped with the steady clock now; `extra_flags` is or-ed into its flags
-  /// (kFlagFinal). Loop thread only. Returns false if the write failed.
+  /// (contract::kStateFinal). Loop thread only. Returns false if the write failed.
   bool publishState(const StateOut& state, uint32_t extra_flags = 0);
   /// Publishes one PlantReport. Report thread only.
   bool publishReport(uint64_t report_index, const ReportBatch& batch);
