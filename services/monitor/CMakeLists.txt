@@ -2,10 +2,11 @@
 # DDS service quad_monitor that records every sample into a run log and feeds the aggregator,
 # and the offline reader quad_runlog (target quad_runlog_cli: the library that reads and writes
 # run logs is already called quad_runlog) that replays a log into the same aggregator.
-add_library(quad_monitor_core STATIC monitor_stats.cc)
+add_library(quad_monitor_core STATIC monitor_stats.cc counters.cc figures.cc reports.cc
+            sequence_tracker.cc swap_tracker.cc)
 quad_warnings(quad_monitor_core)
 target_include_directories(quad_monitor_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog)
+target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog quad_contract)
 
 add_executable(quad_monitor main.cc monitor_node.cc)
 quad_warnings(quad_monitor)

@@ -11,17 +11,11 @@
 // TransientRecord, and MonitorEvents other than the monitor's own deadline misses) are ignored
 // when fed back, so a replay recomputes them exactly as the live monitor did.
 //
-// Figures (LatencyHistogram, [ns]; printed in [us]):
-//   loop latency               PlantReport LoopSample.loop_latency_ns (plant steady clock; valid
-//                              across machines)
-//   control one-way @plant     LoopSample.control_one_way_ns                 needs synced clocks
-//   state one-way @controller  ControlRecord.state_reception - state_source  needs synced clocks
-//   state one-way @monitor     StateRecord.reception - source                needs synced clocks
-//   control one-way @monitor   ControlRecord.reception - source              needs synced clocks
-//   solve time                 ControlRecord.solve_time_ns (controller steady clock)
-// A state record carries no controller: it is attributed to the law of the newest control (or,
-// before any control, the newest status) of its vehicle. Negative one-way values (unsynchronized
-// clocks) are not recorded but counted (Summary::rejected_count).
+// The parts: figures.h (latency figures, per-vehicle store), counters.h, sequence_tracker.h (lost,
+// duplicate and stale samples), swap_tracker.h (swaps and their transients) and reports.h (the
+// three text reports). A state record carries no controller: it is attributed to the law of the
+// newest control (or, before any control, the newest status) of its vehicle. Negative one-way
+// values (unsynchronized clocks) are not recorded but counted (Summary::rejected_count).
 //
 // Memory: each vehicle's histograms and its state ring are allocated once, when the vehicle's
 // first record arrives; afterwards add() does not allocate per sample (only a swap or a derived
@@ -39,33 +33,14 @@
 
 #include "common/runlog/runlog.pb.h"
 #include "common/stats/histogram.h"
+#include "services/monitor/counters.h"
+#include "services/monitor/figures.h"
+#include "services/monitor/reports.h"
+#include "services/monitor/swap_tracker.h"
 
 namespace quad::monitor {
 
 namespace pb = quad::runlog::pb;
-
-enum class Figure : int {
-  kLoopLatency = 0,
-  kControlOneWayPlant,
-  kStateOneWayController,
-  kStateOneWayMonitor,
-  kControlOneWayMonitor,
-  kSolveTime,
-};
-inline constexpr int kFigureCount = 6;
-/// Controller index = pb::ControllerType value (0 classic, 1 modified).
-inline constexpr int kControllerCount = 2;
-
-struct FigureInfo {
-  const char* short_name;    ///< in the window line, e.g. "loop"
-  const char* title;         ///< in the final table
-  bool needs_synced_clocks;  ///< compares two hosts' system clocks
-};
-const FigureInfo& figureInfo(Figure figure);
-/// "classic" / "modified" for 0 / 1.
-const char* controllerName(int controller);
-/// 0 for "classic", 1 for "modified", -1 otherwise.
-int controllerIndex(const std::string& name);
 
 /// MonitorEvent kinds the DDS layer records (counted); every other kind is derived (ignored).
 inline constexpr const char* kEventDeadlineMissedState = "deadline_missed_state";
@@ -77,84 +52,6 @@ struct MonitorStatsOptions {
   uint64_t every_nth_cycle = 1;
   /// monitor.transient_s: simulated time measured after each swap [s], > 0.
   double transient_s = 1.0;
-};
-
-/// Counters of one vehicle. "plant_*" are the plant's cumulative PlantReport counters (summed
-/// over plant restarts); the others are the monitor's own.
-struct Counters {
-  uint64_t deadline_missed_state = 0;    ///< monitor's state reader, while the loop ran
-  uint64_t deadline_missed_control = 0;  ///< monitor's control reader, while the loop ran
-  /// Monitor deadline misses before the first control or after the final state (not a fault:
-  /// the loop was not running).
-  uint64_t deadline_missed_outside_loop = 0;
-  /// Writer deadlines: the plant's state writer and the controller's control writer, each
-  /// counted by its own process on its own steady clock (PlantReport / ControllerStatus
-  /// deadline_misses, summed over process restarts).
-  uint64_t plant_deadline_misses = 0;
-  uint64_t controller_deadline_misses = 0;
-  /// The same two as Fast DDS 2.9 counts them (dds_deadline_misses; off both ways, see
-  /// services/runtime/deadline_counter.h, so shown beside the others, not in deadlineMisses()).
-  uint64_t plant_dds_deadline_misses = 0;
-  uint64_t controller_dds_deadline_misses = 0;
-  /// States that should have come (seq a multiple of every_nth_cycle) but did not.
-  uint64_t lost_states = 0;
-  uint64_t lost_controls = 0;  ///< same for controls (by state_seq)
-  uint64_t stale_controls_monitor = 0;  ///< answered a state older than the newest one seen
-  uint64_t plant_controls_late = 0;
-  uint64_t failsafe_entries = 0;  ///< plant's
-  uint64_t duplicate_states = 0;  ///< same state seq again (e.g. a lockstep resend)
-  /// The plant republishes its initial state until the first control arrives: not counted.
-  uint64_t state_repeats_before_loop = 0;
-  uint64_t duplicate_controls = 0;
-  uint64_t plant_controls_duplicate = 0;
-  /// Plant loop-latency samples that did not fit a PlantReport: not in the histograms.
-  uint64_t plant_samples_dropped = 0;
-  uint64_t swap_events = 0;
-
-  uint64_t deadlineMisses() const {
-    return deadline_missed_state + deadline_missed_control + plant_deadline_misses +
-           controller_deadline_misses;
-  }
-  uint64_t lostSamples() const { return lost_states + lost_controls; }
-  uint64_t staleControls() const { return stale_controls_monitor + plant_controls_late; }
-  uint64_t duplicates() const {
-    return duplicate_states + duplicate_controls + plant_controls_duplicate;
-  }
-  Counters& operator+=(const Counters& o);
-  Counters operator-(const Counters& o) const;
-};
-
-/// A detected swap and the transient that followed it.
-struct SwapSummary {
-  uint32_t vehicle_id = 0;
-  std::string from_controller;
-  std::string to_controller;
-  uint64_t since_seq = 0;
-  uint32_t law_generation = 0;
-  uint64_t request_id = 0;  ///< 0 if the status did not report the request as applied
-  int64_t monitor_time_ns = 0;
-  // The transient over the next transient_s of simulated time from the first state with
-  // seq >= since_seq: cost = sum_k (x_I' Q x_I + u_I' R u_I)(t_k) * (t_k - t_{k-1}) with
-  // x_I = [phi phidot theta thetadot psi psidot] of the state and u_I = [u2 u3 u4] applied over
-  // [t_{k-1}, t_k) (the first sample adds no time), Q = diag(q_diag), R = diag(r_diag) of the
-  // status that announced the swap.
-  double duration_s = 0.0;  ///< simulated time covered [s]
-  double cost = 0.0;
-  double peak_attitude_deviation_rad = 0.0;  ///< max |phi|, |theta|, |psi| [rad]
-  double peak_state_inf = 0.0;               ///< max ||x_I||_inf (rates included)
-  uint64_t samples = 0;
-  bool complete = false;  ///< false: ended by the next swap or by the end of the run (partial)
-  bool transient_done = false;  ///< the TransientRecord was emitted
-};
-
-/// RunInfo seen in the records (the first record of a log).
-struct RunSummary {
-  bool present = false;
-  uint32_t format_version = 0;
-  int64_t start_time_ns = 0;
-  std::string hostname;
-  uint32_t domain_id = 0;
-  double window_s = 0.0;
 };
 
 class MonitorStats {
@@ -180,7 +77,7 @@ class MonitorStats {
   /// Ends every transient still open (partial) and emits its records. Idempotent.
   void finish();
 
-  /// The run totals as a table (see finalSummary in monitor_stats.cc for the layout).
+  /// The run totals as a table (layout: formatFinalSummary in reports.cc).
   std::string finalSummary() const;
 
   /// key=value lines (one per line): for controller c in {classic, modified}, over all
@@ -214,22 +111,16 @@ class MonitorStats {
 
   Vehicle& vehicle(uint32_t id);
   const Vehicle* findVehicle(uint32_t id) const;
-  /// Adds v's counter increments since the previous call to the active law's share.
-  static void attribute(Vehicle& v);
-  void record(Vehicle& v, int controller, Figure figure, int64_t value_ns);
+  VehicleList vehicleList() const;
   // Each returns the vehicle whose counters it may have changed (null: none).
   Vehicle* onState(const pb::StateRecord& s, int64_t monitor_time_ns);
   Vehicle* onControl(const pb::ControlRecord& c);
   Vehicle* onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns);
   Vehicle* onPlantReport(const pb::PlantReportRecord& r);
   Vehicle* onEvent(const pb::MonitorEvent& e);
-  /// Multiples of every_nth_cycle strictly between seqs a < b: the samples missing between them.
-  uint64_t missedBetween(uint64_t a, uint64_t b) const {
-    const uint64_t n = options_.every_nth_cycle;
-    return (b - 1) / n - a / n;
-  }
-  void feedTransient(Vehicle& v, uint64_t seq, double t, const double* x_i, const double* u_i,
-                     int64_t monitor_time_ns);
+  /// Feeds one state to v's open transient; closes it (complete) when it is over.
+  void feedTransient(Vehicle& v, const StateSample& st, int64_t monitor_time_ns);
+  /// Closes v's open transient and emits its derived records.
   void closeTransient(Vehicle& v, bool complete, int64_t monitor_time_ns);
 
   MonitorStatsOptions options_;
