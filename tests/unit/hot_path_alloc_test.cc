@@ -5,33 +5,9 @@
 // allocator, so it is not built with sanitizers (which interpose it themselves).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstddef>
-
 #include "common/control/sdre.h"
 #include "services/controller/control_loop.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}
+#include "tests/unit/count_allocations.h"
 
 namespace quad::control {
 namespace {
@@ -42,9 +18,9 @@ long allocationsOverAFlight(Law& law) {
   model::State x = model::paperInitialState();
   // The first steps may allocate (the classic law's cold solve); measure from step 3 on.
   for (int k = 0; k < 3; ++k) x = plant.step(x, plant.actuate(law.compute(x).u), 1e-3);
-  const long before = g_allocations.load();
+  const long before = quad::test::allocations();
   for (int k = 0; k < 2000; ++k) x = plant.step(x, plant.actuate(law.compute(x).u), 1e-3);
-  return g_allocations.load() - before;
+  return quad::test::allocations() - before;
 }
 
 TEST(HotPath, ClassicWarmStepsDoNotAllocate) {
@@ -64,9 +40,9 @@ TEST(HotPath, TheCounterSeesAllocations) {
   // matrices, which go through Eigen's aligned_malloc).
   SdreWeights w;
   ClassicSdre law(model::QuadrotorParams{}, w, {});
-  const long before = g_allocations.load();
+  const long before = quad::test::allocations();
   law.compute(model::paperInitialState());
-  EXPECT_GT(g_allocations.load() - before, 0);
+  EXPECT_GT(quad::test::allocations() - before, 0);
 }
 
 TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
@@ -82,12 +58,12 @@ TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
   uint64_t seq = 0;
   // Allocations over n control-path cycles (the plant's own step allocates nothing either).
   auto fly = [&](int n) {
-    const long before = g_allocations.load();
+    const long before = quad::test::allocations();
     for (int k = 0; k < n; ++k) {
       EXPECT_TRUE(loop.step(seq++, x, &r)) << r.error;
       x = plant.step(x, plant.actuate(r.u), 1e-3);
     }
-    return g_allocations.load() - before;
+    return quad::test::allocations() - before;
   };
   fly(3);  // the classic law's first, cold solve allocates
   EXPECT_EQ(fly(500), 0);
@@ -114,9 +90,9 @@ TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
   SdreWeights w;
   w.q *= 10.0;
   ClassicSdre fresh(model::QuadrotorParams{}, w, {});
-  long cold = g_allocations.load();
+  long cold = quad::test::allocations();
   fresh.compute(x);
-  cold = g_allocations.load() - cold;
+  cold = quad::test::allocations() - cold;
   ASSERT_EQ(loop.requestSwap(3, "classic", std::nullopt).result,
             controller::SwapOutcome::Result::kPending);
   EXPECT_LE(fly(1), cold);

@@ -6,42 +6,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstddef>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define QUAD_MONITOR_TEST_COUNTS_ALLOCATIONS 0
-#else
-#define QUAD_MONITOR_TEST_COUNTS_ALLOCATIONS 1
-#endif
-
-#if QUAD_MONITOR_TEST_COUNTS_ALLOCATIONS
-namespace {
-std::atomic<long> g_news{0};
-}  // namespace
-// Counts heap allocations (operator new, protobuf and the containers go through malloc), as
-// tests/unit/hot_path_alloc_test.cc does; sanitizers interpose the allocator themselves.
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}
-#endif
+#include "tests/unit/count_allocations.h"
 
 namespace quad::monitor {
 namespace {
@@ -101,7 +69,7 @@ pb::Record status(uint32_t vehicle, const std::string& controller, uint32_t gene
   s->set_controls_published(controls_published);
   if (request_id != 0) {
     s->set_last_request_id(request_id);
-    s->set_last_request_result(2);  // applied
+    s->set_last_request_result(static_cast<uint32_t>(contract::RequestResult::kApplied));
   }
   return r;
 }
@@ -263,8 +231,8 @@ TEST(MonitorStats, DeadlineMissesCountOnlyWhileTheLoopRuns) {
   stats.add(control(1, 0, pb::CLASSIC));
   stats.add(deadlineEvent(1, kEventDeadlineMissedState, 2));
   stats.add(deadlineEvent(1, kEventDeadlineMissedControl, 1));
-  stats.add(deadlineEvent(1, "stale_controls", 5));           // derived kind: not a deadline miss
-  stats.add(state(1, 1, 0.001, 0.0, 0.0, 50 * kUs, 8));       // STATE_FLAG_FINAL
+  stats.add(deadlineEvent(1, "stale_controls", 5));  // derived kind: not a deadline miss
+  stats.add(state(1, 1, 0.001, 0.0, 0.0, 50 * kUs, contract::kStateFinal));
   stats.add(deadlineEvent(1, kEventDeadlineMissedState, 3));  // after the end
   pb::Record r = report(1, 0, 2);
   r.mutable_plant_report()->set_deadline_misses(4);
@@ -564,7 +532,7 @@ TEST(MonitorStats, ReplayingTheLoggedRecordsGivesTheLiveSummary) {
 }
 
 TEST(MonitorStats, SamplesDoNotAllocateOnceTheVehicleExists) {
-#if !QUAD_MONITOR_TEST_COUNTS_ALLOCATIONS
+#if !QUAD_TEST_COUNTS_ALLOCATIONS
   GTEST_SKIP() << "allocation counting is disabled under sanitizers";
 #else
   MonitorStats stats;
@@ -578,9 +546,9 @@ TEST(MonitorStats, SamplesDoNotAllocateOnceTheVehicleExists) {
   records.push_back(r);
   records.push_back(status(1, "classic", 0, 0));
   stats.add(records[0]);  // creates vehicle 1 (histograms, state ring)
-  const long before = g_news.load();
+  const long before = quad::test::allocations();
   for (std::size_t i = 1; i < records.size(); ++i) stats.add(records[i]);
-  EXPECT_EQ(g_news.load() - before, 0);
+  EXPECT_EQ(quad::test::allocations() - before, 0);
   EXPECT_EQ(stats.total(1, 0, Figure::kSolveTime).count, 1000u);
 #endif
 }

@@ -1,0 +1,102 @@
+// Sequence tracking of one vehicle (services/monitor/sequence_tracker.h): lost, duplicate and
+// stale samples with every N-th cycle sampled, new runs, and the monitor's deadline misses inside
+// and outside the loop.
+#include "services/monitor/sequence_tracker.h"
+
+#include <gtest/gtest.h>
+
+namespace quad::monitor {
+namespace {
+
+TEST(MonitorSequenceTracker, OnlyTheMultiplesOfNStrictlyBetweenTwoSeqsAreMissed) {
+  // GIVEN every cycle sampled THEN the seqs strictly between are missed
+  EXPECT_EQ(missedMultiples(0, 1, 1), 0u);
+  EXPECT_EQ(missedMultiples(2, 5, 1), 2u);
+  // GIVEN every 10th cycle THEN only the multiples of 10 in between are
+  EXPECT_EQ(missedMultiples(0, 10, 10), 0u);
+  EXPECT_EQ(missedMultiples(20, 50, 10), 2u);
+  EXPECT_EQ(missedMultiples(10, 40, 10), 2u);
+  // AND seqs off the grid (a restart with another phase) count only the multiples passed
+  EXPECT_EQ(missedMultiples(3, 7, 5), 1u);
+  EXPECT_EQ(missedMultiples(3, 5, 5), 0u);
+}
+
+TEST(MonitorSequenceTracker, StatesCountLostAndDuplicatesOnceTheLoopRuns) {
+  SequenceTracker tracker(1);
+  Counters c;
+  // GIVEN the initial state repeated while waiting for the first control
+  EXPECT_FALSE(tracker.onState(0, false, c));
+  EXPECT_FALSE(tracker.onState(0, false, c));
+  EXPECT_EQ(c.state_repeats_before_loop, 1u);
+  EXPECT_EQ(c.duplicate_states, 0u);
+  // WHEN the loop runs, a state is repeated and two are skipped
+  tracker.onControl(0, c);
+  tracker.onState(1, false, c);
+  tracker.onState(1, false, c);
+  tracker.onState(4, false, c);
+  // THEN one duplicate and two lost states
+  EXPECT_EQ(c.duplicate_states, 1u);
+  EXPECT_EQ(c.lost_states, 2u);
+}
+
+TEST(MonitorSequenceTracker, ALowerStateSeqStartsANewRunWithoutLosses) {
+  SequenceTracker tracker(1);
+  Counters c;
+  tracker.onState(50, false, c);
+  tracker.onControl(50, c);
+  // WHEN the seq goes back (a new plant run)
+  EXPECT_TRUE(tracker.onState(0, false, c));
+  // THEN nothing is lost, the loop waits for a control again (a repeat is no duplicate) and the
+  // new run's first control is not compared with the old run's
+  EXPECT_EQ(c.lost_states, 0u);
+  EXPECT_FALSE(tracker.loopRunning());
+  tracker.onState(0, false, c);
+  EXPECT_EQ(c.state_repeats_before_loop, 1u);
+  tracker.onControl(0, c);
+  EXPECT_EQ(c.lost_controls + c.duplicate_controls + c.stale_controls_monitor, 0u);
+}
+
+TEST(MonitorSequenceTracker, ControlsCountLostDuplicateAndStale) {
+  SequenceTracker tracker(10);
+  Counters c;
+  tracker.onState(0, false, c);
+  tracker.onControl(0, c);
+  // GIVEN controls 20 and 30 missing, 40 twice
+  tracker.onState(40, false, c);
+  tracker.onControl(40, c);
+  tracker.onControl(40, c);
+  EXPECT_EQ(c.lost_controls, 3u);  // 10, 20, 30
+  EXPECT_EQ(c.duplicate_controls, 1u);
+  // WHEN a control answers a state older than the newest one
+  tracker.onState(50, false, c);
+  tracker.onState(60, false, c);
+  tracker.onControl(50, c);
+  // THEN it is stale
+  EXPECT_EQ(c.stale_controls_monitor, 1u);
+  // AND a control of an older state than the previous control resynchronizes silently
+  tracker.onControl(10, c);
+  EXPECT_EQ(c.lost_controls, 3u);
+  EXPECT_EQ(c.duplicate_controls, 1u);
+}
+
+TEST(MonitorSequenceTracker, DeadlineMissesOutsideTheLoopAreCountedApart) {
+  SequenceTracker tracker(1);
+  Counters c;
+  // GIVEN misses before the first control, while the loop runs and after the final state
+  tracker.onState(0, false, c);
+  tracker.onDeadlineMissed(true, 5, c);
+  tracker.onControl(0, c);
+  EXPECT_TRUE(tracker.loopRunning());
+  tracker.onDeadlineMissed(true, 2, c);
+  tracker.onDeadlineMissed(false, 3, c);
+  tracker.onState(1, true, c);  // the plant's final state
+  EXPECT_FALSE(tracker.loopRunning());
+  tracker.onDeadlineMissed(false, 7, c);
+  // THEN only those while the loop ran are the readers' misses
+  EXPECT_EQ(c.deadline_missed_state, 2u);
+  EXPECT_EQ(c.deadline_missed_control, 3u);
+  EXPECT_EQ(c.deadline_missed_outside_loop, 12u);
+}
+
+}  // namespace
+}  // namespace quad::monitor
