@@ -17,6 +17,10 @@ quad_add_gtest(plant_core_test SRC plant_core_test.cc LIBS quad_plant_core quad_
 quad_add_gtest(plant_parts_test SRC control_classifier_test.cc input_hold_test.cc
                loop_report_buffer_test.cc deadline_watch_test.cc LIBS quad_plant_core)
 quad_add_gtest(monitor_stats_test SRC monitor_stats_test.cc LIBS quad_monitor_core)
+quad_add_gtest(monitor_counters_test SRC monitor_counters_test.cc LIBS quad_monitor_core)
+quad_add_gtest(sequence_tracker_test SRC sequence_tracker_test.cc LIBS quad_monitor_core)
+quad_add_gtest(swap_tracker_test SRC swap_tracker_test.cc LIBS quad_monitor_core)
+quad_add_gtest(monitor_reports_test SRC monitor_reports_test.cc LIBS quad_monitor_core)
 quad_add_gtest(every_nth_filter_test SRC every_nth_filter_test.cc LIBS quad_service_dds)
 quad_add_gtest(topics_test SRC topics_test.cc LIBS quad_service_dds LABELS dds)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_runtime)

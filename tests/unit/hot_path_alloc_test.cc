@@ -6,34 +6,10 @@
 // (which interpose it themselves).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstddef>
-
 #include "common/control/sdre.h"
 #include "services/controller/control_loop.h"
 #include "services/plant/plant_core.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}
+#include "tests/unit/count_allocations.h"
 
 namespace quad::control {
 namespace {
@@ -44,9 +20,9 @@ long allocationsOverAFlight(Law& law) {
   model::State x = model::paperInitialState();
   // The first steps may allocate (the classic law's cold solve); measure from step 3 on.
   for (int k = 0; k < 3; ++k) x = plant.step(x, plant.actuate(law.compute(x).u), 1e-3);
-  const long before = g_allocations.load();
+  const long before = quad::test::allocations();
   for (int k = 0; k < 2000; ++k) x = plant.step(x, plant.actuate(law.compute(x).u), 1e-3);
-  return g_allocations.load() - before;
+  return quad::test::allocations() - before;
 }
 
 TEST(HotPath, ClassicWarmStepsDoNotAllocate) {
@@ -66,9 +42,9 @@ TEST(HotPath, TheCounterSeesAllocations) {
   // matrices, which go through Eigen's aligned_malloc).
   SdreWeights w;
   ClassicSdre law(model::QuadrotorParams{}, w, {});
-  const long before = g_allocations.load();
+  const long before = quad::test::allocations();
   law.compute(model::paperInitialState());
-  EXPECT_GT(g_allocations.load() - before, 0);
+  EXPECT_GT(quad::test::allocations() - before, 0);
 }
 
 TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
@@ -84,12 +60,12 @@ TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
   uint64_t seq = 0;
   // Allocations over n control-path cycles (the plant's own step allocates nothing either).
   auto fly = [&](int n) {
-    const long before = g_allocations.load();
+    const long before = quad::test::allocations();
     for (int k = 0; k < n; ++k) {
       EXPECT_TRUE(loop.step(seq++, x, &r)) << r.error;
       x = plant.step(x, plant.actuate(r.u), 1e-3);
     }
-    return g_allocations.load() - before;
+    return quad::test::allocations() - before;
   };
   fly(3);  // the classic law's first, cold solve allocates
   EXPECT_EQ(fly(500), 0);
@@ -116,9 +92,9 @@ TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
   SdreWeights w;
   w.q *= 10.0;
   ClassicSdre fresh(model::QuadrotorParams{}, w, {});
-  long cold = g_allocations.load();
+  long cold = quad::test::allocations();
   fresh.compute(x);
-  cold = g_allocations.load() - cold;
+  cold = quad::test::allocations() - cold;
   ASSERT_EQ(loop.requestSwap(3, "classic", std::nullopt).result,
             controller::SwapOutcome::Result::kPending);
   EXPECT_LE(fly(1), cold);
@@ -141,7 +117,7 @@ TEST(HotPath, PlantCyclesDoNotAllocate) {
   c.u = {4.9, 0.0, 0.0, 0.0};
   // WHEN it flies cycles with on-time, late, duplicate and missing answers (runs long enough for
   // the failsafe), deadline misses and reports taken
-  const long before = g_allocations.load();
+  const long before = quad::test::allocations();
   for (uint64_t n = 0; n < 2000; ++n) {
     if (n % 100 < 95) {
       c.state_seq = n;
@@ -156,7 +132,7 @@ TEST(HotPath, PlantCyclesDoNotAllocate) {
     if (n % 50 == 0) core.takeReport();
   }
   // THEN nothing touched the heap, and every path was taken
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(quad::test::allocations() - before, 0);
   const plant::Counters counters = core.counters();
   EXPECT_GT(counters.failsafe_entries, 0u);
   EXPECT_GT(counters.controls_late + counters.controls_duplicate, 0u);
