@@ -1,4 +1,4 @@
 # The offline reproduction of the paper's section 5 (no middleware).
-add_executable(sdre_experiment main.cc)
+add_executable(sdre_experiment main.cc experiment_output.cc)
 quad_warnings(sdre_experiment)
 target_link_libraries(sdre_experiment PRIVATE quad_sim quad_control quad_config quad_service_runtime)

@@ -19,6 +19,7 @@
 #include "common/config/experiment_config.h"
 #include "common/control/sdre.h"
 #include "common/sim/closed_loop.h"
+#include "services/experiment/experiment_output.h"
 #include "services/runtime/files.h"
 #include "services/runtime/startup.h"
 
@@ -42,58 +43,6 @@ it; the last row is the final state.
 Exit status: 0 on success, 2 on bad arguments or config, 1 on a runtime failure.
 )";
 
-void writeCsv(const std::string& path, const quad::sim::Trajectory& traj) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
-  f << "t";
-  for (int i = 1; i <= 12; ++i) f << ",x" << i;
-  for (int i = 1; i <= 4; ++i) f << ",u" << i;
-  f << "\n";
-  char buf[64];
-  for (std::size_t k = 0; k < traj.t.size(); ++k) {
-    std::snprintf(buf, sizeof buf, "%.12g", traj.t[k]);  // steps <= 1e6: dt/t >= 1e-6
-    f << buf;
-    for (int i = 0; i < 12; ++i) {
-      std::snprintf(buf, sizeof buf, ",%.17g", traj.x[k](i));
-      f << buf;
-    }
-    for (int i = 0; i < 4; ++i) {
-      std::snprintf(buf, sizeof buf, ",%.17g", traj.u[k](i));
-      f << buf;
-    }
-    f << "\n";
-  }
-  if (!f.flush()) throw std::runtime_error("error writing '" + path + "'");
-}
-
-std::unique_ptr<quad::control::Controller> makeController(quad::control::ControllerKind kind,
-                                                          const quad::config::ExperimentConfig& c,
-                                                          const quad::control::SdreWeights& w) {
-  if (kind == quad::control::ControllerKind::kClassic) {
-    return std::make_unique<quad::control::ClassicSdre>(c.params, w, c.altitude);
-  }
-  return std::make_unique<quad::control::ModifiedSdre>(c.params, w, c.altitude);
-}
-
-std::string stabilityReport(const std::string& name, const quad::control::ModifiedSdre& c,
-                            double max_cancellation_residual) {
-  const auto& r = c.report();
-  std::string eig;
-  char buf[160];
-  for (int i = 0; i < 6; ++i) {
-    const auto z = r.closed_loop_eigenvalues(i);
-    std::snprintf(buf, sizeof buf, "%s%.4g%+.4gi", i ? ", " : "", z.real(), z.imag());
-    eig += buf;
-  }
-  std::string out = "  " + name + ": eig = [" + eig + "]\n";
-  std::snprintf(buf, sizeof buf,
-                "  %*s  k1 = %.4g, k2 = %.4g, k3 = %.4g, ARE residual = %.2e, "
-                "max_t ||(I - P_B) A2(x)||_F = %.2e\n",
-                static_cast<int>(name.size()), "", r.k1, r.k2, r.k3, r.riccati_residual,
-                max_cancellation_residual);
-  return out + buf;
-}
-
 int run(int argc, char** argv) {
   quad::services::Startup startup("sdre_experiment", kUsage, {true, false, nullptr});
   std::string out;
@@ -112,7 +61,8 @@ int run(int argc, char** argv) {
     controllers.emplace_back();
     for (int i = 0; i < 2; ++i) {
       try {
-        controllers.back()[i] = makeController(kinds[i], cfg, cfg.weights[w].weights);
+        controllers.back()[i] =
+            quad::experiment::makeController(kinds[i], cfg, cfg.weights[w].weights);
       } catch (const std::exception& e) {
         throw quad::config::ConfigError(startup.configPath() + ": weights[" + std::to_string(w) +
                                         "] (\"" + cfg.weights[w].name + "\"): cannot build the " +
@@ -142,11 +92,11 @@ int run(int argc, char** argv) {
         quad::control::Controller& controller = *controllers[w][i];
         runs[i] = quad::sim::simulate(plant, controller, sim.x0, sim.dt_s, sim.steps);
         metrics[i] = quad::sim::computeMetrics(runs[i], named.weights);
-        writeCsv(out + "/" + named.name + "_" + quad::control::toString(kinds[i]) + ".csv",
-                 runs[i]);
+        quad::experiment::writeCsv(
+            out + "/" + named.name + "_" + quad::control::toString(kinds[i]) + ".csv", runs[i]);
         if (const auto* modified = dynamic_cast<const quad::control::ModifiedSdre*>(&controller)) {
-          reports.push_back(
-              stabilityReport(named.name, *modified, runs[i].max_cancellation_residual));
+          reports.push_back(quad::experiment::stabilityReport(named.name, *modified,
+                                                              runs[i].max_cancellation_residual));
         }
       }
       const double diff = quad::sim::maxAttitudeDifference(runs[0], runs[1]);

@@ -12,15 +12,9 @@ void PlantTotals::Snapshot::add(const Snapshot& o) {
 }
 
 void PlantTotals::update(const pb::PlantReportRecord& r, Counters& counters) {
-  Snapshot now;
-  now.report_index = r.report_index();
-  now.cycles = r.cycles();
-  now.deadline_misses = r.deadline_misses();
-  now.dds_deadline_misses = r.dds_deadline_misses();
-  now.controls_late = r.controls_late();
-  now.failsafe_entries = r.failsafe_entries();
-  now.controls_duplicate = r.controls_duplicate();
-  now.samples_dropped = r.samples_dropped();
+  const Snapshot now{r.report_index(),        r.cycles(),         r.deadline_misses(),
+                     r.dds_deadline_misses(), r.controls_late(),  r.failsafe_entries(),
+                     r.controls_duplicate(),  r.samples_dropped()};
   // Counters that go down belong to a new plant run: keep the previous run's totals.
   if (have_report_ && (now.report_index < last_.report_index || now.cycles < last_.cycles)) {
     base_.add(last_);

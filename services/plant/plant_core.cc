@@ -83,15 +83,8 @@ bool PlantCore::waitForAnswer(std::chrono::steady_clock::time_point deadline) {
 
 TrajectoryRow PlantCore::openRow(const Answer& answer) const {
   const CycleInput in = hold_.input(answer);
-  TrajectoryRow row;
-  row.seq = state_.seq;
-  row.t = state_.t;
-  row.x = state_.x;
-  row.u = in.u;
-  row.answered_seq = in.answered_seq;
-  row.controller = in.controller;
-  row.failsafe = in.failsafe;
-  return row;
+  return TrajectoryRow{state_.seq,      state_.t,      state_.x,   in.u,
+                       in.answered_seq, in.controller, in.failsafe};
 }
 
 StepEvents PlantCore::step() {

@@ -40,12 +40,6 @@ constexpr const char* kQuadctl = QUAD_QUADCTL_BIN;
 
 class ControllerCli : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = quad::testing::makeTempDir("controller_cli_"); }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-
   void startController(ChildProcess* c, const std::string& domain,
                        std::vector<std::string> extra = {}) {
     std::vector<std::string> argv = {kController, "--domain", domain};
@@ -59,7 +53,8 @@ class ControllerCli : public ::testing::Test {
   }
   std::string file(const std::string& name) { return quad::testing::readFile(dir_ + "/" + name); }
 
-  std::string dir_;
+  quad::testing::ScopedTempDir tmp_{"controller_cli_"};
+  const std::string dir_ = tmp_.path();
 };
 
 TEST_F(ControllerCli, HelpOfBothBinariesNamesEveryFlag) {

@@ -2,18 +2,17 @@
 // shipped config and on broken inputs, and its files, output and exit codes are checked.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <array>
+#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "process_util.h"
 
 namespace {
 
@@ -24,34 +23,20 @@ struct RunResult {
   std::string output;  // stdout and stderr
 };
 
+// Runs sdre_experiment with the space-separated `args`.
 RunResult run(const std::string& args) {
-  const std::string cmd = std::string(QUAD_EXPERIMENT_BIN) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  const int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  std::vector<std::string> argv = {QUAD_EXPERIMENT_BIN};
+  std::istringstream words(args);
+  for (std::string w; words >> w;) argv.push_back(w);
+  const auto r = quad::testing::runToCompletion(argv, {}, std::chrono::seconds(120));
+  return {r.exit_code, r.out + r.err};
 }
 
 // A fresh directory, removed with its contents when the test program exits.
 std::string tempDir() {
-  struct Dirs {
-    std::vector<std::string> paths;
-    ~Dirs() {
-      std::error_code ec;
-      for (const auto& p : paths) std::filesystem::remove_all(p, ec);
-    }
-  };
-  static Dirs dirs;
-  std::string tmpl = ::testing::TempDir() + "sdre_experiment_XXXXXX";
-  std::vector<char> buf(tmpl.begin(), tmpl.end());
-  buf.push_back('\0');
-  const char* dir = ::mkdtemp(buf.data());
-  if (dir == nullptr) return std::string();
-  dirs.paths.emplace_back(dir);
-  return dirs.paths.back();
+  static std::vector<std::unique_ptr<quad::testing::ScopedTempDir>> dirs;
+  dirs.push_back(std::make_unique<quad::testing::ScopedTempDir>("sdre_experiment_"));
+  return dirs.back()->path();
 }
 
 std::vector<std::vector<double>> readCsv(const std::string& path, std::string* header) {
@@ -127,16 +112,6 @@ TEST(ExperimentCli, ReproducesThePaperRunsAsCsvAndSummary) {
   EXPECT_EQ(rows, 6);
 }
 
-TEST(ExperimentCli, WeightsTheLawsCannotUseAreAConfigError) {
-  // psi unweighted: (Q, A1) not detectable; refused by the loader with the field named.
-  const std::string dir = tempDir();
-  const std::string path = dir + "/undetectable.pb.txt";
-  std::ofstream(path) << "weights { name: \"w\" q_diag: [1, 1, 1, 1, 0, 1] r_diag: 1 }\n";
-  const RunResult r = run("--config " + path + " --out " + dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.output, HasSubstr("weights[0].q_diag[4]"));
-}
-
 TEST(ExperimentCli, HelpExitsZeroAndDescribesTheFlags) {
   const RunResult r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
@@ -152,13 +127,23 @@ TEST(ExperimentCli, MissingOrUnknownArgumentsExitTwo) {
   EXPECT_THAT(r.output, HasSubstr("unknown argument '--speed'"));
 }
 
-TEST(ExperimentCli, BadConfigExitsTwoNamingTheField) {
+TEST(ExperimentCli, BadOrUnusableWeightsExitTwoNamingTheField) {
   const std::string dir = tempDir();
   const std::string path = dir + "/bad.pb.txt";
-  std::ofstream(path) << "weights { name: \"w\" q_diag: 1 r_diag: -3 }\n";
-  const RunResult r = run("--config " + path + " --out " + dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.output, HasSubstr("weights[0].r_diag[0]"));
+  const struct {
+    const char* text;
+    const char* field;
+  } cases[] = {
+      {"weights { name: \"w\" q_diag: 1 r_diag: -3 }\n", "weights[0].r_diag[0]"},
+      // psi unweighted: (Q, A1) not detectable, which the laws cannot use.
+      {"weights { name: \"w\" q_diag: [1, 1, 1, 1, 0, 1] r_diag: 1 }\n", "weights[0].q_diag[4]"},
+  };
+  for (const auto& c : cases) {
+    std::ofstream(path) << c.text;
+    const RunResult r = run("--config " + path + " --out " + dir);
+    EXPECT_EQ(r.exit_code, 2) << c.text;
+    EXPECT_THAT(r.output, HasSubstr(c.field));
+  }
 }
 
 TEST(ExperimentCli, MissingConfigFileExitsTwo) {

@@ -39,12 +39,6 @@ std::vector<std::string> lines(const std::string& path) {
 
 class MonitorCli : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = makeTempDir("quad_monitor_cli_"); }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-
   // A run of vehicle 1: RunInfo (transient_s 5 ms in its config text), states and controls
   // 0..49 (classic), a plant report with 50 loop samples, a swap to modified from seq 20, and
   // a last record that is cut short by `cut` bytes. Returns the number of complete records.
@@ -110,7 +104,8 @@ class MonitorCli : public ::testing::Test {
     return n;
   }
 
-  std::string dir_;
+  quad::testing::ScopedTempDir tmp_{"quad_monitor_cli_"};
+  const std::string dir_ = tmp_.path();
 };
 
 TEST_F(MonitorCli, HelpOfBothToolsExitsZero) {

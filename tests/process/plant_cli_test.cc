@@ -125,12 +125,8 @@ class TestController : public dds::DataReaderListener {
 
 class PlantCli : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = quad::testing::makeTempDir("plant_cli_"); }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  std::string dir_;
+  quad::testing::ScopedTempDir tmp_{"plant_cli_"};
+  const std::string dir_ = tmp_.path();
 };
 
 TEST_F(PlantCli, HelpExitsZeroAndMentionsEveryFlag) {

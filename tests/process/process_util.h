@@ -283,6 +283,26 @@ inline std::string makeTempDir(const std::string& prefix) {
   return tmpl;
 }
 
+/// A makeTempDir() directory, removed with its contents when the object goes (unless keep()).
+class ScopedTempDir {
+ public:
+  explicit ScopedTempDir(const std::string& prefix) : path_(makeTempDir(prefix)) {}
+  ~ScopedTempDir() {
+    if (keep_) return;
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScopedTempDir(const ScopedTempDir&) = delete;
+  ScopedTempDir& operator=(const ScopedTempDir&) = delete;
+  const std::string& path() const { return path_; }
+  /// Leaves the directory in place (e.g. the outputs of a failed test).
+  void keep() { keep_ = true; }
+
+ private:
+  std::string path_;
+  bool keep_ = false;
+};
+
 struct RunResult {
   int exit_code = -1;  ///< shell-style status; after a timeout, the one of the kill (137)
   std::string out;     ///< everything written to stdout
@@ -295,14 +315,8 @@ struct RunResult {
 /// @throws what ChildProcess::start() throws.
 inline RunResult runToCompletion(const std::vector<std::string>& argv, const EnvVars& env = {},
                                  std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
-  const std::string dir = makeTempDir("quad_run_");
-  struct RemoveDir {
-    std::string path;
-    ~RemoveDir() {
-      std::error_code ec;
-      std::filesystem::remove_all(path, ec);
-    }
-  } remove_dir{dir};
+  const ScopedTempDir tmp("quad_run_");
+  const std::string& dir = tmp.path();
   RunResult result;
   ChildProcess child;
   child.start(argv, env, dir + "/stdout", dir + "/stderr");

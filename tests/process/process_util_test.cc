@@ -37,15 +37,6 @@ bool processGone(pid_t pid) {
   return false;
 }
 
-/// A makeTempDir() directory, removed with its contents at the end of the test.
-struct ScopedTempDir {
-  std::string path = makeTempDir("process_util_test_");
-  ~ScopedTempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-};
-
 pid_t readPid(const std::string& path) {
   EXPECT_TRUE(waitForFileContains(path, "\n", milliseconds(3000))) << path;
   return static_cast<pid_t>(std::stol(readFile(path)));
@@ -65,8 +56,8 @@ TEST(RunToCompletion, ReportsDeathBySignalAs128PlusSignal) {
 }
 
 TEST(RunToCompletion, KillsTheChildOnTimeout) {
-  const ScopedTempDir tmp;
-  const std::string& dir = tmp.path;
+  const ScopedTempDir tmp("process_util_test_");
+  const std::string& dir = tmp.path();
   const auto t0 = Clock::now();
   // `exec` so that the pid written is the one of sleep itself, whatever the shell does.
   const RunResult r = runToCompletion({"/bin/sh", "-c", "echo $$ > " + dir + "/pid; exec sleep 5"},
@@ -80,8 +71,8 @@ TEST(RunToCompletion, KillsTheChildOnTimeout) {
 }
 
 TEST(RunToCompletion, TimeoutAlsoKillsGrandchildren) {
-  const ScopedTempDir tmp;
-  const std::string& dir = tmp.path;
+  const ScopedTempDir tmp("process_util_test_");
+  const std::string& dir = tmp.path();
   // The shell waits on a background sleep: killing only the shell would orphan the sleep.
   const RunResult r = runToCompletion(
       {"/bin/sh", "-c", "sleep 5 & echo $! > " + dir + "/pid; wait"}, {}, milliseconds(300));
@@ -141,8 +132,8 @@ TEST(ChildProcess, SignalAndWaitReportTheSignal) {
 }
 
 TEST(ChildProcess, GracefulStopWithSigint) {
-  const ScopedTempDir tmp;
-  const std::string& dir = tmp.path;
+  const ScopedTempDir tmp("process_util_test_");
+  const std::string& dir = tmp.path();
   ChildProcess child;
   child.start(
       {"/bin/sh", "-c", "trap 'echo bye; exit 0' INT; echo ready; while :; do sleep 0.05; done"},
@@ -187,8 +178,8 @@ TEST(ChildProcess, MovedFromObjectNoLongerOwnsTheChild) {
 }
 
 TEST(WaitForFileContains, SeesTextWrittenLaterAndGivesUpAtTheDeadline) {
-  const ScopedTempDir tmp;
-  const std::string& dir = tmp.path;
+  const ScopedTempDir tmp("process_util_test_");
+  const std::string& dir = tmp.path();
   const std::string file = dir + "/log";
   ChildProcess child;
   child.start({"/bin/sh", "-c", "sleep 0.2; echo 'service ready'; sleep 30"}, {}, file);
@@ -201,9 +192,9 @@ TEST(WaitForFileContains, SeesTextWrittenLaterAndGivesUpAtTheDeadline) {
 }
 
 TEST(MakeTempDir, CreatesAFreshDirectoryUnderTmp) {
-  const ScopedTempDir dir_a, dir_b;
-  const std::string& a = dir_a.path;
-  EXPECT_NE(a, dir_b.path);
+  const ScopedTempDir dir_a("process_util_test_"), dir_b("process_util_test_");
+  const std::string& a = dir_a.path();
+  EXPECT_NE(a, dir_b.path());
   EXPECT_EQ(a.rfind("/tmp/process_util_test_", 0), 0u);
   EXPECT_TRUE(std::filesystem::is_directory(a));
   EXPECT_EQ(readFile(a + "/nothing"), "");

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/config/experiment_config.h"
+#include "config_test_util.h"
 
 namespace {
 
@@ -17,9 +18,7 @@ using quad::config::ExperimentConfig;
 using quad::config::loadExperimentConfig;
 using quad::config::parseExperimentConfig;
 
-constexpr double kPi = 3.14159265358979323846;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector12d = Eigen::Matrix<double, 12, 1>;
+using namespace quad::config::test;  // NOLINT(google-build-using-namespace)
 
 const char* const kSource = "test.pb.txt";
 // The smallest valid configuration: one weight set, everything else default.
@@ -31,31 +30,13 @@ std::string paperPath() {
 
 /// The what() of the ConfigError that parsing text throws, or "<no error>".
 std::string errorOf(const std::string& text) {
-  try {
-    parseExperimentConfig(text, kSource);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
-
-::testing::AssertionResult HasSubstr(const std::string& haystack, const std::string& needle) {
-  if (haystack.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << needle << "\" not found in:\n" << haystack;
+  return configErrorOf([&] { parseExperimentConfig(text, kSource); });
 }
 
 /// what() starts with "test.pb.txt:<line>:<col>: " (one-based numbers).
 bool HasLocation(const std::string& err) {
   static const std::regex kLocation(R"(^test\.pb\.txt:[1-9][0-9]*:[1-9][0-9]*: \S)");
   return std::regex_search(err, kLocation);
-}
-
-Vector12d paperInitialState() {
-  Vector12d x0 = Vector12d::Zero();
-  x0(6) = kPi / 4;       // phi
-  x0(8) = kPi / 2;       // theta
-  x0(10) = 3 * kPi / 4;  // psi
-  return x0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -90,12 +71,7 @@ TEST(ExperimentConfig, ShippedPaperConfigGivesEquation81And82Values) {
     EXPECT_EQ(cfg.weights[i].weights.r, rs[i] * Eigen::Matrix3d::Identity());
   }
 
-  const quad::control::AltitudeConfig alt;
-  EXPECT_EQ(cfg.altitude.q_z, alt.q_z);
-  EXPECT_EQ(cfg.altitude.q_zdot, alt.q_zdot);
-  EXPECT_EQ(cfg.altitude.r, alt.r);
-  EXPECT_EQ(cfg.altitude.min_tilt_cos, alt.min_tilt_cos);
-  EXPECT_EQ(cfg.altitude.max_thrust, alt.max_thrust);
+  expectDefaultAltitude(cfg.altitude);
 
   EXPECT_EQ(cfg.simulation.duration_s, 5.0);
   EXPECT_EQ(cfg.simulation.dt_s, 1e-3);
@@ -107,26 +83,10 @@ TEST(ExperimentConfig, ShippedPaperConfigGivesEquation81And82Values) {
 TEST(ExperimentConfig, DefaultsApplyWhenBlocksAbsent) {
   const ExperimentConfig cfg = parseExperimentConfig(kOneWeight, kSource);
 
-  const quad::model::QuadrotorParams def;
-  EXPECT_EQ(cfg.params.g, def.g);
-  EXPECT_EQ(cfg.params.m, def.m);
-  EXPECT_EQ(cfg.params.l, def.l);
-  EXPECT_EQ(cfg.params.ix, def.ix);
-  EXPECT_EQ(cfg.params.iy, def.iy);
-  EXPECT_EQ(cfg.params.iz, def.iz);
-  EXPECT_EQ(cfg.params.jr, def.jr);
-  EXPECT_EQ(cfg.params.b, def.b);
-  EXPECT_EQ(cfg.params.d, def.d);
-  EXPECT_EQ(cfg.params.omega_min, def.omega_min);
-  EXPECT_EQ(cfg.params.omega_max, def.omega_max);
+  expectDefaultParams(cfg.params);
   EXPECT_EQ(cfg.actuator, quad::model::ActuatorModel::kIdeal);
 
-  const quad::control::AltitudeConfig alt;
-  EXPECT_EQ(cfg.altitude.q_z, alt.q_z);
-  EXPECT_EQ(cfg.altitude.q_zdot, alt.q_zdot);
-  EXPECT_EQ(cfg.altitude.r, alt.r);
-  EXPECT_EQ(cfg.altitude.min_tilt_cos, alt.min_tilt_cos);
-  EXPECT_EQ(cfg.altitude.max_thrust, alt.max_thrust);
+  expectDefaultAltitude(cfg.altitude);
 
   EXPECT_EQ(cfg.simulation.duration_s, 5.0);
   EXPECT_EQ(cfg.simulation.dt_s, 1e-3);
@@ -418,38 +378,23 @@ TEST(ExperimentConfig, RejectsWrongValueType) {
 
 TEST(ExperimentConfig, MissingFileGivesClearError) {
   const std::string path = "/nonexistent/dir/experiment.pb.txt";
-  try {
-    loadExperimentConfig(path);
-    FAIL() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_TRUE(HasSubstr(e.what(), path + ": cannot read experiment config"));
-    EXPECT_TRUE(HasSubstr(e.what(), "No such file or directory"));
-  }
+  const std::string error = configErrorOf([&] { loadExperimentConfig(path); });
+  EXPECT_TRUE(HasSubstr(error, path + ": cannot read experiment config"));
+  EXPECT_TRUE(HasSubstr(error, "No such file or directory"));
 }
 
 TEST(ExperimentConfig, DirectoryGivesClearError) {
   const std::string dir = ::testing::TempDir();
-  try {
-    loadExperimentConfig(dir);
-    FAIL() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_TRUE(HasSubstr(e.what(), "cannot read experiment config: is a directory"));
-  }
+  const std::string error = configErrorOf([&] { loadExperimentConfig(dir); });
+  EXPECT_TRUE(HasSubstr(error, "cannot read experiment config: is a directory"));
 }
 
 TEST(ExperimentConfig, FileErrorsArePrefixedWithThePath) {
-  const std::string path = ::testing::TempDir() + "/config_test_bad.pb.txt";
-  {
-    std::ofstream out(path);
-    out << "weights {\n  name: \"a\"\n  q_diag: 1\n  r_diag: -1\n}\n";
-  }
-  try {
-    loadExperimentConfig(path);
-    ADD_FAILURE() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ": weights[0].r_diag[0] = -1: must be > 0 and finite");
-  }
-  std::remove(path.c_str());
+  const std::string error = fileErrorOf(loadExperimentConfig, "config_test_bad.pb.txt",
+                                        "weights {\n  name: \"a\"\n  q_diag: 1\n  r_diag: -1\n}\n");
+  EXPECT_EQ(error,
+            ::testing::TempDir() +
+                "/config_test_bad.pb.txt: weights[0].r_diag[0] = -1: must be > 0 and finite");
 }
 
 }  // namespace

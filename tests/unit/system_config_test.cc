@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "config_test_util.h"
+
 namespace {
 
 using quad::config::ConfigError;
@@ -22,12 +24,10 @@ using quad::config::SystemConfig;
 using quad::config::validateWeightDiagonals;
 using quad::config::weightsFromDiagonals;
 using quad::control::ControllerKind;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector12d = Eigen::Matrix<double, 12, 1>;
+using namespace quad::config::test;  // NOLINT(google-build-using-namespace)
 using Q6 = std::array<double, 6>;
 using R3 = std::array<double, 3>;
 
-constexpr double kPi = 3.14159265358979323846;
 const char* const kSource = "sys.pb.txt";
 
 std::string examplePath() {
@@ -36,43 +36,14 @@ std::string examplePath() {
 
 /// The what() of the ConfigError that parsing text throws, or "<no error>".
 std::string errorOf(const std::string& text) {
-  try {
-    parseSystemConfig(text, kSource);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
-
-::testing::AssertionResult HasSubstr(const std::string& haystack, const std::string& needle) {
-  if (haystack.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << needle << "\" not found in:\n" << haystack;
-}
-
-Vector12d paperInitialState() {
-  Vector12d x0 = Vector12d::Zero();
-  x0(6) = kPi / 4;       // phi
-  x0(8) = kPi / 2;       // theta
-  x0(10) = 3 * kPi / 4;  // psi
-  return x0;
+  return configErrorOf([&] { parseSystemConfig(text, kSource); });
 }
 
 /// Every documented default of system.proto.
 void expectDefaults(const SystemConfig& cfg) {
   EXPECT_EQ(cfg.vehicle_id, 1u);
 
-  const quad::model::QuadrotorParams def;
-  EXPECT_EQ(cfg.params.g, def.g);
-  EXPECT_EQ(cfg.params.m, def.m);
-  EXPECT_EQ(cfg.params.l, def.l);
-  EXPECT_EQ(cfg.params.ix, def.ix);
-  EXPECT_EQ(cfg.params.iy, def.iy);
-  EXPECT_EQ(cfg.params.iz, def.iz);
-  EXPECT_EQ(cfg.params.jr, def.jr);
-  EXPECT_EQ(cfg.params.b, def.b);
-  EXPECT_EQ(cfg.params.d, def.d);
-  EXPECT_EQ(cfg.params.omega_min, def.omega_min);
-  EXPECT_EQ(cfg.params.omega_max, def.omega_max);
+  expectDefaultParams(cfg.params);
   EXPECT_EQ(cfg.actuator, quad::model::ActuatorModel::kIdeal);
 
   EXPECT_EQ(cfg.loop.rate_hz, 1000.0);
@@ -96,12 +67,7 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_EQ(cfg.controller.weights.r, Eigen::Matrix3d::Identity());
   EXPECT_EQ(cfg.controller.q_diag, (Q6{1, 1, 1, 1, 1, 1}));
   EXPECT_EQ(cfg.controller.r_diag, (R3{1, 1, 1}));
-  const quad::control::AltitudeConfig alt;
-  EXPECT_EQ(cfg.controller.altitude.q_z, alt.q_z);
-  EXPECT_EQ(cfg.controller.altitude.q_zdot, alt.q_zdot);
-  EXPECT_EQ(cfg.controller.altitude.r, alt.r);
-  EXPECT_EQ(cfg.controller.altitude.min_tilt_cos, alt.min_tilt_cos);
-  EXPECT_EQ(cfg.controller.altitude.max_thrust, alt.max_thrust);
+  expectDefaultAltitude(cfg.controller.altitude);
   EXPECT_DOUBLE_EQ(cfg.controller.status_period_s, 1.0);
 
   EXPECT_EQ(cfg.monitor.window_s, 1.0);
@@ -426,28 +392,17 @@ TEST(SystemConfig, RejectsNegativeUnsignedField) {
 
 TEST(SystemConfig, MissingFileGivesClearError) {
   const std::string path = "/nonexistent/dir/system.pb.txt";
-  try {
-    loadSystemConfig(path);
-    FAIL() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_TRUE(HasSubstr(e.what(), path + ": cannot read system config"));
-    EXPECT_TRUE(HasSubstr(e.what(), "No such file or directory"));
-  }
+  const std::string error = configErrorOf([&] { loadSystemConfig(path); });
+  EXPECT_TRUE(HasSubstr(error, path + ": cannot read system config"));
+  EXPECT_TRUE(HasSubstr(error, "No such file or directory"));
 }
 
 TEST(SystemConfig, FileErrorsArePrefixedWithThePath) {
-  const std::string path = ::testing::TempDir() + "/system_config_test_bad.pb.txt";
-  {
-    std::ofstream out(path);
-    out << "monitor {\n  transient_s: 0\n}\n";
-  }
-  try {
-    loadSystemConfig(path);
-    ADD_FAILURE() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ": monitor.transient_s = 0: must be in (0, 60]");
-  }
-  std::remove(path.c_str());
+  const std::string error = fileErrorOf(loadSystemConfig, "system_config_test_bad.pb.txt",
+                                        "monitor {\n  transient_s: 0\n}\n");
+  EXPECT_EQ(error,
+            ::testing::TempDir() +
+                "/system_config_test_bad.pb.txt: monitor.transient_s = 0: must be in (0, 60]");
 }
 
 // ---------------------------------------------------------------------------------------------
