@@ -6,7 +6,7 @@ add_library(quad_monitor_core STATIC monitor_stats.cc counters.cc figures.cc rep
             sequence_tracker.cc swap_tracker.cc)
 quad_warnings(quad_monitor_core)
 target_include_directories(quad_monitor_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog quad_contract)
+target_link_libraries(quad_monitor_core PUBLIC quad_stats quad_runlog quad_contract quad_service_runtime)
 
 add_executable(quad_monitor main.cc monitor_node.cc recorder.cc)
 quad_warnings(quad_monitor)

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "services/runtime/summary.h"
+
 namespace quad::monitor {
 namespace {
 
@@ -205,10 +207,7 @@ std::string formatFinalSummary(const FinalSummaryInputs& in) {
 
 std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
                             uint64_t records_written) {
-  std::string out;
-  auto kv = [&out](const std::string& key, const std::string& value) {
-    out += key + "=" + value + "\n";
-  };
+  services::KeyValueSummary out;
   for (int c = 0; c < contract::kLawCount; ++c) {
     stats::LatencyHistogram loop;
     stats::LatencyHistogram solve;
@@ -218,35 +217,35 @@ std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
       solve.merge(v->total[ci][static_cast<std::size_t>(Figure::kSolveTime)]);
     }
     const std::string name = controllerName(c);
-    kv("loop_samples_" + name, std::to_string(loop.count()));
-    kv("loop_latency_p50_us_" + name, us1(loop.percentile(50)));
-    kv("loop_latency_p99_us_" + name, us1(loop.percentile(99)));
-    kv("loop_latency_max_us_" + name, us1(loop.max()));
-    kv("solve_samples_" + name, std::to_string(solve.count()));
-    kv("solve_time_p50_us_" + name, us1(solve.percentile(50)));
-    kv("solve_time_p99_us_" + name, us1(solve.percentile(99)));
+    out.count("loop_samples_" + name, loop.count());
+    out.text("loop_latency_p50_us_" + name, us1(loop.percentile(50)));
+    out.text("loop_latency_p99_us_" + name, us1(loop.percentile(99)));
+    out.text("loop_latency_max_us_" + name, us1(loop.max()));
+    out.count("solve_samples_" + name, solve.count());
+    out.text("solve_time_p50_us_" + name, us1(solve.percentile(50)));
+    out.text("solve_time_p99_us_" + name, us1(solve.percentile(99)));
   }
   Counters t;
   for (const VehicleFigures* v : vehicles) t += v->counters;
-  kv("deadline_misses", std::to_string(t.deadlineMisses()));
-  kv("lost_samples", std::to_string(t.lostSamples()));
-  kv("stale_controls", std::to_string(t.staleControls()));
-  kv("failsafe_entries", std::to_string(t.failsafe_entries));
-  kv("duplicates", std::to_string(t.duplicates()));
-  kv("loop_samples_dropped", std::to_string(t.plant_samples_dropped));
-  kv("swap_events", std::to_string(t.swap_events));
+  out.count("deadline_misses", t.deadlineMisses());
+  out.count("lost_samples", t.lostSamples());
+  out.count("stale_controls", t.staleControls());
+  out.count("failsafe_entries", t.failsafe_entries);
+  out.count("duplicates", t.duplicates());
+  out.count("loop_samples_dropped", t.plant_samples_dropped);
+  out.count("swap_events", t.swap_events);
   for (int c = 0; c < contract::kLawCount; ++c) {
     Counters l;
     for (const VehicleFigures* v : vehicles) l += v->by_law[static_cast<std::size_t>(c)];
     const std::string name = controllerName(c);
-    kv("deadline_misses_" + name, std::to_string(l.deadlineMisses()));
-    kv("lost_samples_" + name, std::to_string(l.lostSamples()));
-    kv("stale_controls_" + name, std::to_string(l.staleControls()));
+    out.count("deadline_misses_" + name, l.deadlineMisses());
+    out.count("lost_samples_" + name, l.lostSamples());
+    out.count("stale_controls_" + name, l.staleControls());
   }
-  kv("vehicles", std::to_string(vehicles.size()));
-  kv("run_info", run_info_present ? "1" : "0");
-  kv("records_written", std::to_string(records_written));
-  return out;
+  out.count("vehicles", vehicles.size());
+  out.text("run_info", run_info_present ? "1" : "0");
+  out.count("records_written", records_written);
+  return out.str();
 }
 
 }  // namespace quad::monitor
