@@ -32,15 +32,21 @@ static_assert(
         msg::REQUEST_SUPERSEDED == static_cast<uint32_t>(contract::RequestResult::kSuperseded),
     "contract::RequestResult must match idl/controller_swap.idl REQUEST_*");
 
+template <class Array>
+constexpr std::size_t arraySize() {
+  return std::tuple_size<std::remove_reference_t<Array>>::value;
+}
 static_assert(
     msg::RECENT_REQUESTS == contract::kRecentRequests &&
-        std::tuple_size<std::remove_reference_t<
-                decltype(std::declval<msg::ControllerStatus&>().recent_request_ids())>>::value ==
+        arraySize<decltype(std::declval<msg::ControllerStatus&>().recent_request_ids())>() ==
+            contract::kRecentRequests &&
+        arraySize<decltype(std::declval<msg::ControllerStatus&>().recent_request_results())>() ==
             contract::kRecentRequests,
     "contract::kRecentRequests must match ControllerStatus.recent_request_* (idl/)");
 
 static_assert(static_cast<uint32_t>(msg::CONTROLLER_CLASSIC) == contract::kLawClassic &&
-                  static_cast<uint32_t>(msg::CONTROLLER_MODIFIED) == contract::kLawModified,
+                  static_cast<uint32_t>(msg::CONTROLLER_MODIFIED) == contract::kLawModified &&
+                  static_cast<int>(msg::CONTROLLER_MODIFIED) + 1 == contract::kLawCount,
               "contract::kLaw* must match idl/control_command.idl ControllerType");
 static_assert(runlog::pb::CLASSIC == contract::kLawClassic &&
                   runlog::pb::MODIFIED == contract::kLawModified &&

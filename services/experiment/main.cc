@@ -134,5 +134,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return quad::services::runMain("sdre_experiment", [&] { return run(argc, argv); });
+  return quad::services::runMain(
+      "sdre_experiment", [&] { return run(argc, argv); }, quad::services::Signals::kDefault);
 }

@@ -345,5 +345,6 @@ static int run(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
-  return quad::services::runMain("quad_runlog", [&] { return run(argc, argv); });
+  return quad::services::runMain(
+      "quad_runlog", [&] { return run(argc, argv); }, quad::services::Signals::kDefault);
 }

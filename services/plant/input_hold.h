@@ -7,7 +7,7 @@
 //
 // Threads: not synchronised. PlantCore calls close() and acceptFinal() from the loop thread
 // under its mutex, input(), held() and failsafe() from the loop thread without it (the only
-// writer), and counts() under the mutex from any thread.
+// writer), and failsafe() and counts() under the mutex from any thread.
 
 #include <cstdint>
 

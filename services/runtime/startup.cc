@@ -69,8 +69,8 @@ config::SystemConfig Startup::systemConfig(const std::vector<ConfigOverride>& ov
   return config::validateSystemConfig(msg, source);
 }
 
-int runMain(const std::string& program, const std::function<int()>& body) {
-  Shutdown::install();
+int runMain(const std::string& program, const std::function<int()>& body, Signals signals) {
+  if (signals == Signals::kShutdown) Shutdown::install();
   try {
     return body();
   } catch (const UsageError& e) {

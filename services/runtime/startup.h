@@ -64,11 +64,19 @@ class Startup {
   std::string config_text_;
 };
 
-/// Runs `body` as an executable's main and returns its exit status. First blocks SIGINT/SIGTERM
-/// for the signal-waiting thread (shutdown.h). An exception out of body becomes: UsageError ->
+/// How an executable meets SIGINT/SIGTERM.
+enum class Signals {
+  kShutdown,  ///< a service: the signal-waiting thread of shutdown.h asks it to stop cleanly
+  kDefault,   ///< a batch tool: the signal ends the process (the system's default action)
+};
+
+/// Runs `body` as an executable's main and returns its exit status. With Signals::kShutdown it
+/// first blocks SIGINT/SIGTERM for the signal-waiting thread (shutdown.h), before any thread
+/// exists. An exception out of body becomes: UsageError ->
 /// "<program>: <what>" and "(see <program> --help)", status 2; config::ConfigError ->
 /// "<program>: invalid config:" and the message, status 2; any other std::exception ->
 /// "<program>: <what>", status 1. All on stderr.
-int runMain(const std::string& program, const std::function<int()>& body);
+int runMain(const std::string& program, const std::function<int()>& body,
+            Signals signals = Signals::kShutdown);
 
 }  // namespace quad::services

@@ -5,11 +5,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "process_util.h"
@@ -144,6 +146,23 @@ TEST(ExperimentCli, BadOrUnusableWeightsExitTwoNamingTheField) {
     EXPECT_EQ(r.exit_code, 2) << c.text;
     EXPECT_THAT(r.output, HasSubstr(c.field));
   }
+}
+
+// GIVEN a long experiment WHEN it gets SIGINT THEN it ends at once (a batch tool keeps the
+// default action: nothing to shut down cleanly, no signal is swallowed).
+TEST(ExperimentCli, SigintEndsALongRun) {
+  const std::string dir = tempDir();
+  const std::string path = dir + "/long.pb.txt";
+  std::ofstream(path) << "weights { name: \"w\" q_diag: 1 r_diag: 1 }\n"
+                      << "simulation { duration_s: 1000 dt_s: 0.001 }\n";
+  quad::testing::ChildProcess child;
+  child.start({QUAD_EXPERIMENT_BIN, "--config", path, "--out", dir}, {}, dir + "/out",
+              dir + "/err");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  child.signal(SIGINT);
+  const auto status = child.waitFor(std::chrono::seconds(10));
+  ASSERT_TRUE(status.has_value()) << "still running 10 s after SIGINT";
+  EXPECT_EQ(*status, 128 + SIGINT);
 }
 
 TEST(ExperimentCli, MissingConfigFileExitsTwo) {

@@ -263,8 +263,9 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
   const auto plant_kv = parseKeyValues(file("plant.out"));
   const double cycles = number(plant_kv, "cycles");
   EXPECT_GE(cycles, 10000);
-  // Most cycles flew their own answer: a controller that does not keep up in real time fails.
-  EXPECT_GE(number(plant_kv, "controls_on_time"), 0.5 * cycles) << diagnostics();
+  // At least 90 % of the cycles flew their own answer: a controller that does not keep up in
+  // real time fails (host stalls cost tens of cycles each; the sanitizers a few per cent).
+  EXPECT_LE(number(plant_kv, "controls_missing"), 0.1 * cycles) << diagnostics();
   // A host stall may trip the failsafe; the plant must leave it at the next answer (a stall at
   // the very end may leave the last entry open) and fly nearly all of the run under control.
   EXPECT_LE(number(plant_kv, "failsafe_entries") - number(plant_kv, "failsafe_exits"), 1)
@@ -278,7 +279,7 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
   // not every one: about 2 * cycles / 10 records, plus ~10 reports and ~1 status per second.
   const double sampled = 2.0 * number(plant_kv, "cycles") / 10.0;
   // Best-effort samples lost in host stalls are counted, not retried: most must arrive.
-  EXPECT_GT(number(mon_kv, "records_written"), 0.5 * sampled) << file("monitor.out");
+  EXPECT_GT(number(mon_kv, "records_written"), 0.8 * sampled) << file("monitor.out");
   EXPECT_LT(number(mon_kv, "records_written"), sampled + 1000.0) << file("monitor.out");
   EXPECT_LE(number(mon_kv, "lost_samples"), 0.1 * sampled) << file("monitor.out");
   // The writers' own deadline counts reach the monitor's table through the plant's reports and
