@@ -13,76 +13,71 @@
 //     timer interrupt itself came late. On an idle CPU (halted, interrupts enabled) that means
 //     the virtual CPU was not run by the host: no priority or affinity inside the guest helps.
 //
-// usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] [--slack-ns N]
-//   defaults: 10 s, 1000 us, 5 periods, timer slack 1 ns (the plant's; the kernel default is
-//   50000 ns). Prints key=value lines: wakeups, timer_slack_ns, lateness_p50_us,
-//   lateness_p99_us, lateness_max_us, later_than_1_period, later_than_deadline,
-//   later_than_deadline_queued, later_than_deadline_timer_late (the last two "n/a" when the
-//   kernel has no schedstat).
-#include <sys/prctl.h>
+// Prints key=value lines (wakeups, lateness_p50/p99/max_us, later_than_1_period,
+// later_than_deadline and its queued / timer_late split, "n/a" without schedstat); --help for
+// the flags.
 #include <time.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "services/runtime/clock.h"
 #include "services/runtime/realtime.h"
+#include "services/runtime/startup.h"
+#include "services/runtime/summary.h"
 
 namespace {
 
 using quad::services::steadyNowNs;
+using quad::services::UsageError;
 
-[[noreturn]] void usage(const char* why) {
-  std::fprintf(stderr,
-               "wakeup_latency: %s\nusage: wakeup_latency [--seconds S in (0, 3600]] "
-               "[--period-us P in [50, 1000000]] [--deadline-periods D in [1, 1000]] "
-               "[--slack-ns N in [1, 1000000]]\n",
-               why);
-  std::exit(2);
+constexpr const char* kUsage =
+    R"(usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] [--slack-ns N]
+
+Sleeps to an absolute CLOCK_MONOTONIC deadline every period, as the plant's real-time loop
+does, and prints how late it woke as key=value lines.
+
+  --seconds S            run length [s], in (0, 3600] (default 10)
+  --period-us P          period [us], in [50, 1000000] (default 1000)
+  --deadline-periods D   a wake-up later than D periods is a deadline miss, in [1, 1000]
+                         (default 5)
+  --slack-ns N           timer slack [ns], in [1, 1000000] (default 1, the plant's)
+  -h, --help             this text
+)";
+
+double option(const std::string& flag, const std::string& text, double fallback, double lo,
+              double hi) {
+  if (text.empty()) return fallback;
+  std::ostringstream rule;
+  rule << "a number in [" << lo << ", " << hi << "]";
+  return quad::services::parseNumber(flag, text, lo, hi, rule.str());
 }
 
-double parse(const char* flag, const char* text, double lo, double hi) {
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(text, &end);
-  if (errno != 0 || end == text || *end != '\0' || !(v >= lo && v <= hi)) {
-    usage((std::string(flag) + " " + text + ": out of range or not a number").c_str());
-  }
-  return v;
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  double seconds = 10, period_us = 1000, deadline_periods = 5, slack_ns = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf("usage: wakeup_latency [--seconds S] [--period-us P] [--deadline-periods D] "
-                  "[--slack-ns N]\n(defaults 10 s, 1000 us, 5, 1 ns)\n");
-      return 0;
-    }
-    if (i + 1 >= argc) usage(("missing value after " + a).c_str());
-    const char* v = argv[++i];
-    if (a == "--seconds") seconds = parse("--seconds", v, 1e-3, 3600);
-    else if (a == "--period-us") period_us = parse("--period-us", v, 50, 1e6);
-    else if (a == "--deadline-periods") deadline_periods = parse("--deadline-periods", v, 1, 1000);
-    else if (a == "--slack-ns") slack_ns = parse("--slack-ns", v, 1, 1e6);
-    else usage(("unknown argument '" + a + "'").c_str());
-  }
-  if (prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(slack_ns), 0UL, 0UL, 0UL) != 0) {
-    std::fprintf(stderr, "wakeup_latency: cannot set the timer slack: %s\n", std::strerror(errno));
-    return 1;
+int run(int argc, char** argv) {
+  quad::services::Startup startup("wakeup_latency", kUsage, {false, false, nullptr});
+  std::string seconds_text, period_text, deadline_text, slack_text;
+  startup.args().option("--seconds", &seconds_text);
+  startup.args().option("--period-us", &period_text);
+  startup.args().option("--deadline-periods", &deadline_text);
+  startup.args().option("--slack-ns", &slack_text);
+  startup.parse(argc, argv);
+  const double seconds = option("--seconds", seconds_text, 10, 1e-3, 3600);
+  const double period_us = option("--period-us", period_text, 1000, 50, 1e6);
+  const double deadline_periods = option("--deadline-periods", deadline_text, 5, 1, 1000);
+  const double slack_ns = option("--slack-ns", slack_text, 1, 1, 1e6);
+  if (const std::string error =
+          quad::services::setCurrentThreadTimerSlack(static_cast<unsigned long>(slack_ns));
+      !error.empty()) {
+    throw std::runtime_error("cannot set the timer slack: " + error);
   }
   const int64_t period = static_cast<int64_t>(period_us * 1e3);
   const auto n = static_cast<std::size_t>(seconds * 1e6 / period_us);
-  if (n == 0) usage("--seconds must cover at least one --period-us");
+  if (n == 0) throw UsageError("--seconds must cover at least one --period-us");
   using quad::services::currentThreadRunQueueWaitNs;
   const double deadline_ns = deadline_periods * static_cast<double>(period);
   bool have_schedstat = currentThreadRunQueueWaitNs() >= 0;
@@ -116,20 +111,28 @@ int main(int argc, char** argv) {
     return std::count_if(late.begin(), late.end(),
                          [&](int64_t l) { return static_cast<double>(l) > limit_ns; });
   };
-  std::printf("wakeups=%zu\n", late.size());
-  std::printf("timer_slack_ns=%.0f\n", slack_ns);
-  std::printf("lateness_p50_us=%.1f\n", static_cast<double>(late[late.size() / 2]) * 1e-3);
-  std::printf("lateness_p99_us=%.1f\n",
-              static_cast<double>(late[late.size() * 99 / 100]) * 1e-3);
-  std::printf("lateness_max_us=%.1f\n", static_cast<double>(late.back()) * 1e-3);
-  std::printf("later_than_1_period=%ld\n",
-              static_cast<long>(count_over(static_cast<double>(period))));
-  std::printf("later_than_deadline=%ld\n", static_cast<long>(count_over(deadline_ns)));
+  const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
+  quad::services::KeyValueSummary kv;
+  kv.count("wakeups", late.size())
+      .fixed("timer_slack_ns", slack_ns, 0)
+      .fixed("lateness_p50_us", us(late[late.size() / 2]), 1)
+      .fixed("lateness_p99_us", us(late[late.size() * 99 / 100]), 1)
+      .fixed("lateness_max_us", us(late.back()), 1)
+      .count("later_than_1_period", static_cast<uint64_t>(count_over(static_cast<double>(period))))
+      .count("later_than_deadline", static_cast<uint64_t>(count_over(deadline_ns)));
   if (have_schedstat) {
-    std::printf("later_than_deadline_queued=%ld\n", queued);
-    std::printf("later_than_deadline_timer_late=%ld\n", timer_late);
+    kv.count("later_than_deadline_queued", static_cast<uint64_t>(queued))
+        .count("later_than_deadline_timer_late", static_cast<uint64_t>(timer_late));
   } else {
-    std::printf("later_than_deadline_queued=n/a\nlater_than_deadline_timer_late=n/a\n");
+    kv.text("later_than_deadline_queued", "n/a").text("later_than_deadline_timer_late", "n/a");
   }
+  kv.print(stdout);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return quad::services::runMain(
+      "wakeup_latency", [&] { return run(argc, argv); }, quad::services::Signals::kDefault);
 }

@@ -1,7 +1,6 @@
 #include "services/plant/plant_runner.h"
 
 #include <spdlog/spdlog.h>
-#include <sys/prctl.h>
 #include <time.h>
 
 #include <algorithm>
@@ -199,8 +198,8 @@ class Loop {
     RunResult result;
     // The kernel may defer a sleeping thread's wake-up by its timer slack to batch timers, which
     // adds to the wake-up lateness of every cycle (docs/benchmarks.md), so ask for none.
-    if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
-      spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", std::strerror(errno));
+    if (const std::string error = services::setCurrentThreadTimerSlack(1); !error.empty()) {
+      spdlog::warn("cannot set the loop thread's timer slack to 1 ns: {}", error);
     }
     services::applyFifoPriority(cfg_.plant.loop_thread_priority, "plant.loop_thread_priority",
                                 "loop thread");

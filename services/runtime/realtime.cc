@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -56,6 +57,11 @@ std::string setCurrentThreadFifoPriority(int priority) {
     why += ": needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of at least the priority";
   }
   return why;
+}
+
+std::string setCurrentThreadTimerSlack(unsigned long slack_ns) {
+  if (::prctl(PR_SET_TIMERSLACK, slack_ns, 0UL, 0UL, 0UL) == 0) return {};
+  return std::strerror(errno);
 }
 
 void applyFifoPriority(int priority, const char* config_key, const char* thread) {

@@ -21,6 +21,11 @@ int64_t currentThreadRunQueueWaitNs();
 /// thread's scheduling is then unchanged. priority 0 does nothing and succeeds.
 std::string setCurrentThreadFifoPriority(int priority);
 
+/// Sets the calling thread's timer slack (how long the kernel may defer its timer wake-ups to
+/// batch them; the default is 50 us) to `slack_ns` >= 1 [ns]. Returns an empty string on
+/// success, else why not.
+std::string setCurrentThreadTimerSlack(unsigned long slack_ns);
+
 /// setCurrentThreadFifoPriority(priority) with the outcome logged: info "<thread> runs
 /// SCHED_FIFO at priority P", or a warning naming `config_key` and why the thread stays at
 /// normal priority. priority 0 does nothing and logs nothing.
