@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "services/runtime/clock.h"
+
 namespace quad::monitor {
 
 void Recorder::handle(const runlog::pb::Record& record) {
@@ -53,9 +55,8 @@ void Recorder::drainLocked() {
 
 void Recorder::reportWriteError(const std::exception& e) {
   ++write_errors_;
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last_error_log_ >= std::chrono::seconds(1) || write_errors_ == 1) {
-    last_error_log_ = now;
+  uint64_t suppressed = 0;
+  if (error_log_.allow(services::steadyNowNs(), &suppressed)) {
     spdlog::error("run log: {} ({} errors so far)", e.what(), write_errors_);
   }
 }

@@ -5,7 +5,6 @@
 // monitor aggregated. A write error is counted and logged at most once a second; the monitor
 // keeps running.
 
-#include <chrono>
 #include <cstdint>
 #include <exception>
 #include <mutex>
@@ -13,6 +12,7 @@
 
 #include "common/runlog/run_log.h"
 #include "services/monitor/monitor_stats.h"
+#include "services/runtime/rate_limit.h"
 
 namespace quad::monitor {
 
@@ -38,7 +38,7 @@ class Recorder {
   runlog::RunLogWriter* writer_;
   MonitorStats* stats_;
   uint64_t write_errors_ = 0;
-  std::chrono::steady_clock::time_point last_error_log_{};
+  services::RateLimiter error_log_;
 };
 
 }  // namespace quad::monitor

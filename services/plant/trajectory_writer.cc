@@ -14,8 +14,7 @@ constexpr std::size_t kIoBufferBytes = 1 << 20;
 
 const char* controllerName(uint8_t controller) {
   const auto law = contract::lawFromCode(controller);
-  if (!law) return "none";
-  return *law == control::ControllerKind::kClassic ? "classic" : "modified";
+  return law ? control::toString(*law) : "none";
 }
 
 std::string trajectoryCsvHeader() {

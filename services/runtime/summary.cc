@@ -2,8 +2,6 @@
 
 #include <sys/resource.h>
 
-#include <cinttypes>
-
 #include "services/runtime/clock.h"
 
 namespace quad::services {
