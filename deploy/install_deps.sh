@@ -12,6 +12,7 @@ packages=(
   libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   iproute2  # ip netns + veth: the two-host system test
+  clang-14 libclang-rt-14-dev  # libFuzzer targets (deploy/fuzz.sh)
 )
 
 missing=()

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The full test suite on a fresh Debian 12 machine: installs the dependencies, builds and runs
-# every test with ctest, first in the Release build (build/), then in an AddressSanitizer +
-# UndefinedBehaviorSanitizer build (build-asan/; SKIP_ASAN=1 skips it). Extra arguments go to
-# ctest (e.g. -L unit).
+# every test with ctest: in the Release build (build/), in an AddressSanitizer +
+# UndefinedBehaviorSanitizer build (build-asan/; SKIP_ASAN=1 skips it), the unit and process tests
+# in a ThreadSanitizer build (build-tsan/; SKIP_TSAN=1), and the bounded libFuzzer runs
+# (build-fuzz/, deploy/fuzz.sh; SKIP_FUZZ=1). Extra arguments go to the Release, ASan and TSan
+# ctest runs (e.g. -L unit).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"
@@ -19,4 +21,18 @@ if [ "${SKIP_ASAN:-0}" != "1" ]; then
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --output-on-failure -j "$(nproc)" \
     --timeout 900 "$@"
+fi
+
+if [ "${SKIP_TSAN:-0}" != "1" ]; then
+  BUILD_DIR="${TSAN_BUILD_DIR:-$root/build-tsan}" BUILD_TYPE=Tsan "$root/deploy/build.sh"
+  # tests/tsan.supp: the reports inside Debian's uninstrumented Fast DDS, each explained there.
+  # The whole-system tests (label dds) measure a real-time loop: TSan's slowdown would fail
+  # their bounds, so TSan covers the unit and the services' process tests.
+  TSAN_OPTIONS="suppressions=$root/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1" \
+    ctest --test-dir "${TSAN_BUILD_DIR:-$root/build-tsan}" --output-on-failure -j "$(nproc)" \
+    --timeout 900 -L "unit|process" "$@"
+fi
+
+if [ "${SKIP_FUZZ:-0}" != "1" ]; then
+  "$root/deploy/fuzz.sh"
 fi

@@ -26,5 +26,10 @@ function(quad_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# The Fuzz build type builds the libFuzzer targets only (deploy/fuzz.sh).
+if(CMAKE_BUILD_TYPE STREQUAL "Fuzz")
+  add_subdirectory(fuzz)
+  return()
+endif()
 add_subdirectory(unit)
 add_subdirectory(process)
