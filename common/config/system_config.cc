@@ -85,6 +85,14 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   out.report_period_s = report_period_ms * kMsToS;
   v.closed("plant.loop_thread_priority", p.loop_thread_priority(), 0.0, 99.0);
   out.loop_thread_priority = static_cast<int>(p.loop_thread_priority());  // thrown if > 99
+  const std::size_t errors_before = v.errors().size();
+  out.state_envelope =
+      detail::convertStateEnvelope(p.state_envelope(), "plant.state_envelope", v);
+  // Only against valid bounds (and a valid x0: a non-finite entry is already reported).
+  if (v.errors().size() == errors_before && out.x0.allFinite()) {
+    detail::checkInsideEnvelope(out.x0, "plant.initial_state", out.state_envelope,
+                                "plant.state_envelope", v);
+  }
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include "common/control/controller.h"
 #include "common/control/weights.h"
 #include "common/model/quadrotor_params.h"
+#include "common/model/state_envelope.h"
 
 namespace quad::config {
 
@@ -46,6 +47,8 @@ struct PlantConfig {
   bool lockstep_paced;              ///< lockstep: never step faster than rate_hz
   double report_period_s;           ///< PlantReport period [s]
   int loop_thread_priority;         ///< real-time loop thread SCHED_FIFO priority, 0 = normal
+  /// Bounds on every state the plant publishes (x0 inside them); see StateEnvelope.
+  quad::model::StateEnvelope state_envelope;
 };
 
 struct ControllerConfig {

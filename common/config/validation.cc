@@ -225,6 +225,41 @@ quad::model::State convertInitialState(const google::protobuf::RepeatedField<dou
   return x0;
 }
 
+quad::model::StateEnvelope convertStateEnvelope(const pb::StateEnvelope& e, const std::string& path,
+                                                Validator& v) {
+  constexpr double kMaxBound = 1e9;
+  const std::string pre = path + ".";
+  v.openClosed(pre + "max_abs_position_m", e.max_abs_position_m(), 0.0, kMaxBound);
+  v.openClosed(pre + "max_abs_velocity_mps", e.max_abs_velocity_mps(), 0.0, kMaxBound);
+  v.openClosed(pre + "max_abs_angle_rad", e.max_abs_angle_rad(), 0.0, kMaxBound);
+  v.openClosed(pre + "max_abs_angular_rate_radps", e.max_abs_angular_rate_radps(), 0.0,
+               kMaxBound);
+  quad::model::StateEnvelope out;
+  out.max_abs_position_m = e.max_abs_position_m();
+  out.max_abs_velocity_mps = e.max_abs_velocity_mps();
+  out.max_abs_angle_rad = e.max_abs_angle_rad();
+  out.max_abs_angular_rate_radps = e.max_abs_angular_rate_radps();
+  return out;
+}
+
+void checkInsideEnvelope(const quad::model::State& x0, const std::string& path,
+                         const quad::model::StateEnvelope& envelope,
+                         const std::string& envelope_path, Validator& v) {
+  static constexpr const char* kBounds[4] = {"max_abs_position_m", "max_abs_velocity_mps",
+                                             "max_abs_angle_rad", "max_abs_angular_rate_radps"};
+  for (int i = 0; i < 12; ++i) {
+    quad::model::State one = quad::model::State::Zero();
+    one(i) = x0(i);
+    const quad::model::EnvelopeViolation out = quad::model::checkEnvelope(one, envelope);
+    if (!out) continue;
+    const int bound = (i < 6 ? 0 : 2) + (i % 2);
+    v.require(indexed(path, i), x0(i), false,
+              std::string("finite and |") + quad::model::stateName(i) + "| <= " +
+                  formatDouble(out.limit) + " " + quad::model::stateUnit(i) + " (" +
+                  envelope_path + "." + kBounds[bound] + ")");
+  }
+}
+
 bool isValidName(const std::string& name) {
   if (name.empty()) return false;
   for (const char c : name) {

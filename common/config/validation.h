@@ -13,9 +13,11 @@
 #include <vector>
 
 #include "common/config/experiment.pb.h"
+#include "common/config/system.pb.h"
 #include "common/control/weights.h"
 #include "common/model/quadrotor.h"
 #include "common/model/quadrotor_params.h"
+#include "common/model/state_envelope.h"
 
 namespace quad::config::detail {
 
@@ -75,6 +77,17 @@ quad::control::AltitudeConfig convertAltitude(const pb::AltitudeChannel& a, cons
 /// Initial state at path: 0 values give eq. (82), otherwise exactly 12 finite values.
 quad::model::State convertInitialState(const google::protobuf::RepeatedField<double>& values,
                                        const std::string& path, Validator& v);
+
+/// StateEnvelope block at path (e.g. "plant.state_envelope"): each bound in (0, 1e9].
+quad::model::StateEnvelope convertStateEnvelope(const pb::StateEnvelope& e, const std::string& path,
+                                                Validator& v);
+
+/// Checks that x0 (at path, e.g. "plant.initial_state") lies inside `envelope` (at
+/// envelope_path): one message per component outside, naming the component, its value and the
+/// bound.
+void checkInsideEnvelope(const quad::model::State& x0, const std::string& path,
+                         const quad::model::StateEnvelope& envelope,
+                         const std::string& envelope_path, Validator& v);
 
 /// True if name matches [a-z0-9_]+.
 bool isValidName(const std::string& name);

@@ -15,6 +15,12 @@ using State = Eigen::Matrix<double, 12, 1>;
 /// eq. (73) of the paper writes it).
 using Input = Eigen::Vector4d;
 
+/// The plant's limits on a commanded input: every u_i finite with |u_i| <= kMaxAbsCommand
+/// [N or N m], and u1 >= 0 [N]. A control beyond them is a broken controller and rejected
+/// (services/plant/control_classifier.h); a law is accepted only if it commands within them
+/// (common/control/sampled_loop.h).
+inline constexpr double kMaxAbsCommand = 1e6;
+
 /// The initial state of the paper's experiment, eq. (82): phi = pi/4, theta = pi/2,
 /// psi = 3pi/4 [rad], every rate, position and velocity zero.
 inline State paperInitialState() {

@@ -72,8 +72,9 @@ void copyError(const char* what, StepResult* out) {
 
 ControlLoop::ControlLoop(const model::QuadrotorParams& params,
                          const control::AltitudeConfig& altitude, control::ControllerKind initial,
-                         const WeightDiagonals& weights, math::CareOptions care_options)
-    : params_(params), altitude_(altitude), care_options_(care_options) {
+                         const WeightDiagonals& weights, const control::LawAcceptance& acceptance,
+                         math::CareOptions care_options)
+    : params_(params), altitude_(altitude), acceptance_(acceptance), care_options_(care_options) {
   sets_.push_back(buildLawSet(0, weights));
   active_ = sets_.back()->select(initial, nullptr);
   known_active_ = active_;
@@ -86,8 +87,13 @@ std::unique_ptr<ControlLoop::LawSet> ControlLoop::buildLawSet(uint32_t generatio
                                                               const WeightDiagonals& w) const {
   const std::string error = config::validateWeightDiagonals(w.first, w.second);
   if (!error.empty()) throw std::invalid_argument(error);
-  return std::make_unique<LawSet>(generation, w, config::weightsFromDiagonals(w.first, w.second),
-                                  params_, altitude_, care_options_);
+  auto set = std::make_unique<LawSet>(generation, w,
+                                      config::weightsFromDiagonals(w.first, w.second), params_,
+                                      altitude_, care_options_);
+  // Both laws, before anyone can run them (the checks reset their per-run memory).
+  control::requireLawFlies(set->classic, params_, acceptance_);
+  control::requireLawFlies(set->modified, params_, acceptance_);
+  return set;
 }
 
 // ---- control path ----
@@ -224,6 +230,8 @@ SwapOutcome ControlLoop::requestSwap(uint64_t request_id, const std::string& con
   if (weights) {
     try {  // buildLawSet validates the weights first (std::invalid_argument)
       built = buildLawSet(next_generation_, *weights);
+    } catch (const control::LawCheckError& e) {
+      return reject(std::string("the weights cannot fly: ") + e.what());
     } catch (const math::RiccatiError& e) {
       return reject(std::string("the weights give no usable control law: ") + e.what());
     } catch (const std::invalid_argument& e) {

@@ -32,6 +32,7 @@
 
 #include "common/control/altitude.h"
 #include "common/control/controller.h"
+#include "common/control/sampled_loop.h"
 #include "common/control/weights.h"
 #include "common/math/care.h"
 #include "common/model/quadrotor.h"
@@ -95,12 +96,16 @@ struct ControlLoopStatus {
 
 class ControlLoop {
  public:
-  /// Builds the initial LawSet (generation 0) and makes `initial` active.
+  /// Builds the initial LawSet (generation 0) and makes `initial` active. Every LawSet (this
+  /// one and each swap's) must pass `acceptance` with both laws (control::requireLawFlies: the
+  /// sampled loop at acceptance.rate_hz is stable with its margin, and the control from
+  /// acceptance.x0 is within the plant's limits).
   /// @throws std::invalid_argument for weights the config rules refuse (validateWeightDiagonals)
-  ///         or invalid parameters; math::RiccatiError if the modified law's ARE has no solution.
+  ///         or invalid parameters; math::RiccatiError if the modified law's ARE has no solution;
+  ///         control::LawCheckError (with the reason) if a law fails `acceptance`.
   ControlLoop(const model::QuadrotorParams& params, const control::AltitudeConfig& altitude,
               control::ControllerKind initial, const WeightDiagonals& weights,
-              math::CareOptions care_options = {});
+              const control::LawAcceptance& acceptance = {}, math::CareOptions care_options = {});
   ~ControlLoop();
   ControlLoop(const ControlLoop&) = delete;
   ControlLoop& operator=(const ControlLoop&) = delete;
@@ -127,7 +132,9 @@ class ControlLoop {
 
   /// Validates a swap to `controller` ("classic" or "modified"), with new weight diagonals or,
   /// without them, the running law's weights. With weights, a new LawSet (both laws, generation
-  /// + 1) is built here. Accepted: the selection becomes pending (replacing a pending one, which
+  /// + 1) is built here and must pass the acceptance given at construction; if not, the swap is
+  /// rejected with the reason ("the weights cannot fly: ...") and nothing changes (no
+  /// generation is used up). Accepted: the selection becomes pending (replacing a pending one, which
   /// then never takes effect) and the control path installs it at its next step().
   SwapOutcome requestSwap(uint64_t request_id, const std::string& controller,
                           const std::optional<WeightDiagonals>& weights);
@@ -161,6 +168,7 @@ class ControlLoop {
 
   model::QuadrotorParams params_;
   control::AltitudeConfig altitude_;
+  control::LawAcceptance acceptance_;
   math::CareOptions care_options_;
 
   // Supervisor → control path handover: the only pointer both sides write.

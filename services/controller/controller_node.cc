@@ -40,7 +40,9 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
                                const services::DdsOptions& dds)
     : config_(config),
       loop_(config.params, config.controller.altitude, initial,
-            WeightDiagonals{config.controller.q_diag, config.controller.r_diag}),
+            WeightDiagonals{config.controller.q_diag, config.controller.r_diag},
+            control::LawAcceptance{config.loop.rate_hz, config.plant.x0,
+                                   control::LawAcceptance{}.min_decay_fraction}),
       control_deadline_(services::secondsToNs(config.loop.deadline_s)) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};

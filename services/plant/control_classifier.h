@@ -17,10 +17,12 @@
 #include <array>
 #include <cstdint>
 
+#include "common/model/quadrotor.h"
+
 namespace quad::plant {
 
 /// Largest accepted |u_i| of a control [N or N m]: anything beyond is a broken controller.
-inline constexpr double kMaxAbsInput = 1e6;
+inline constexpr double kMaxAbsInput = model::kMaxAbsCommand;
 /// States whose "already answered" bit is kept exactly (duplicate vs late).
 inline constexpr uint64_t kAnsweredWindow = 64;
 

@@ -22,6 +22,9 @@
 namespace {
 
 namespace pb = quad::config::pb;
+
+/// A step left plant.state_envelope: the plant stopped in its terminal safe state.
+constexpr int kExitStateEnvelope = 3;
 using quad::config::PlantMode;
 using quad::config::SystemConfig;
 
@@ -45,7 +48,9 @@ the loop latency of every answered cycle. At the end: a key=value summary on std
 )" + quad::services::commonFlagsHelp() +
          R"(
 Exit status: 0 when the run completes or on SIGINT/SIGTERM; 2 on bad arguments or config; 1 on
-a runtime failure (no first control in time, a lockstep state unanswered, DDS or I/O error).
+a runtime failure (no first control in time, a lockstep state unanswered, DDS or I/O error);
+3 when a step gave a non-finite state or one outside plant.state_envelope (the plant stopped in
+its terminal safe state: the state is never published, the last valid one is final).
 Control rules, failsafe, CSV columns and summary keys: docs/services.md.
 )";
 }
@@ -119,6 +124,7 @@ int run(int argc, char** argv) {
       result.outcome == quad::plant::RunOutcome::kLockstepTimeout) {
     status = 1;
   }
+  if (result.outcome == quad::plant::RunOutcome::kStateEnvelope) status = kExitStateEnvelope;
   if (result.outcome == quad::plant::RunOutcome::kInterrupted) {
     spdlog::info("stopped by {} at seq {}",
                  quad::services::Shutdown::signalNumber() == SIGTERM ? "SIGTERM" : "SIGINT",

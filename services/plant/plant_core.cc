@@ -14,6 +14,10 @@ model::Quadrotor makeModel(const PlantCoreOptions& o) {
     throw std::invalid_argument("PlantCore: dt_s must be finite and > 0");
   }
   if (!o.x0.allFinite()) throw std::invalid_argument("PlantCore: x0 must be finite");
+  model::validate(o.envelope);
+  if (const model::EnvelopeViolation v = model::checkEnvelope(o.x0, o.envelope)) {
+    throw std::invalid_argument("PlantCore: x0 outside the state envelope: " + model::describe(v));
+  }
   if (o.failsafe_after_periods == 0) {
     throw std::invalid_argument("PlantCore: failsafe_after_periods must be >= 1");
   }
@@ -113,7 +117,19 @@ StepEvents PlantCore::step() {
 
   // The same calls, in the same order, as sim::simulate.
   const model::Actuation act = model_.actuate(row.u);
-  state_.x = model_.step(state_.x, act, options_.dt_s);
+  const model::State next = model_.step(state_.x, act, options_.dt_s);
+  if (const model::EnvelopeViolation v = model::checkEnvelope(next, options_.envelope)) {
+    // Terminal safe state: x_{n+1} is dropped, x_n stays the newest (and last) state.
+    terminal_ = TerminalState{ev.seq, v, act.u};
+    std::lock_guard<std::mutex> lock(mutex_);
+    open_seq_ = ev.seq;
+    envelope_exceeded_ = true;
+    stopped_ = true;
+    finished_ = true;
+    deadline_.setCounting(false);
+    return ev;
+  }
+  state_.x = next;
   state_.seq = ev.seq + 1;
   state_.t = static_cast<double>(state_.seq) * options_.dt_s;
   state_.u_applied = act.u;
@@ -182,6 +198,7 @@ Counters PlantCore::countersLocked() const {
   c.deadline_misses_queued = deadline.queued;
   c.deadline_misses_timer_late = deadline.timer_late;
   c.state_gap_max_ns = deadline.gap_max_ns;
+  c.state_envelope_exceeded = envelope_exceeded_;
   return c;
 }
 

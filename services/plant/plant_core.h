@@ -21,9 +21,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 
 #include "common/model/quadrotor.h"
 #include "common/model/quadrotor_params.h"
+#include "common/model/state_envelope.h"
 #include "common/stats/histogram.h"
 #include "services/plant/control_classifier.h"
 #include "services/plant/deadline_watch.h"
@@ -60,6 +62,9 @@ struct Counters {
   uint64_t deadline_misses_timer_late = 0;
   int64_t state_gap_max_ns = 0;  ///< longest time between two states published (real time)
   double sim_time_s = 0.0;       ///< t of the newest state [s]
+  /// A step integrated a state outside PlantCoreOptions::envelope: the run has ended in the
+  /// terminal safe state (PlantCore::terminal()).
+  bool state_envelope_exceeded = false;
 };
 
 struct PlantCoreOptions {
@@ -76,6 +81,16 @@ struct PlantCoreOptions {
   /// Steps of the run (0 = unbounded). In real-time mode the final state (seq == steps) is not
   /// answered: controls arriving for it are ignored.
   long steps = 0;
+  /// Every state the core holds (x0 and each integrated one) lies inside it; see step().
+  model::StateEnvelope envelope;
+};
+
+/// Why the run ended in the terminal safe state: the state integrated from `from_seq` left the
+/// envelope. state() stays the last valid state (seq from_seq).
+struct TerminalState {
+  uint64_t from_seq = 0;               ///< the step from_seq -> from_seq + 1 was refused
+  model::EnvelopeViolation violation;  ///< the first component outside (value may be NaN/inf)
+  model::Input u = model::Input::Zero();  ///< the input that step applied (after the actuator)
 };
 
 /// A state to publish (VehicleState without the DDS-only fields).
@@ -114,8 +129,9 @@ struct ReportBatch {
 
 class PlantCore {
  public:
-  /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, a non-finite x0,
-  ///         failsafe_after_periods == 0, steps < 0 or state_deadline_ns < 0.
+  /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, an invalid
+  ///         envelope, an x0 outside it (or not finite), failsafe_after_periods == 0, steps < 0 or
+  ///         state_deadline_ns < 0.
   explicit PlantCore(const PlantCoreOptions& options);
   PlantCore(const PlantCore&) = delete;
   PlantCore& operator=(const PlantCore&) = delete;
@@ -140,7 +156,13 @@ class PlantCore {
   /// Closes cycle n with its input (the on-time control, else the held one, else the failsafe),
   /// opens cycle n+1, appends row n to the sink, integrates x_{n+1} = step(x_n, actuate(u), dt)
   /// and updates state(). Exactly sim::simulate's actuate/step calls for the same inputs.
+  /// If x_{n+1} is not finite or leaves options.envelope, the core enters its terminal safe
+  /// state instead: state() stays x_n (seq n; x_{n+1} is never exposed), cycle n+1 is not
+  /// opened (counters().cycles stays n), the run is over as after finish() (controls are ignored,
+  /// finish() appends nothing more) and terminal() says why. Must not be called after that.
   StepEvents step();
+  /// Set once step() has refused a state outside the envelope; empty otherwise.
+  const std::optional<TerminalState>& terminal() const { return terminal_; }
   /// Ends the run: controls received afterwards are ignored, and the last row (the open cycle)
   /// is appended with, in lockstep mode, the on-time answer if it has arrived (counted on time),
   /// else the held input. Returns whether that answer was taken.
@@ -180,6 +202,7 @@ class PlantCore {
 
   // Loop thread only.
   StateOut state_;
+  std::optional<TerminalState> terminal_;
   TrajectorySink* sink_ = nullptr;
 
   // Guarded by mutex_ (hold_ is written by the loop thread under the mutex and may be read by it
@@ -195,6 +218,7 @@ class PlantCore {
   LoopReportBuffer report_;
   uint64_t states_resent_ = 0;
   uint64_t overruns_ = 0;
+  bool envelope_exceeded_ = false;
 
   DeadlineWatch deadline_;  ///< synchronised itself
 };

@@ -10,11 +10,13 @@
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "services/contract/codes.h"
 #include "services/plant/periodic_schedule.h"
+#include "services/plant/plant_setup.h"
 #include "services/runtime/clock.h"
 #include "services/runtime/rate_limit.h"
 #include "services/runtime/realtime.h"
@@ -168,6 +170,19 @@ class Loop {
   bool lockstep() const { return cfg_.plant.mode == config::PlantMode::kLockstep; }
   bool isFinal(uint64_t seq) const { return steps_ > 0 && seq >= steps_; }
 
+  /// After a step: true (result set, error logged once) if the core refused the state.
+  bool terminated(RunResult* result) {
+    const std::optional<TerminalState>& t = core_.terminal();
+    if (!t) return false;
+    result->outcome = RunOutcome::kStateEnvelope;
+    result->message = "terminal safe state: " + terminalReason(*t) + " with input u = [" +
+                      std::to_string(t->u(0)) + ", " + std::to_string(t->u(1)) + ", " +
+                      std::to_string(t->u(2)) + ", " + std::to_string(t->u(3)) +
+                      "]; the state was not published, the loop stopped and state " +
+                      std::to_string(core_.state().seq) + " (the last valid one) is final";
+    return true;  // main prints the message
+  }
+
   void logStep(const StepEvents& ev) {
     if (ev.failsafe_entered) {
       spdlog::warn(
@@ -208,6 +223,7 @@ class Loop {
     while (true) {
       // Boundary of cycle n: step with its input, then publish state n+1.
       logStep(core_.step());
+      if (terminated(&result)) return result;
       const bool final = isFinal(core_.state().seq);
       node_.publishState(core_.state(), final ? contract::kStateFinal : 0u);
       const int64_t published = steadyNowNs();
@@ -243,6 +259,7 @@ class Loop {
     PeriodicSchedule schedule(cfg_.loop.dt_s * 1e9, steadyNowNs());
     while (!isFinal(core_.state().seq)) {
       logStep(core_.step());
+      if (terminated(&result)) return result;
       if (cfg_.plant.lockstep_paced) {
         if (!sleepUntil(schedule.current())) {
           result.outcome = RunOutcome::kInterrupted;

@@ -18,6 +18,9 @@ enum class RunOutcome {
   kInterrupted,      ///< SIGINT/SIGTERM
   kStartTimeout,     ///< no control answered state 0 within plant.start_timeout_s
   kLockstepTimeout,  ///< a state stayed unanswered for plant.lockstep_timeout_s
+  /// A step gave a state outside plant.state_envelope (PlantCore::terminal()): the loop stopped
+  /// at once and the last valid state was published again with contract::kStateFinal.
+  kStateEnvelope,
 };
 
 struct RunResult {

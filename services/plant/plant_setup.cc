@@ -4,6 +4,11 @@
 
 namespace quad::plant {
 
+std::string terminalReason(const TerminalState& t) {
+  return "step " + std::to_string(t.from_seq) + " -> " + std::to_string(t.from_seq + 1) +
+         " gave " + model::describe(t.violation) + " (plant.state_envelope)";
+}
+
 PlantCoreOptions coreOptions(const config::SystemConfig& cfg) {
   PlantCoreOptions o;
   o.vehicle_id = cfg.vehicle_id;
@@ -14,6 +19,7 @@ PlantCoreOptions coreOptions(const config::SystemConfig& cfg) {
   o.x0 = cfg.plant.x0;
   o.lockstep = cfg.plant.mode == config::PlantMode::kLockstep;
   o.steps = cfg.plant.steps;
+  o.envelope = cfg.plant.state_envelope;
   if (!o.lockstep) o.state_deadline_ns = services::secondsToNs(cfg.loop.deadline_s);
   return o;
 }
@@ -43,7 +49,9 @@ void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Co
       .fixed("loop_latency_p99_us", us(lat.p99), 3)
       .fixed("loop_latency_max_us", us(lat.max), 3)
       .exact("final_attitude_norm", core.state().x.segment<6>(6).norm())
-      .exact("sim_time_s", core.state().t);
+      .exact("sim_time_s", core.state().t)
+      .text("terminal", core.terminal() ? "state_envelope" : "none");
+  if (core.terminal()) out->text("terminal_reason", terminalReason(*core.terminal()));
 }
 
 }  // namespace quad::plant

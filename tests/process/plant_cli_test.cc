@@ -68,12 +68,16 @@ std::vector<CsvRow> readTrajectory(const std::string& path, std::string* header)
 
 /// A minimal controller on a DDS domain: answers each VehicleState with the classic SDRE law
 /// (computed once per seq; a resent state gets the cached answer, so that the law runs exactly
-/// as in sim::simulate), unless `answer(seq)` says not to. Its control writer offers
-/// `deadline_s` (0: none), as the controller does.
+/// as in sim::simulate), or with `control(x)` if given, unless `answer(seq)` says not to. Its
+/// control writer offers `deadline_s` (0: none), as the controller does. It counts the states
+/// received with a non-finite value.
 class TestController : public dds::DataReaderListener {
  public:
-  TestController(int domain, std::function<bool(uint64_t)> answer, double deadline_s = 0.0)
+  using ControlFn = std::function<quad::model::Input(const quad::model::State&)>;
+  TestController(int domain, std::function<bool(uint64_t)> answer, double deadline_s = 0.0,
+                 ControlFn control = nullptr)
       : answer_(std::move(answer)),
+        control_(std::move(control)),
         law_(quad::model::QuadrotorParams{}, quad::control::SdreWeights{},
              quad::control::AltitudeConfig{}) {
     node_ = std::make_unique<quad::services::DdsNode>(
@@ -91,15 +95,19 @@ class TestController : public dds::DataReaderListener {
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       ++states_;
-      if (s.flags() & quad::msg::STATE_FLAG_FINAL) final_seen_ = true;
+      quad::model::State x;
+      for (int i = 0; i < 12; ++i) x(i) = s.x()[static_cast<std::size_t>(i)];
+      if (!x.allFinite()) ++non_finite_states_;
+      if (s.flags() & quad::msg::STATE_FLAG_FINAL) {
+        final_seen_ = true;
+        final_seq_ = s.seq();
+      }
       if (!answer_(s.seq())) continue;
       if (!has_last_ || s.seq() != cmd_.state_seq()) {
-        quad::model::State x;
-        for (int i = 0; i < 12; ++i) x(i) = s.x()[static_cast<std::size_t>(i)];
-        const quad::control::ControlOutput out = law_.compute(x);
+        const quad::model::Input u = control_ ? control_(x) : law_.compute(x).u;
         cmd_.vehicle_id(s.vehicle_id());
         cmd_.state_seq(s.seq());
-        for (int i = 0; i < 4; ++i) cmd_.u()[static_cast<std::size_t>(i)] = out.u(i);
+        for (int i = 0; i < 4; ++i) cmd_.u()[static_cast<std::size_t>(i)] = u(i);
         cmd_.controller(quad::msg::CONTROLLER_CLASSIC);
         has_last_ = true;
       }
@@ -109,10 +117,13 @@ class TestController : public dds::DataReaderListener {
   }
 
   bool finalSeen() const { return final_seen_; }
+  uint64_t finalSeq() const { return final_seq_; }
   uint64_t states() const { return states_; }
+  uint64_t nonFiniteStates() const { return non_finite_states_; }
 
  private:
   std::function<bool(uint64_t)> answer_;
+  ControlFn control_;
   quad::control::ClassicSdre law_;
   std::unique_ptr<quad::services::DdsNode> node_;
   dds::DataWriter* writer_ = nullptr;
@@ -120,7 +131,9 @@ class TestController : public dds::DataReaderListener {
   quad::msg::ControlCommand cmd_;
   bool has_last_ = false;
   std::atomic<bool> final_seen_{false};
+  std::atomic<uint64_t> final_seq_{0};
   std::atomic<uint64_t> states_{0};
+  std::atomic<uint64_t> non_finite_states_{0};
 };
 
 class PlantCli : public ::testing::Test {
@@ -311,6 +324,70 @@ TEST_F(PlantCli, RealtimeEntersAndLeavesTheFailsafeWhenTheControllerPauses) {
   EXPECT_EQ(rows[95].failsafe, 0);
   EXPECT_EQ(rows[95].controller, "classic");
   EXPECT_TRUE(controller.finalSeen());
+}
+
+TEST_F(PlantCli, HugeControlsEndInTheTerminalSafeStateWithoutANonFiniteState) {
+  // GIVEN a controller answering every state on time with torque inputs of 9e5 (below the
+  // plant's control limit of 1e6, far beyond what the vehicle can do)
+  TestController controller(
+      130, [](uint64_t) { return true; }, /*deadline_s=*/5.0 / 1000,
+      [](const quad::model::State&) { return quad::model::Input(0.5 * 9.81, 9e5, 9e5, 9e5); });
+  const std::string csv = dir_ + "/huge.csv";
+  // WHEN the plant flies 2 s in real time
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = runToCompletion(
+      {kPlant, "--duration", "2", "--trajectory", csv, "--domain", "130"}, {},
+      std::chrono::seconds(60));
+  ASSERT_FALSE(r.timed_out);
+  // THEN it stops at the first step that leaves the envelope, with the documented status 3
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+  EXPECT_THAT(r.err, HasSubstr("terminal safe state: step 0 -> 1 gave x[7] (phidot) = "));
+  EXPECT_THAT(r.err, HasSubstr("must be finite and |phidot| <= 200 rad/s"));
+  // and the summary says why
+  const auto kv = quad::testing::parseKeyValues(r.out);
+  ASSERT_TRUE(kv.count("terminal")) << r.out;
+  EXPECT_EQ(kv.at("terminal"), "state_envelope");
+  EXPECT_THAT(kv.at("terminal_reason"), HasSubstr("x[7] (phidot)"));
+  EXPECT_THAT(kv.at("terminal_reason"), HasSubstr("plant.state_envelope"));
+  EXPECT_EQ(kv.at("cycles"), "0");
+  EXPECT_EQ(std::stod(kv.at("final_attitude_norm")),
+            quad::model::paperInitialState().segment<6>(6).norm());
+  // No state the controller received was ever non-finite; the last valid one came as final.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(controller.nonFiniteStates(), 0u);
+  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_EQ(controller.finalSeq(), 0u);
+  std::string header;
+  const auto rows = readTrajectory(csv, &header);
+  ASSERT_EQ(rows.size(), 1u);  // state 0 with the input that would have left the envelope
+  EXPECT_EQ(rows[0].numbers[15], 9e5);
+}
+
+TEST_F(PlantCli, LockstepHugeControlsNeverPublishANonFiniteState) {
+  // GIVEN the widest envelope allowed (1e9 on every bound) and a controller answering every
+  // state with torque inputs of 9e5: the rates soon make RK4 diverge towards inf and NaN
+  TestController controller(
+      131, [](uint64_t) { return true; }, 0.0,
+      [](const quad::model::State&) { return quad::model::Input(0.5 * 9.81, 9e5, 9e5, 9e5); });
+  const std::string cfg = writeConfig(
+      dir_, "ls.pb.txt",
+      "plant { mode: PLANT_LOCKSTEP state_envelope { max_abs_position_m: 1e9 "
+      "max_abs_velocity_mps: 1e9 max_abs_angle_rad: 1e9 max_abs_angular_rate_radps: 1e9 } }\n");
+  const auto r = runToCompletion({kPlant, "--config", cfg, "--duration", "1", "--domain", "131"},
+                                 {}, std::chrono::seconds(60));
+  ASSERT_FALSE(r.timed_out);
+  // THEN a step gives a state beyond 1e9 or a non-finite one, and the plant stops there
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  const auto kv = quad::testing::parseKeyValues(r.out);
+  ASSERT_TRUE(kv.count("terminal")) << r.out;
+  EXPECT_EQ(kv.at("terminal"), "state_envelope");
+  EXPECT_GE(std::stol(kv.at("cycles")), 1);
+  EXPECT_LT(std::stol(kv.at("cycles")), 1000);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(controller.nonFiniteStates(), 0u);
+  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_EQ(controller.finalSeq(), static_cast<uint64_t>(std::stol(kv.at("cycles"))));
 }
 
 TEST_F(PlantCli, SigintEndsAnUnboundedRunCleanly) {

@@ -194,6 +194,75 @@ TEST(ControlLoop, RejectedRequestsLeaveTheRunningLawUntouched) {
   EXPECT_EQ(s.active_since_seq, 0u);
 }
 
+TEST(ControlLoop, WeightsThatCannotFlyAtTheLoopRateAreRejectedAndChangeNothing) {
+  // GIVEN classic at 1 kHz, with generation 1 (Q = 100 I) installed, and a twin without requests
+  ControlLoop loop = makeLoop(ControllerKind::kClassic);
+  ControlLoop twin = makeLoop(ControllerKind::kClassic);
+  ASSERT_EQ(loop.requestSwap(1, "classic", diagonals(100, 1)).result,
+            SwapOutcome::Result::kPending);
+  ASSERT_EQ(twin.requestSwap(1, "classic", diagonals(100, 1)).result,
+            SwapOutcome::Result::kPending);
+  Flight flight(&loop);
+  for (int k = 0; k < 10; ++k) {
+    const model::State x = flight.state();
+    flight.step();
+    StepResult t;
+    ASSERT_TRUE(twin.step(flight.seq() - 1, x, &t));
+  }
+  const std::size_t sets = loop.lawSetsHeld();
+  // WHEN weights arrive whose sampled loop is unstable at 1 kHz, for either law
+  const SwapOutcome classic = loop.requestSwap(2, "classic", diagonals(1e6, 1e-3));
+  const SwapOutcome modified = loop.requestSwap(3, "modified", diagonals(1e6, 1e-3));
+  // THEN both are rejected with the reason
+  for (const SwapOutcome* o : {&classic, &modified}) {
+    EXPECT_EQ(o->result, SwapOutcome::Result::kRejected);
+    EXPECT_THAT(o->message, HasSubstr("the weights cannot fly: "));
+    EXPECT_THAT(o->message, HasSubstr("at 1000 Hz"));
+    EXPECT_THAT(o->message, HasSubstr("unstable"));
+  }
+  // AND the running law, its weights and generation are untouched, no law set was kept
+  EXPECT_EQ(loop.lawSetsHeld(), sets);
+  for (int k = 0; k < 20; ++k) {
+    const model::State x = flight.state();
+    const StepResult r = flight.step();
+    StepResult t;
+    ASSERT_TRUE(twin.step(flight.seq() - 1, x, &t));
+    EXPECT_EQ(r.kind, ControllerKind::kClassic);
+    EXPECT_FALSE(r.switched);
+    EXPECT_EQ(r.generation, 1u);
+    EXPECT_EQ(r.request_id, 1u);
+    expectSameControl(r.u, t.u);
+  }
+  ControlLoopStatus s = loop.status();
+  EXPECT_EQ(s.generation, 1u);
+  EXPECT_EQ(s.q_diag[0], 100.0);
+  EXPECT_EQ(s.swaps_rejected, 2u);
+  // AND the next accepted weights get the next generation (a rejection uses none up)
+  const SwapOutcome next = loop.requestSwap(4, "modified", diagonals(1, 100));
+  ASSERT_EQ(next.result, SwapOutcome::Result::kPending) << next.message;
+  EXPECT_EQ(next.generation, 2u);
+}
+
+TEST(ControlLoop, StartUpWeightsThatCannotFlyThrowWithTheReason) {
+  // q = 1e6, r = 1e-3: unstable at 1 kHz with a period of delay
+  try {
+    ControlLoop loop(model::QuadrotorParams{}, control::AltitudeConfig{}, ControllerKind::kModified,
+                     diagonals(1e6, 1e-3), control::LawAcceptance{1000.0, model::paperInitialState()});
+    FAIL() << "accepted";
+  } catch (const control::LawCheckError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("classic law: at 1000 Hz"));
+    EXPECT_THAT(e.what(), HasSubstr("unstable"));
+  }
+  // Q = 100 I flies at 1 kHz but not at 10 Hz.
+  EXPECT_NO_THROW(ControlLoop(model::QuadrotorParams{}, control::AltitudeConfig{},
+                              ControllerKind::kClassic, diagonals(100, 1),
+                              control::LawAcceptance{1000.0, model::paperInitialState()}));
+  EXPECT_THROW(ControlLoop(model::QuadrotorParams{}, control::AltitudeConfig{},
+                           ControllerKind::kClassic, diagonals(100, 1),
+                           control::LawAcceptance{10.0, model::paperInitialState()}),
+               control::LawCheckError);
+}
+
 TEST(ControlLoop, ARejectionDoesNotCancelAPendingRequest) {
   ControlLoop loop = makeLoop(ControllerKind::kClassic);
   Flight flight(&loop);

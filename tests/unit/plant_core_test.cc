@@ -191,6 +191,93 @@ TEST(PlantCoreFailsafe, HoversAfterKMissingPeriodsAndLeavesAtTheFirstOnTimeContr
   EXPECT_FALSE(c.failsafe_active);
 }
 
+TEST(PlantCoreEnvelope, RefusesAStateOutsideTheEnvelopeAndEndsTheRun) {
+  // GIVEN a plant whose torque control is huge but below the control limit (kMaxAbsInput)
+  PlantCoreOptions o = realtimeOptions();
+  o.steps = 1000;
+  PlantCore core(o);
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  ControlSample huge = control(0, 5.0, 0.9 * kMaxAbsInput);
+  // WHEN it steps with it, answered on time every cycle, until the core refuses a state
+  uint64_t seq = 0;
+  for (; seq < 50 && !core.terminal(); ++seq) {
+    huge.state_seq = seq;
+    ASSERT_EQ(deliver(core, huge), Verdict::kOnTime);
+    const model::State before = core.state().x;
+    core.step();
+    // THEN every state it holds (and would publish) is finite and inside the envelope
+    ASSERT_TRUE(core.state().x.allFinite()) << "seq " << core.state().seq;
+    ASSERT_FALSE(model::checkEnvelope(core.state().x, o.envelope));
+    if (core.terminal()) {
+      EXPECT_EQ(core.state().x, before);
+    }
+  }
+  ASSERT_TRUE(core.terminal().has_value());
+  const TerminalState& t = *core.terminal();
+  // The rate phidot = l/Ix u2 dt = 33 333 rad/s after one step: the first step is refused.
+  EXPECT_EQ(t.from_seq, 0u);
+  EXPECT_EQ(t.violation.index, 7);
+  EXPECT_EQ(t.violation.limit, o.envelope.max_abs_angular_rate_radps);
+  EXPECT_GT(t.violation.value, 1e4);
+  EXPECT_EQ(t.u(1), 0.9 * kMaxAbsInput);
+  EXPECT_EQ(model::describe(t.violation).rfind("x[7] (phidot) = ", 0), 0u);
+  EXPECT_EQ(core.state().seq, 0u);
+  EXPECT_EQ(core.state().x, o.x0);
+  const Counters c = core.counters();
+  EXPECT_TRUE(c.state_envelope_exceeded);
+  EXPECT_EQ(c.cycles, 0u);
+  // The run is over: controls are ignored and finish() appends no second row for state 0.
+  huge.state_seq = 0;
+  EXPECT_EQ(deliver(core, huge), Verdict::kIgnored);
+  EXPECT_FALSE(core.finish());
+  ASSERT_EQ(rows.rows.size(), 1u);
+  EXPECT_EQ(rows.rows[0].seq, 0u);
+}
+
+TEST(PlantCoreEnvelope, CatchesNonFiniteStatesAndTheBoundOfEveryComponent) {
+  model::StateEnvelope e;
+  e.max_abs_position_m = 10;
+  e.max_abs_velocity_mps = 5;
+  e.max_abs_angle_rad = 2;
+  e.max_abs_angular_rate_radps = 3;
+  EXPECT_FALSE(model::checkEnvelope(model::State::Zero(), e));
+  const double limits[12] = {10, 5, 10, 5, 10, 5, 2, 3, 2, 3, 2, 3};
+  for (int i = 0; i < 12; ++i) {
+    SCOPED_TRACE(i);
+    model::State x = model::State::Zero();
+    x(i) = -limits[i];  // on the bound: inside
+    EXPECT_FALSE(model::checkEnvelope(x, e));
+    x(i) = std::nextafter(limits[i], 1e9);
+    const model::EnvelopeViolation v = model::checkEnvelope(x, e);
+    EXPECT_EQ(v.index, i);
+    EXPECT_EQ(v.limit, limits[i]);
+    for (const double bad : {std::numeric_limits<double>::quiet_NaN(),
+                             std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity()}) {
+      x(i) = bad;
+      EXPECT_EQ(model::checkEnvelope(x, e).index, i);
+    }
+  }
+  model::State x = model::State::Zero();
+  x(9) = std::numeric_limits<double>::quiet_NaN();
+  x(10) = 100.0;
+  // The first component outside is named, with its unit.
+  EXPECT_EQ(model::describe(model::checkEnvelope(x, e)),
+            "x[9] (thetadot) = nan rad/s: must be finite and |thetadot| <= 3 rad/s");
+  e.max_abs_angle_rad = 0.0;
+  EXPECT_THROW(model::validate(e), std::invalid_argument);
+}
+
+TEST(PlantCoreEnvelope, RefusesAnInitialStateOutsideTheEnvelope) {
+  PlantCoreOptions o = realtimeOptions();
+  o.x0(1) = 2e3;  // xdot beyond the default 1e3 m/s
+  EXPECT_THROW(PlantCore core(o), std::invalid_argument);
+  o.x0(1) = 0.0;
+  o.envelope.max_abs_position_m = -1.0;
+  EXPECT_THROW(PlantCore core(o), std::invalid_argument);
+}
+
 TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
   PlantCore core(realtimeOptions(1000));
   deliver(core, control(0));
@@ -336,6 +423,8 @@ TEST(PlantCoreThreads, ListenerLoopAndReporterKeepTheCountsConsistent) {
   PlantCoreOptions o = realtimeOptions(1000000);
   const uint64_t steps = 3000;
   o.steps = static_cast<long>(steps);
+  // The constant open-loop torques spin the vehicle beyond the default angle bound.
+  o.envelope.max_abs_angle_rad = 1e9;
   PlantCore core(o);
   std::atomic<uint64_t> published{0};
   std::atomic<bool> done{false};

@@ -61,6 +61,10 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_DOUBLE_EQ(cfg.plant.lockstep_resend_s, 0.05);
   EXPECT_FALSE(cfg.plant.lockstep_paced);
   EXPECT_DOUBLE_EQ(cfg.plant.report_period_s, 0.1);
+  EXPECT_EQ(cfg.plant.state_envelope.max_abs_position_m, 1e6);
+  EXPECT_EQ(cfg.plant.state_envelope.max_abs_velocity_mps, 1e3);
+  EXPECT_EQ(cfg.plant.state_envelope.max_abs_angle_rad, 20.0);
+  EXPECT_EQ(cfg.plant.state_envelope.max_abs_angular_rate_radps, 200.0);
 
   EXPECT_EQ(cfg.controller.initial, ControllerKind::kClassic);
   EXPECT_EQ(cfg.controller.weights.q, Matrix6d::Identity());
@@ -258,6 +262,35 @@ TEST(SystemConfig, RejectsOutOfRangePlantWithFieldPath) {
       {"plant { initial_state: [0, 0, 0] }",
        "sys.pb.txt: plant.initial_state has 3 values: expected exactly 12"},
   });
+}
+
+TEST(SystemConfig, RejectsABadStateEnvelopeOrAnInitialStateOutsideIt) {
+  expectAll({
+      {"plant { state_envelope { max_abs_position_m: 0 } }",
+       "sys.pb.txt: plant.state_envelope.max_abs_position_m = 0: must be in (0, 1000000000]"},
+      {"plant { state_envelope { max_abs_velocity_mps: -1 } }",
+       "plant.state_envelope.max_abs_velocity_mps = -1: must be in (0, 1000000000]"},
+      {"plant { state_envelope { max_abs_angle_rad: inf } }",
+       "plant.state_envelope.max_abs_angle_rad = inf: must be in (0, 1000000000]"},
+      {"plant { state_envelope { max_abs_angular_rate_radps: 2e9 } }",
+       "plant.state_envelope.max_abs_angular_rate_radps = 2e+09: must be in (0, 1000000000]"},
+      {"plant { initial_state: [0, 0, 0, 0, 0, 0, 0, 0, 1e308, 0, 0, 0] }",
+       "sys.pb.txt: plant.initial_state[8] = 1e+308: must be finite and |theta| <= 20 rad "
+       "(plant.state_envelope.max_abs_angle_rad)"},
+      {"plant { initial_state: [3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 6] "
+       "state_envelope { max_abs_angular_rate_radps: 5 max_abs_position_m: 2 } }",
+       "plant.initial_state[0] = 3: must be finite and |x| <= 2 m "
+       "(plant.state_envelope.max_abs_position_m)\n"
+       "sys.pb.txt: plant.initial_state[11] = 6: must be finite and |psidot| <= 5 rad/s "
+       "(plant.state_envelope.max_abs_angular_rate_radps)"},
+  });
+  const SystemConfig inside = parseSystemConfig(
+      "plant { initial_state: [2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -5] "
+      "state_envelope { max_abs_angular_rate_radps: 5 max_abs_position_m: 2 } }",
+      kSource);
+  EXPECT_EQ(inside.plant.state_envelope.max_abs_position_m, 2.0);
+  EXPECT_EQ(inside.plant.state_envelope.max_abs_angular_rate_radps, 5.0);
+  EXPECT_EQ(inside.plant.state_envelope.max_abs_velocity_mps, 1e3);
 }
 
 TEST(SystemConfig, RejectsFractionalStepCount) {
