@@ -175,6 +175,37 @@ TEST_F(ControllerCli, RefusedAndPendingSwapsLeaveTheRunningLaw) {
   }
 }
 
+// Weights that validate but whose sampled loop is unstable at the configured rate: refused at
+// start-up (exit 2 with the reason) and on a swap (rejected, exit 3, the law untouched).
+TEST_F(ControllerCli, WeightsThatCannotFlyAtTheLoopRateAreRefused) {
+  const std::string cfg = dir_ + "/stiff.pb.txt";
+  std::ofstream(cfg) << "controller { weights { q_diag: 1e6 r_diag: 1e-3 } }\n";
+  const RunResult start = runToCompletion({kController, "--config", cfg, "--domain", "132"}, {}, 30s);
+  EXPECT_EQ(start.exit_code, 2) << start.err;
+  EXPECT_THAT(start.err, HasSubstr("controller.weights: cannot build the control laws: "));
+  EXPECT_THAT(start.err, HasSubstr("at 1000 Hz"));
+  EXPECT_THAT(start.err, HasSubstr("the sampled loop is unstable"));
+  EXPECT_TRUE(start.out.empty()) << start.out;
+
+  ChildProcess controller;
+  startController(&controller, "133");
+  const RunResult swap =
+      quadctl("133", {"--timeout", "15", "swap", "modified", "--q", "1e6", "--r", "1e-3"});
+  EXPECT_EQ(swap.exit_code, 3) << swap.err << file("controller.err");
+  EXPECT_THAT(swap.err, HasSubstr("the weights cannot fly: "));
+  EXPECT_THAT(swap.err, HasSubstr("unstable"));
+  const RunResult after = quadctl("133", {"--timeout", "10", "status"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  auto kv = quad::testing::parseKeyValues(after.out);
+  EXPECT_EQ(kv["active_controller"], "classic");
+  EXPECT_EQ(kv["law_generation"], "0");
+  EXPECT_EQ(kv["q_diag"], "1,1,1,1,1,1");
+  EXPECT_EQ(kv["last_request_result"], "rejected");
+  EXPECT_EQ(kv["swaps_rejected"], "1");
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(15s), std::optional<int>(0)) << file("controller.err");
+}
+
 /// A stand-in plant: publishes a fixed state with increasing seq every 2 ms and records which
 /// law answered each seq.
 class TestPlant {

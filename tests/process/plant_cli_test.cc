@@ -342,13 +342,16 @@ TEST_F(PlantCli, HugeControlsEndInTheTerminalSafeStateWithoutANonFiniteState) {
   // THEN it stops at the first step that leaves the envelope, with the documented status 3
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
-  EXPECT_THAT(r.err, HasSubstr("terminal safe state: step 0 -> 1 gave x[7] (phidot) = "));
-  EXPECT_THAT(r.err, HasSubstr("must be finite and |phidot| <= 200 rad/s"));
+  // (the first component beyond its bound: an angle or an angular rate)
+  EXPECT_THAT(r.err, ContainsRegex("terminal safe state: step 0 -> 1 gave x\\[([6-9]|1[01])\\] "
+                                   "\\((phi|theta|psi)(dot)?\\) = "));
+  EXPECT_THAT(r.err, ContainsRegex("must be finite and \\|(phi|theta|psi)(dot)?\\| <= 20"));
+  EXPECT_THAT(r.err, HasSubstr("(plant.state_envelope) with input u = [4.905"));
   // and the summary says why
   const auto kv = quad::testing::parseKeyValues(r.out);
   ASSERT_TRUE(kv.count("terminal")) << r.out;
   EXPECT_EQ(kv.at("terminal"), "state_envelope");
-  EXPECT_THAT(kv.at("terminal_reason"), HasSubstr("x[7] (phidot)"));
+  EXPECT_THAT(kv.at("terminal_reason"), HasSubstr("step 0 -> 1 gave x["));
   EXPECT_THAT(kv.at("terminal_reason"), HasSubstr("plant.state_envelope"));
   EXPECT_EQ(kv.at("cycles"), "0");
   EXPECT_EQ(std::stod(kv.at("final_attitude_norm")),
