@@ -36,7 +36,9 @@ quad/controller_status. Runs until SIGINT/SIGTERM, then prints a key=value summa
                       controller.initial_controller)
 )" + quad::services::commonFlagsHelp() +
          R"(
-Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config, 1 on a runtime failure.
+Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config (including weights whose
+sampled loop cannot fly at loop.rate_hz, or whose control from plant.initial_state exceeds the
+plant's limits), 1 on a runtime failure.
 Summary keys, logs and the config fields used: docs/services.md.
 )";
 }
