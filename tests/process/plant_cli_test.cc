@@ -1,6 +1,7 @@
-// Process-level tests of quad_plant: the real executable on private DDS domains (91..95), its
-// command line, exit codes, the start timeout, and, against a small in-test controller over real
-// DDS, the lockstep reproduction of sim::simulate, the real-time failsafe and SIGINT handling.
+// Process-level tests of quad_plant: the real executable on private DDS domains (91..96, 130,
+// 131), its command line, exit codes, the start timeout, and, against a small in-test controller
+// over real DDS, the lockstep reproduction of sim::simulate, the real-time failsafe, the terminal
+// safe state after huge controls and SIGINT handling.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
