@@ -1,0 +1,341 @@
+// The flying system (plant, controller, monitor as processes over real Fast DDS) against a
+// careless or hostile participant played by this test process: states of the same vehicle from
+// a foreign writer with seqs that jump forward and back (at 1 kHz, and flooded as fast as this
+// process can write), and a flood of swap requests. Each test uses its own DDS domain id
+// (140-149) and every wait is bounded; the bounds are in docs/testing.md.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/model/quadrotor.h"
+#include "idl/controller_swap.h"
+#include "idl/vehicle_state.h"
+#include "process_util.h"
+#include "services/dds/dds_node.h"
+
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+using quad::testing::ChildProcess;
+using quad::testing::parseKeyValues;
+using quad::testing::readFile;
+using namespace std::chrono_literals;
+using KeyValues = std::map<std::string, std::string>;
+
+double number(const KeyValues& kv, const std::string& key) {
+  const auto it = kv.find(key);
+  if (it == kv.end()) {
+    ADD_FAILURE() << "missing key " << key;
+    return std::nan("");
+  }
+  return std::stod(it->second);
+}
+
+class InputAnomalyTest : public ::testing::Test {
+ protected:
+  void setUpRun(int domain, const std::string& config_text) {
+    domain_ = domain;
+    dir_ = quad::testing::makeTempDir("quad_anomaly_");
+    config_ = dir_ + "/system.pb.txt";
+    std::ofstream(config_) << config_text;
+  }
+  void TearDown() override {
+    if (dir_.empty()) return;
+    if (HasFailure()) {
+      std::printf("outputs kept in %s\n", dir_.c_str());
+      return;
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  void start(ChildProcess* p, const char* bin, const std::string& tag,
+             const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv = {bin,      "--config",   config_, "--domain",
+                                     std::to_string(domain_), "--profiles", QUAD_PROFILES_FILE};
+    for (const auto& a : extra) argv.push_back(a);
+    p->start(argv, {}, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
+  }
+  void startAll() {
+    start(&monitor_, QUAD_MONITOR_BIN, "monitor", {"--log", dir_ + "/run.qlog"});
+    start(&controller_, QUAD_CONTROLLER_BIN, "controller");
+    start(&plant_, QUAD_PLANT_BIN, "plant");
+  }
+  // Ends the flight: waits for the plant, then stops controller and monitor; all exit 0.
+  void finish() {
+    ASSERT_EQ(plant_.waitFor(120s), std::optional<int>(0)) << diagnostics();
+    std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
+    controller_.signal(SIGINT);
+    monitor_.signal(SIGINT);
+    ASSERT_EQ(controller_.waitFor(30s), std::optional<int>(0)) << diagnostics();
+    ASSERT_EQ(monitor_.waitFor(30s), std::optional<int>(0)) << diagnostics();
+  }
+  std::string file(const std::string& name) const { return readFile(dir_ + "/" + name); }
+  std::string diagnostics() const {
+    return "\n--- plant.err\n" + file("plant.err") + "\n--- controller.err\n" +
+           file("controller.err") + "\n--- monitor.err\n" + file("monitor.err");
+  }
+  std::unique_ptr<quad::services::DdsNode> node() const {
+    return std::make_unique<quad::services::DdsNode>(
+        quad::services::resolveDdsOptions(std::to_string(domain_), QUAD_PROFILES_FILE),
+        "foreign_participant");
+  }
+
+  int domain_ = 0;
+  std::string dir_, config_;
+  ChildProcess monitor_, controller_, plant_;
+};
+
+// Waits until the plant's log says its loop runs (the first control arrived).
+bool waitForLoop(const std::string& plant_err) {
+  return quad::testing::waitForFileContains(plant_err, "first control received", 30s);
+}
+
+// Publishes states of vehicle 1 from a foreign writer for `duration`: seqs alternately jump a
+// million ahead and fall back to small values (a hostile or restarted writer). period 0: as fast
+// as write() returns. Returns the number of states written.
+uint64_t publishForeignStates(dds::DataWriter* writer, std::chrono::microseconds period,
+                              std::chrono::milliseconds duration) {
+  quad::msg::VehicleState s;
+  s.vehicle_id(1);
+  const quad::model::State x = quad::model::paperInitialState();
+  for (int i = 0; i < 12; ++i) s.x()[static_cast<std::size_t>(i)] = x(i);
+  const auto start = std::chrono::steady_clock::now();
+  auto next = start;
+  uint64_t written = 0;
+  for (uint64_t i = 0; std::chrono::steady_clock::now() - start < duration; ++i) {
+    s.seq(i % 2 == 0 ? 1'000'000 + 1'000'000 * (i % 7) + i : i % 50);
+    if (writer->write(&s)) ++written;
+    if (period.count() > 0) {
+      next += period;
+      std::this_thread::sleep_until(next);
+    }
+  }
+  return written;
+}
+
+// Checks common to both state tests: the real loop kept flying and no counter reports the seq
+// anomalies as billions of lost samples.
+void expectLoopSurvivedAnomalies(const KeyValues& plant, const KeyValues& ctl,
+                                 const KeyValues& mon, const std::string& diag) {
+  const double cycles = number(plant, "cycles");
+  EXPECT_GE(cycles, 6000);
+  EXPECT_LT(number(plant, "final_attitude_norm"), 0.1) << diag;
+  // Sequence anomalies are counted as such, per writer, not as missed states.
+  EXPECT_GE(number(ctl, "seq_jumps"), 1) << diag;
+  EXPECT_GE(number(ctl, "seq_regressions"), 1) << diag;
+  EXPECT_GE(number(ctl, "state_writers_seen"), 2) << diag;
+  EXPECT_LE(number(ctl, "seq_gaps"), 0.1 * cycles) << diag;
+  EXPECT_GE(number(mon, "seq_jumps") + number(mon, "seq_regressions"), 1) << diag;
+  EXPECT_LE(number(mon, "lost_samples"), 0.1 * 2.0 * cycles / 10.0) << diag;
+}
+
+// GIVEN plant, controller and monitor flying at 1 kHz WHEN a foreign writer publishes states of
+// the same vehicle at 1 kHz for 3 s, its seq jumping a million ahead and back to small values
+// THEN the plant never enters the failsafe because of them (a host stall may still trip it once),
+// the controller counts jumps and regressions per writer, and no counter reports them as lost
+// samples.
+TEST_F(InputAnomalyTest, ForeignStatesWithSeqJumpsAt1kHzKeepTheLoopFlying) {
+  setUpRun(140, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
+  auto foreign = node();
+  dds::DataWriter* writer = foreign->createWriter(quad::services::kVehicleStateTopic);
+  startAll();
+  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  std::this_thread::sleep_for(1s);
+  const uint64_t written = publishForeignStates(writer, 1000us, 3000ms);
+  std::printf("foreign states written at 1 kHz: %llu\n",
+              static_cast<unsigned long long>(written));
+  finish();
+  foreign->shutdown();
+  const auto plant = parseKeyValues(file("plant.out"));
+  const auto ctl = parseKeyValues(file("controller.out"));
+  const auto mon = parseKeyValues(file("monitor.out"));
+  std::printf("plant failsafe_entries=%s failsafe_cycles=%s controls_missing=%s; controller "
+              "seq_gaps=%s seq_jumps=%s seq_regressions=%s; monitor lost_samples=%s\n",
+              plant.count("failsafe_entries") ? plant.at("failsafe_entries").c_str() : "?",
+              plant.count("failsafe_cycles") ? plant.at("failsafe_cycles").c_str() : "?",
+              plant.count("controls_missing") ? plant.at("controls_missing").c_str() : "?",
+              ctl.count("seq_gaps") ? ctl.at("seq_gaps").c_str() : "?",
+              ctl.count("seq_jumps") ? ctl.at("seq_jumps").c_str() : "?",
+              ctl.count("seq_regressions") ? ctl.at("seq_regressions").c_str() : "?",
+              mon.count("lost_samples") ? mon.at("lost_samples").c_str() : "?");
+  EXPECT_GE(written, 2500u);
+  EXPECT_LE(number(plant, "failsafe_entries"), 1) << diagnostics();
+  EXPECT_LE(number(plant, "failsafe_cycles"), 0.02 * number(plant, "cycles")) << diagnostics();
+  expectLoopSurvivedAnomalies(plant, ctl, mon, diagnostics());
+}
+
+// GIVEN the same flight WHEN the foreign writer floods states as fast as it can for 1.5 s THEN
+// the loop keeps flying: the foreign writer's states beyond its admitted rate are dropped and
+// counted before any solve, the failsafe is left again, and the counters stay sane.
+TEST_F(InputAnomalyTest, ForeignStateFloodKeepsTheLoopFlying) {
+  setUpRun(141, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
+  auto foreign = node();
+  dds::DataWriter* writer = foreign->createWriter(quad::services::kVehicleStateTopic);
+  startAll();
+  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  std::this_thread::sleep_for(1s);
+  const auto t0 = std::chrono::steady_clock::now();
+  const uint64_t written = publishForeignStates(writer, 0us, 1500ms);
+  const double rate =
+      static_cast<double>(written) /
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("foreign states flooded: %llu (%.0f per s)\n",
+              static_cast<unsigned long long>(written), rate);
+  finish();
+  foreign->shutdown();
+  const auto plant = parseKeyValues(file("plant.out"));
+  const auto ctl = parseKeyValues(file("controller.out"));
+  const auto mon = parseKeyValues(file("monitor.out"));
+  std::printf("plant failsafe_entries=%s failsafe_cycles=%s controls_missing=%s; controller "
+              "seq_gaps=%s states_flood_dropped=%s; monitor lost_samples=%s\n",
+              plant.count("failsafe_entries") ? plant.at("failsafe_entries").c_str() : "?",
+              plant.count("failsafe_cycles") ? plant.at("failsafe_cycles").c_str() : "?",
+              plant.count("controls_missing") ? plant.at("controls_missing").c_str() : "?",
+              ctl.count("seq_gaps") ? ctl.at("seq_gaps").c_str() : "?",
+              ctl.count("states_flood_dropped") ? ctl.at("states_flood_dropped").c_str() : "?",
+              mon.count("lost_samples") ? mon.at("lost_samples").c_str() : "?");
+  EXPECT_GE(rate, 3000.0) << "the flood must be well above the loop rate";
+  // The bound of docs/testing.md: the failsafe is left again, and at most 10 % of the flight
+  // is flown in it (a saturated 2-core machine delays the plant's own states too).
+  EXPECT_LE(number(plant, "failsafe_entries") - number(plant, "failsafe_exits"), 1)
+      << diagnostics();
+  EXPECT_LE(number(plant, "failsafe_cycles"), 0.1 * number(plant, "cycles")) << diagnostics();
+  EXPECT_GE(number(ctl, "states_flood_dropped"), 1) << diagnostics();
+  expectLoopSurvivedAnomalies(plant, ctl, mon, diagnostics());
+}
+
+// GIVEN a flying vehicle WHEN 1000 swap requests (every other one with weights) are written as
+// fast as the reliable writer takes them THEN every request gets a final outcome (applied,
+// rejected or superseded) observed in the status samples, the law switches no faster than the
+// configured rate limit (max_swap_requests_per_s x duration + burst), the controller's counters
+// account for all 1000, and the plant never enters the failsafe.
+TEST_F(InputAnomalyTest, SwapRequestFloodEveryRequestAnsweredAndRateLimited) {
+  constexpr int kRequests = 1000;
+  constexpr double kRate = 10.0;  // controller.max_swap_requests_per_s
+  constexpr int kBurst = 8;       // controller.swap_request_burst
+  setUpRun(142,
+           "plant { mode: PLANT_REALTIME duration_s: 10 }\n"
+           "controller { max_swap_requests_per_s: 10 swap_request_burst: 8 }\n");
+  auto requester = node();
+  dds::DataWriter* writer = requester->createWriter(quad::services::kSwapRequestTopic);
+  dds::DataReader* status = requester->createReader(quad::services::kControllerStatusTopic);
+  startAll();
+  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  ASSERT_TRUE(quad::services::waitForReaders(writer, 1, 20.0)) << diagnostics();
+  std::this_thread::sleep_for(500ms);
+
+  std::map<uint64_t, uint32_t> final_outcome;  // id -> REQUEST_APPLIED/REJECTED/SUPERSEDED
+  auto isFinal = [](uint32_t r) {
+    return r == quad::msg::REQUEST_APPLIED || r == quad::msg::REQUEST_REJECTED ||
+           r == quad::msg::REQUEST_SUPERSEDED;
+  };
+  uint64_t status_samples = 0;
+  auto drain = [&] {
+    quad::msg::ControllerStatus s;
+    dds::SampleInfo info;
+    while (status->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      ++status_samples;
+      if (isFinal(s.last_request_result())) final_outcome[s.last_request_id()] =
+          s.last_request_result();
+      for (std::size_t i = 0; i < s.recent_request_ids().size(); ++i) {
+        if (isFinal(s.recent_request_results()[i])) {
+          final_outcome[s.recent_request_ids()[i]] = s.recent_request_results()[i];
+        }
+      }
+    }
+  };
+  auto request = [](uint64_t id) {
+    quad::msg::SwapRequest r;
+    r.vehicle_id(1);
+    r.request_id(id);
+    r.controller(id % 3 == 0 ? "classic" : "modified");
+    r.has_weights(id % 2 == 0);
+    r.q_diag({1.0 + static_cast<double>(id % 5), 1, 1, 1, 1, 1});
+    r.r_diag({1, 1, 1});
+    return r;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  uint64_t write_failures = 0;
+  for (uint64_t id = 1; id <= kRequests; ++id) {
+    auto r = request(id);
+    // A reliable writer whose reader is full blocks, then times out: write again, as a
+    // requester does.
+    while (!writer->write(&r)) {
+      ++write_failures;
+      drain();
+      ASSERT_LT(std::chrono::steady_clock::now() - t0, 30s) << "writer blocked" << diagnostics();
+    }
+    drain();
+  }
+  const double send_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Requesters resend until they hear back (quadctl: every 250 ms, same id).
+  uint64_t resent = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(250ms);
+    drain();
+    if (final_outcome.size() >= kRequests + 0u) break;
+    for (uint64_t id = 1; id <= kRequests; ++id) {
+      if (final_outcome.count(id) == 0) {
+        auto r = request(id);
+        if (writer->write(&r)) ++resent;
+      }
+    }
+  }
+  const double flood_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  drain();
+  std::printf("requests sent in %.3f s (%llu write timeouts), %llu resent, %zu answered in %llu "
+              "status samples\n",
+              send_s, static_cast<unsigned long long>(write_failures),
+              static_cast<unsigned long long>(resent), final_outcome.size(),
+              static_cast<unsigned long long>(status_samples));
+  finish();
+  requester->shutdown();
+
+  std::size_t unanswered = 0;
+  for (uint64_t id = 1; id <= kRequests; ++id) unanswered += final_outcome.count(id) == 0;
+  EXPECT_EQ(unanswered, 0u) << "requests without a final outcome";
+  const auto ctl = parseKeyValues(file("controller.out"));
+  const auto plant = parseKeyValues(file("plant.out"));
+  std::printf("controller swaps_applied=%s swaps_rejected=%s swaps_superseded=%s "
+              "swaps_rate_limited=%s swap_requests_received=%s\n",
+              ctl.count("swaps_applied") ? ctl.at("swaps_applied").c_str() : "?",
+              ctl.count("swaps_rejected") ? ctl.at("swaps_rejected").c_str() : "?",
+              ctl.count("swaps_superseded") ? ctl.at("swaps_superseded").c_str() : "?",
+              ctl.count("swaps_rate_limited") ? ctl.at("swaps_rate_limited").c_str() : "?",
+              ctl.count("swap_requests_received") ? ctl.at("swap_requests_received").c_str()
+                                                  : "?");
+  // The whole time the controller was up bounds the switches: the flood plus the rest of the
+  // flight (generously: the plant's 10 s and start-up).
+  const double window_s = flood_s + 15.0;
+  EXPECT_LE(number(ctl, "swaps_applied"), kRate * window_s + kBurst);
+  // Fewer switches than requests: the limit, not the flood, sets the pace.
+  EXPECT_LE(number(ctl, "swaps_applied"), kRate * (send_s + 1.0) + kBurst + 10.0 * kRate);
+  EXPECT_EQ(number(ctl, "swap_requests_received"), kRequests);
+  EXPECT_EQ(number(ctl, "swaps_applied") + number(ctl, "swaps_rejected") +
+                number(ctl, "swaps_superseded"),
+            kRequests);
+  EXPECT_GE(number(ctl, "swaps_rate_limited"), kRequests - kRate * window_s - kBurst);
+  // No failsafe from the flood; a host stall longer than the failsafe threshold (see
+  // docs/testing.md) may still trip it once.
+  EXPECT_LE(number(plant, "failsafe_entries"), 1) << diagnostics();
+  EXPECT_LE(number(plant, "failsafe_cycles"), 0.02 * number(plant, "cycles")) << diagnostics();
+}
+
+}  // namespace
