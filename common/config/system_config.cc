@@ -121,6 +121,10 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   out.status_period_s = c.status_period_ms() * kMsToS;
   v.closed("controller.control_thread_priority", c.control_thread_priority(), 0.0, 99.0);
   out.control_thread_priority = static_cast<int>(c.control_thread_priority());  // ditto
+  v.closed("controller.max_swap_requests_per_s", c.max_swap_requests_per_s(), 0.01, 1000.0);
+  out.max_swap_requests_per_s = c.max_swap_requests_per_s();
+  v.closed("controller.swap_request_burst", c.swap_request_burst(), 1.0, 1000.0);
+  out.swap_request_burst = c.swap_request_burst();
   return out;
 }
 

@@ -56,6 +56,8 @@ struct ControllerConfig {
   quad::control::AltitudeConfig altitude;
   double status_period_s;       ///< ControllerStatus heartbeat period [s]
   int control_thread_priority;  ///< control-path thread SCHED_FIFO priority, 0 = normal
+  double max_swap_requests_per_s;  ///< swap requests considered per second, in [0.01, 1000]
+  uint32_t swap_request_burst;     ///< swap requests considered at once, in [1, 1000]
 };
 
 struct MonitorConfig {

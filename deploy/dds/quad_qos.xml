@@ -103,20 +103,46 @@
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
-    <!-- Swap requests must arrive; a request sent before the controller existed is stale and
-         must not be applied later (volatile). -->
+    <!-- Swap requests must arrive, and none may be dropped: KEEP_ALL within bounded resource
+         limits (32 requests per vehicle, 8 vehicles; Fast DDS wants max_samples >= their
+         product), so a reader that holds 32 requests of a vehicle it has not taken yet accepts
+         no more and does not acknowledge them; the reliable writer then holds its
+         requests (write() blocks up to max_blocking_time, 100 ms, then fails with a timeout the
+         requester sees) instead of the reader losing them. The controller counts what DDS
+         still reports lost or rejected (sample_lost / sample_rejected) and logs it. A request
+         sent before the controller existed is stale and must not be applied later (volatile).
+         docs/architecture.md, Hot swap. -->
     <data_writer profile_name="swap_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>32</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- A request the full reader refused is sent again after the reader's answer to the next
+           heartbeat: 20 ms instead of Fast DDS's 3 s, so a queue that drains is refilled at
+           once. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
     <data_reader profile_name="swap_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>32</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

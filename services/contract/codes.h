@@ -18,6 +18,12 @@ inline constexpr uint32_t kStateSaturated = 2;  ///< the actuator model clamped 
 inline constexpr uint32_t kStateLockstep = 4;   ///< the plant runs in lockstep
 inline constexpr uint32_t kStateFinal = 8;      ///< last state of the run
 
+/// The largest forward step of a state seq (VehicleState.seq, ControlCommand.state_seq) that a
+/// receiver counts as missed samples [seqs]: 100 000 cycles, 100 s at 1 kHz, beyond any stall a
+/// flight survives. A larger jump is an anomaly (a foreign or corrupt writer), counted as a seq
+/// jump and taken as the writer's new position; a lower seq is a regression (a new run).
+inline constexpr uint64_t kMaxSeqGap = 100'000;
+
 /// ControllerStatus.last_request_result and recent_request_results (idl/controller_swap.idl
 /// REQUEST_*).
 enum class RequestResult : uint32_t {

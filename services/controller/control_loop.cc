@@ -9,6 +9,7 @@
 #include "common/config/system_config.h"
 #include "common/control/sdre.h"
 #include "common/math/riccati_error.h"
+#include "services/contract/codes.h"
 
 namespace quad::controller {
 
@@ -92,9 +93,11 @@ std::unique_ptr<ControlLoop::LawSet> ControlLoop::buildLawSet(uint32_t generatio
 
 // ---- control path ----
 
-bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
+bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out,
+                       std::size_t writer) {
   bump(states_);
-  if (have_answer_ && seq == last_seq_ && x == last_x_) {
+  writer = std::min(writer, kStateWriterSlots - 1);
+  if (have_answer_ && writer == last_writer_ && seq == last_seq_ && x == last_x_) {
     // A resend of the cycle just answered (its control was lost or is still on its way): the
     // same answer again, with no solve, so the classic warm start and the swap boundary stay
     // those of the one cycle it is.
@@ -106,7 +109,7 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
     return true;
   }
   have_answer_ = false;
-  noteSeq(seq);
+  noteSeq(seq, writer);
 
   // The one read of the handover pointer this cycle. acq_rel: acquire the LawSet the supervisor
   // built; release so that the supervisor, seeing nullptr in its own exchange, knows every use of
@@ -154,21 +157,38 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out) {
   return true;
 }
 
-void ControlLoop::noteSeq(uint64_t seq) {
-  if (have_seq_ && seq > last_seq_ + 1) bump(seq_gaps_, seq - last_seq_ - 1);
-  // A lower seq is a new plant run: the classic warm start belongs to the old flight.
-  if (have_seq_ && seq < last_seq_) active_->law->reset();
-  have_seq_ = true;
+void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
+  WriterSeq& w = writer_seqs_[writer];
+  bool new_trajectory = writer != last_writer_;
+  if (w.have && seq > w.last) {
+    const uint64_t step = seq - w.last;
+    if (step > contract::kMaxSeqGap) {
+      bump(seq_jumps_);
+    } else if (step > 1) {
+      bump(seq_gaps_, step - 1);
+    }
+  } else if (w.have && seq < w.last) {
+    bump(seq_regressions_);
+    new_trajectory = true;  // a new plant run: the classic warm start belongs to the old flight
+  }
+  if (new_trajectory) active_->law->reset();
+  w.have = true;
+  w.last = seq;
+  last_writer_ = writer;
   last_seq_ = seq;
 }
 
-void ControlLoop::countRejectedState(std::optional<uint64_t> seq) {
+void ControlLoop::countRejectedState(std::optional<uint64_t> seq, std::size_t writer) {
   bump(states_);
   bump(rejected_);
   if (seq) {
     have_answer_ = false;  // whatever comes next is answered afresh
-    noteSeq(*seq);
+    noteSeq(*seq, std::min(writer, kStateWriterSlots - 1));
   }
+}
+
+void ControlLoop::forgetWriter(std::size_t writer) {
+  writer_seqs_[std::min(writer, kStateWriterSlots - 1)] = WriterSeq{};
 }
 
 // A seqlock without fences (ThreadSanitizer does not model atomic_thread_fence): the field
@@ -311,6 +331,8 @@ ControlLoopStatus ControlLoop::status() const {
   s.repeats = repeats_.load(std::memory_order_relaxed);
   s.solve_failures = failures_.load(std::memory_order_relaxed);
   s.seq_gaps = seq_gaps_.load(std::memory_order_relaxed);
+  s.seq_jumps = seq_jumps_.load(std::memory_order_relaxed);
+  s.seq_regressions = seq_regressions_.load(std::memory_order_relaxed);
   s.swaps_applied = swaps_applied_.load(std::memory_order_relaxed);
   s.swaps_rejected = swaps_rejected_.load(std::memory_order_relaxed);
   return s;

@@ -36,6 +36,7 @@
 #include "common/math/care.h"
 #include "common/model/quadrotor.h"
 #include "common/model/quadrotor_params.h"
+#include "services/controller/state_writers.h"
 
 namespace quad::controller {
 
@@ -88,7 +89,11 @@ struct ControlLoopStatus {
   uint64_t controls = 0;         ///< steps that produced a control (repeats included)
   uint64_t repeats = 0;          ///< of those, resent states answered again without a solve
   uint64_t solve_failures = 0;   ///< steps whose law threw (no control)
-  uint64_t seq_gaps = 0;         ///< states missed: sum of (seq - previous seq - 1) over jumps
+  /// States missed: sum over each writer's forward steps of at most contract::kMaxSeqGap of
+  /// (seq - previous seq of that writer - 1).
+  uint64_t seq_gaps = 0;
+  uint64_t seq_jumps = 0;        ///< forward steps of a writer's seq beyond kMaxSeqGap (anomaly)
+  uint64_t seq_regressions = 0;  ///< a writer's seq lower than its previous one (a new run)
   uint64_t swaps_applied = 0;    ///< swaps picked up by the control path
   uint64_t swaps_rejected = 0;   ///< requestSwap() rejections
 };
@@ -107,21 +112,27 @@ class ControlLoop {
 
   // ---- control path ----
 
-  /// One cycle for state x_seq: picks up a pending swap (if any) first, then computes the control
-  /// with the active law. Seq jumps forward count as gaps (seq - previous - 1 states missed); a
-  /// smaller seq (a restarted plant) is stepped normally.
+  /// One cycle for state x_seq from writer slot `writer` (< kStateWriterSlots, see
+  /// state_writers.h): picks up a pending swap (if any) first, then computes the control with the
+  /// active law. Seqs are accounted per writer: a forward step of at most contract::kMaxSeqGap
+  /// counts as gaps (seq - previous - 1 states missed), a larger one as a seq jump (an anomaly,
+  /// not missed states), a smaller seq as a regression (a new run); all are stepped normally. The
+  /// classic law's warm start is reset on a regression and whenever the writer differs from the
+  /// previous step's (another trajectory).
   /// A resent state (the same seq as the last successful step with a bit-identical x) is not a
   /// new cycle: it gets that step's result again (out->repeated, nothing solved, no swap picked
   /// up), so every cycle is answered by exactly one solve and one law, however often the plant
   /// resends it.
   /// @return false (solve failure counted, out->error set, no control to publish) if the law threw
   ///         (non-finite state, no acceptable Riccati solution).
-  bool step(uint64_t seq, const model::State& x, StepResult* out);
+  bool step(uint64_t seq, const model::State& x, StepResult* out, std::size_t writer = 0);
 
   /// Counts a state that was received but not stepped. `seq` is given for a state of this
   /// controller's vehicle (rejected for non-finite values): it did arrive, so the seqs around it
   /// are no gap. Without it (another vehicle's state) the seq tracking is untouched.
-  void countRejectedState(std::optional<uint64_t> seq = std::nullopt);
+  void countRejectedState(std::optional<uint64_t> seq = std::nullopt, std::size_t writer = 0);
+  /// Writer slot `writer` was given to a new writer: its seq history starts afresh.
+  void forgetWriter(std::size_t writer);
 
   // ---- supervisor path ----
 
@@ -144,7 +155,7 @@ class ControlLoop {
   std::unique_ptr<LawSet> buildLawSet(uint32_t generation, const WeightDiagonals& weights) const;
   /// Control path: a state of seq arrived. Counts a forward jump as a gap and resets the classic
   /// warm start on a lower seq (a new plant run).
-  void noteSeq(uint64_t seq);
+  void noteSeq(uint64_t seq, std::size_t writer);
   /// Frees the LawSets nobody can reach any more (supervisor mutex held).
   void collectLawSets(uint32_t recorded_generation);
 
@@ -168,8 +179,13 @@ class ControlLoop {
 
   // Control path only.
   Selection* active_ = nullptr;
-  bool have_seq_ = false;
-  uint64_t last_seq_ = 0;
+  struct WriterSeq {
+    bool have = false;
+    uint64_t last = 0;
+  };
+  std::array<WriterSeq, kStateWriterSlots> writer_seqs_{};
+  std::size_t last_writer_ = 0;  ///< slot of the last state stepped
+  uint64_t last_seq_ = 0;        ///< its seq
   bool since_valid_ = false;
   bool have_answer_ = false;  ///< last_x_/last_result_ hold the last successful step
   model::State last_x_ = model::State::Zero();
@@ -189,6 +205,8 @@ class ControlLoop {
   std::atomic<uint64_t> repeats_{0};
   std::atomic<uint64_t> failures_{0};
   std::atomic<uint64_t> seq_gaps_{0};
+  std::atomic<uint64_t> seq_jumps_{0};
+  std::atomic<uint64_t> seq_regressions_{0};
   std::atomic<uint64_t> swaps_applied_{0};
   std::atomic<uint64_t> swaps_rejected_{0};
 

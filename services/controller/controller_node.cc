@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <tuple>
 #include <type_traits>
 #include <utility>
@@ -32,6 +33,21 @@ constexpr const char* kStateNames[12] = {"x",   "xdot",   "y",     "ydot",     "
 // request to be applied (every 2 ms, the delay of the APPLIED status) or the first state (20 ms).
 // An idle controller thus wakes at the heartbeat, not 500 times a second.
 constexpr auto kApplyPollPeriod = std::chrono::milliseconds(2);
+// A resent request whose outcome is known is answered again (its outcome put at the front of the
+// recent list and a status published) at most this often per id [ns].
+constexpr int64_t kReanswerPeriodNs = 100'000'000;
+
+// A writer GUID in hex, for messages.
+std::string writerName(const WriterKey& key) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < key.size(); ++i) {
+    if (i == 12) out += '|';
+    out += kHex[key[i] >> 4];
+    out += kHex[key[i] & 0xf];
+  }
+  return out;
+}
 constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
 
 }  // namespace
@@ -41,7 +57,10 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
     : config_(config),
       loop_(config.params, config.controller.altitude, initial,
             WeightDiagonals{config.controller.q_diag, config.controller.r_diag}),
-      control_deadline_(services::secondsToNs(config.loop.deadline_s)) {
+      writers_(kStateRateFactor * config.loop.rate_hz,
+               std::max(1.0, kStateRateFactor * config.loop.rate_hz * kStateBurstS)),
+      control_deadline_(services::secondsToNs(config.loop.deadline_s)),
+      swap_tokens_(static_cast<double>(config.controller.swap_request_burst)) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
@@ -52,7 +71,10 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
   control_writer_ = dds_->createWriter(services::kControlCommandTopic, deadline, &control_listener_,
                                        dds::StatusMask::offered_deadline_missed());
   status_writer_ = dds_->createWriter(services::kControllerStatusTopic);
-  swap_reader_ = dds_->createReader(services::kSwapRequestTopic);
+  dds::StatusMask swap_mask = dds::StatusMask::sample_lost();
+  swap_mask << dds::StatusMask::sample_rejected();
+  swap_reader_ =
+      dds_->createReader(services::kSwapRequestTopic, {}, &swap_listener_, swap_mask);
   // Last: its listener may run (the control path) as soon as it exists.
   dds::StatusMask mask = dds::StatusMask::data_available();
   mask << dds::StatusMask::subscription_matched();
@@ -96,6 +118,44 @@ void ControllerNode::ControlWriterListener::on_offered_deadline_missed(
   }
 }
 
+void ControllerNode::SwapReaderListener::on_sample_lost(dds::DataReader*,
+                                                        const dds::SampleLostStatus& status) {
+  if (status.total_count_change <= 0) return;
+  node_->swap_dds_lost_.fetch_add(static_cast<uint64_t>(status.total_count_change),
+                                  std::memory_order_relaxed);
+  uint64_t suppressed = 0;
+  if (lost_warning_.allow(services::steadyNowNs(), &suppressed)) {
+    spdlog::warn("{} swap requests lost before the controller took them ({} in all; {} more "
+                 "warnings suppressed)",
+                 status.total_count_change, status.total_count, suppressed);
+  }
+}
+
+void ControllerNode::SwapReaderListener::on_sample_rejected(
+    dds::DataReader*, const dds::SampleRejectedStatus& status) {
+  if (status.total_count_change == 0) return;
+  node_->swap_dds_rejected_.fetch_add(status.total_count_change, std::memory_order_relaxed);
+  uint64_t suppressed = 0;
+  if (rejected_warning_.allow(services::steadyNowNs(), &suppressed)) {
+    spdlog::warn("{} swap requests refused by the swap reader's resource limits (its history is "
+                 "full; the reliable writer holds and resends them; {} in all; {} more warnings "
+                 "suppressed)",
+                 status.total_count_change, status.total_count, suppressed);
+  }
+}
+
+ControllerNode::SwapCounts ControllerNode::swapCounts() const {
+  SwapCounts c;
+  c.received = requests_received_.load(std::memory_order_relaxed);
+  c.resent = requests_resent_.load(std::memory_order_relaxed);
+  c.rate_limited = requests_rate_limited_.load(std::memory_order_relaxed);
+  c.superseded = requests_superseded_.load(std::memory_order_relaxed);
+  c.forgotten = requests_forgotten_.load(std::memory_order_relaxed);
+  c.dds_lost = swap_dds_lost_.load(std::memory_order_relaxed);
+  c.dds_rejected = swap_dds_rejected_.load(std::memory_order_relaxed);
+  return c;
+}
+
 void ControllerNode::StateListener::on_subscription_matched(
     dds::DataReader*, const dds::SubscriptionMatchedStatus& info) {
   if (info.current_count_change > 0) {
@@ -132,11 +192,39 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
     return;
   }
+  // Each writer's seqs are accounted on their own, and a writer beyond its admitted rate is
+  // dropped here, before any solve, so a second writer of this vehicle can neither corrupt the
+  // plant's accounting nor take the control path's time from it (state_writers.h).
+  WriterKey writer;
+  const auto& handle = state_info_.publication_handle;
+  for (std::size_t i = 0; i < writer.size(); ++i) writer[i] = handle.value[i];
+  const int64_t steady_now = services::steadyNowNs();
+  const StateWriters::Admission admission = writers_.onState(writer, steady_now);
+  if (admission.fresh) {
+    loop_.forgetWriter(admission.slot);
+    uint64_t suppressed = 0;
+    if (writer_log_.allow(steady_now, &suppressed)) {
+      spdlog::info("state writer {} of vehicle {} heard (slot {}; {} writers so far, {} states "
+                   "of writers beyond {} slots)",
+                   writerName(writer), config_.vehicle_id, admission.slot, writers_.writersSeen(),
+                   writers_.overflows(), kMaxStateWriters);
+    }
+  }
+  if (!admission.admitted) {
+    uint64_t suppressed = 0;
+    if (flood_warning_.allow(steady_now, &suppressed)) {
+      spdlog::warn("state seq {} from writer {} dropped unsolved: the writer sends faster than "
+                   "{:.0f} states/s ({} dropped in all)",
+                   state_.seq(), writerName(writer), kStateRateFactor * config_.loop.rate_hz,
+                   writers_.dropped());
+    }
+    return;
+  }
   plant_flying_.store((state_.flags() & msg::STATE_FLAG_FINAL) == 0, std::memory_order_relaxed);
   const auto& xs = state_.x();
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {
-      loop_.countRejectedState(state_.seq());
+      loop_.countRejectedState(state_.seq(), admission.slot);
       uint64_t suppressed = 0;
       if (finite_warning_.allow(services::steadyNowNs(), &suppressed)) {
         spdlog::warn("state seq {} rejected: x[{}] ({}) = {} is not finite ({} more rejected)",
@@ -146,7 +234,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
   }
   const model::State x = Eigen::Map<const model::State>(xs.data());
-  if (!loop_.step(state_.seq(), x, &result_)) {
+  if (!loop_.step(state_.seq(), x, &result_, admission.slot)) {
     uint64_t suppressed = 0;
     if (failure_warning_.allow(services::steadyNowNs(), &suppressed)) {
       spdlog::warn("no control for state seq {} ({} law): {} ({} more failures)", state_.seq(),
@@ -212,13 +300,16 @@ void ControllerNode::supervise() {
     while (swap_reader_->take_next_sample(&swap_, &swap_info_) == ReturnCode_t::RETCODE_OK) {
       if (swap_info_.valid_data) handleSwapRequest(swap_);
     }
-    bool publish = false;
+    // Every outcome goes out in a status: at once for the requests just taken (one status per
+    // kRecentRequests outcomes at most, see listOutcome), so a reader keeping 16 statuses holds
+    // the outcomes of 128 requests.
+    bool publish = unpublished_outcomes_ > 0;
     const ControlLoopStatus s = loop_.status();
     if (awaiting_apply_ && s.applied_request_id == pending_request_id_) {
       awaiting_apply_ = false;
       last_request_id_ = pending_request_id_;
       last_request_result_ = msg::REQUEST_APPLIED;
-      outcomes_.record(last_request_id_, msg::REQUEST_APPLIED);
+      recordOutcome(last_request_id_, msg::REQUEST_APPLIED);
       last_request_message_ = std::string("applied: ") + control::toString(s.active) +
                               " (weight generation " + std::to_string(s.generation) +
                               ") from seq " + std::to_string(s.active_since_seq);
@@ -251,31 +342,101 @@ void ControllerNode::supervise() {
   }
 }
 
+ControllerNode::Handled* ControllerNode::findHandled(uint64_t id) {
+  for (std::size_t i = 0; i < handled_count_; ++i) {
+    if (handled_[i].id == id) return &handled_[i];
+  }
+  return nullptr;
+}
+
+void ControllerNode::listOutcome(uint64_t id, uint32_t result) {
+  // The recent list holds kRecentRequests outcomes: publish before one would drop out unseen.
+  if (unpublished_outcomes_ >= kRecentRequests) publishStatus(loop_.status());
+  outcomes_.record(id, result);
+  ++unpublished_outcomes_;
+}
+
+void ControllerNode::recordOutcome(uint64_t id, uint32_t result) {
+  listOutcome(id, result);
+  if (result == msg::REQUEST_SUPERSEDED) {
+    requests_superseded_.fetch_add(1, std::memory_order_relaxed);
+  }
+  const int64_t now = services::steadyNowNs();
+  if (Handled* h = findHandled(id)) {
+    h->result = result;
+    h->answered_ns = now;
+    return;
+  }
+  if (handled_count_ == handled_.size()) {
+    requests_forgotten_.fetch_add(1, std::memory_order_relaxed);  // the oldest makes room
+  }
+  handled_[handled_next_] = {id, result, now};
+  handled_next_ = (handled_next_ + 1) % handled_.size();
+  handled_count_ = std::min(handled_count_ + 1, handled_.size());
+}
+
+bool ControllerNode::takeSwapToken(int64_t now_ns) {
+  const double burst = static_cast<double>(config_.controller.swap_request_burst);
+  const double elapsed_s = static_cast<double>(std::max<int64_t>(0, now_ns - swap_tokens_ns_)) * 1e-9;
+  swap_tokens_ = std::min(burst, swap_tokens_ + elapsed_s * config_.controller.max_swap_requests_per_s);
+  swap_tokens_ns_ = now_ns;
+  if (swap_tokens_ < 1.0) return false;
+  swap_tokens_ -= 1.0;
+  return true;
+}
+
 void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   if (request.vehicle_id() != config_.vehicle_id) {
     spdlog::debug("swap request {} for vehicle {} ignored", request.request_id(),
                   request.vehicle_id());
     return;
   }
-  // A requester resends until it hears back; handle each id once.
   const uint64_t id = request.request_id();
   if (id == 0) {
     // 0 names the initial law in the status; an answer to it would be ambiguous.
     spdlog::warn("swap request with request_id 0 ignored: request ids must be non-zero");
     return;
   }
-  const auto end = recent_requests_.begin() + static_cast<std::ptrdiff_t>(recent_count_);
-  if (std::find(recent_requests_.begin(), end, id) != end) {
-    spdlog::debug("swap request {} repeated; already handled", id);
+  const int64_t now = services::steadyNowNs();
+  // A requester resends until it hears its outcome; handle each id once, and answer a resend
+  // again (its outcome back at the front of the recent list): the status that carried the
+  // first answer may have been replaced before the requester read it.
+  if (Handled* h = findHandled(id)) {
+    requests_resent_.fetch_add(1, std::memory_order_relaxed);
+    if (now - h->answered_ns >= kReanswerPeriodNs) {
+      h->answered_ns = now;
+      listOutcome(id, h->result);
+      spdlog::debug("swap request {} repeated; answered again: {}", id,
+                    contract::requestResultName(h->result));
+    }
     return;
   }
-  recent_requests_[recent_next_] = id;
-  recent_next_ = (recent_next_ + 1) % recent_requests_.size();
-  recent_count_ = std::min(recent_count_ + 1, recent_requests_.size());
+  requests_received_.fetch_add(1, std::memory_order_relaxed);
 
   const std::string name = request.controller().to_string();
   std::optional<WeightDiagonals> weights;
   if (request.has_weights()) weights = WeightDiagonals{request.q_diag(), request.r_diag()};
+  if (!takeSwapToken(now)) {
+    // Before any validation: a flood costs no ARE solve and never switches the law.
+    requests_rate_limited_.fetch_add(1, std::memory_order_relaxed);
+    last_request_id_ = id;
+    last_request_result_ = msg::REQUEST_REJECTED;
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "too many requests: at most %g per s and %u at once "
+                  "(controller.max_swap_requests_per_s, swap_request_burst); try again later",
+                  config_.controller.max_swap_requests_per_s,
+                  config_.controller.swap_request_burst);
+    last_request_message_ = why;
+    recordOutcome(id, msg::REQUEST_REJECTED);
+    uint64_t suppressed = 0;
+    if (rate_limit_warning_.allow(now, &suppressed)) {
+      spdlog::warn("swap request {} ('{}'{}) rejected: {} ({} more rejected so)", id, name,
+                   weights ? ", new weights" : "", last_request_message_, suppressed);
+    }
+    return;
+  }
+
   const uint64_t previous_pending = awaiting_apply_ ? pending_request_id_ : 0;
   const SwapOutcome o = loop_.requestSwap(id, name, weights);
   last_request_id_ = id;
@@ -283,7 +444,7 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
   if (o.result == SwapOutcome::Result::kRejected) {
     // A request still pending stays pending; its APPLIED is reported when it comes.
     last_request_result_ = msg::REQUEST_REJECTED;
-    outcomes_.record(id, msg::REQUEST_REJECTED);
+    recordOutcome(id, msg::REQUEST_REJECTED);
     spdlog::warn("swap request {} ('{}'{}) rejected: {}", id, name, weights ? ", new weights" : "",
                  o.message);
   } else {
@@ -292,13 +453,13 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
       // requestSwap took the pending selection back, or found that the control path had
       // already installed it (the supervisor had not polled since): either way its outcome is
       // final now.
-      outcomes_.record(previous_pending,
-                       o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
+      recordOutcome(previous_pending,
+                    o.superseded ? msg::REQUEST_SUPERSEDED : msg::REQUEST_APPLIED);
       if (!o.superseded) {
         spdlog::info("request {} applied before request {} arrived", previous_pending, id);
       }
     }
-    outcomes_.record(id, msg::REQUEST_PENDING);
+    recordOutcome(id, msg::REQUEST_PENDING);
     awaiting_apply_ = true;
     pending_request_id_ = id;
     if (o.superseded) {
@@ -308,10 +469,10 @@ void ControllerNode::handleSwapRequest(const msg::SwapRequest& request) {
     spdlog::info("swap request {} ('{}'{}) {}", id, name, weights ? ", new weights" : "",
                  o.message);
   }
-  publishStatus(loop_.status());
 }
 
 void ControllerNode::publishStatus(const ControlLoopStatus& s) {
+  unpublished_outcomes_ = 0;
   status_msg_.vehicle_id(config_.vehicle_id);
   status_msg_.active_controller(control::toString(s.active));
   status_msg_.law_generation(s.generation);
@@ -338,7 +499,13 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.solve_failures(s.solve_failures);
   status_msg_.seq_gaps(s.seq_gaps);
   status_msg_.swaps_applied(s.swaps_applied);
-  status_msg_.swaps_rejected(s.swaps_rejected);
+  const SwapCounts sc = swapCounts();
+  status_msg_.swaps_rejected(s.swaps_rejected + sc.rate_limited);
+  status_msg_.swaps_rate_limited(sc.rate_limited);
+  status_msg_.swaps_superseded(sc.superseded);
+  status_msg_.seq_jumps(s.seq_jumps);
+  status_msg_.seq_regressions(s.seq_regressions);
+  status_msg_.states_flood_dropped(writers_.dropped());
   status_msg_.deadline_misses(deadlineMisses());
   status_msg_.dds_deadline_misses(ddsDeadlineMisses());
   status_msg_.stamp_ns(services::systemNowNs());

@@ -19,6 +19,7 @@
 #include "common/config/system_config.h"
 #include "services/controller/control_loop.h"
 #include "services/controller/recent_requests.h"
+#include "services/controller/state_writers.h"
 #include "idl/control_command.h"
 #include "idl/controller_swap.h"
 #include "idl/vehicle_state.h"
@@ -54,6 +55,19 @@ class ControllerNode {
   uint64_t ddsDeadlineMisses() const {
     return dds_deadline_misses_.load(std::memory_order_relaxed);
   }
+  /// The state writers heard and what their admission dropped (state_writers.h).
+  const StateWriters& stateWriters() const { return writers_; }
+  /// Swap request accounting since start (read after stop(), or approximately while running).
+  struct SwapCounts {
+    uint64_t received = 0;      ///< distinct requests for this vehicle (resends not counted)
+    uint64_t resent = 0;        ///< requests received again with an id already handled
+    uint64_t rate_limited = 0;  ///< answered REJECTED "too many requests"
+    uint64_t superseded = 0;    ///< accepted, then replaced before they took effect
+    uint64_t forgotten = 0;     ///< handled ids that left the table of kHandledRequests
+    uint64_t dds_lost = 0;      ///< the swap reader's sample_lost count
+    uint64_t dds_rejected = 0;  ///< the swap reader's sample_rejected count (held back, resent)
+  };
+  SwapCounts swapCounts() const;
 
  private:
   class StateListener : public eprosima::fastdds::dds::DataReaderListener {
@@ -66,6 +80,19 @@ class ControllerNode {
 
    private:
     ControllerNode* node_;
+  };
+  // Counts and logs what the swap reader reports lost or rejected (resource limits).
+  class SwapReaderListener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    explicit SwapReaderListener(ControllerNode* node) : node_(node) {}
+    void on_sample_lost(eprosima::fastdds::dds::DataReader* reader,
+                        const eprosima::fastdds::dds::SampleLostStatus& status) override;
+    void on_sample_rejected(eprosima::fastdds::dds::DataReader* reader,
+                            const eprosima::fastdds::dds::SampleRejectedStatus& status) override;
+
+   private:
+    ControllerNode* node_;
+    services::RateLimiter lost_warning_, rejected_warning_;
   };
   // Counts Fast DDS's offered-deadline misses of the control writer while a plant is flying
   // (between its first state and its final one).
@@ -89,6 +116,14 @@ class ControllerNode {
   // Supervisor thread.
   void supervise();
   void handleSwapRequest(const msg::SwapRequest& request);
+  /// The outcome of request `id` became `result`: the recent list, the table of handled ids.
+  void recordOutcome(uint64_t id, uint32_t result);
+  /// Puts `id`'s outcome at the front of the recent list, publishing the status first if the
+  /// list holds kRecentRequests outcomes not yet published (none drops out unseen).
+  void listOutcome(uint64_t id, uint32_t result);
+  std::size_t unpublished_outcomes_ = 0;  ///< outcomes listed since the last status
+  /// Takes a token of the swap request rate limit at `now_ns` (steady clock).
+  bool takeSwapToken(int64_t now_ns);
   /// Publishes `s` (a loop_.status() snapshot) with the request bookkeeping.
   void publishStatus(const ControlLoopStatus& s);
 
@@ -102,7 +137,8 @@ class ControllerNode {
   StepResult result_;
   uint64_t cycle_ = 0;
   services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_,
-      deadline_warning_;
+      deadline_warning_, flood_warning_, writer_log_;
+  StateWriters writers_;  ///< control path: the state writers, their slots and admission
   std::atomic<uint64_t> dds_deadline_misses_{0};
   std::atomic<bool> plant_flying_{false};  ///< a state arrived and it was not the final one
   services::DeadlineCounter control_deadline_;  ///< written by the control path only
@@ -120,9 +156,26 @@ class ControllerNode {
   uint64_t pending_request_id_ = 0;
   bool since_valid_published_ = false;
   RecentRequests outcomes_;  ///< ControllerStatus.recent_request_*
-  std::array<uint64_t, 32> recent_requests_{};  ///< ids handled lately (resent requests)
-  std::size_t recent_next_ = 0;
-  std::size_t recent_count_ = 0;
+  /// Ids handled lately with their outcome, so that a resent request (same id) is answered
+  /// again instead of handled twice. A ring: the oldest entry makes room (counted).
+  struct Handled {
+    uint64_t id = 0;
+    uint32_t result = 0;
+    int64_t answered_ns = 0;  ///< when its outcome was last put at the front of the status
+  };
+  static constexpr std::size_t kHandledRequests = 1024;
+  std::array<Handled, kHandledRequests> handled_{};
+  std::size_t handled_next_ = 0;
+  std::size_t handled_count_ = 0;
+  Handled* findHandled(uint64_t id);
+  // Rate limit of new swap requests (token bucket, controller.max_swap_requests_per_s and
+  // swap_request_burst).
+  double swap_tokens_ = 0.0;
+  int64_t swap_tokens_ns_ = 0;
+  services::RateLimiter rate_limit_warning_;
+  std::atomic<uint64_t> requests_received_{0}, requests_resent_{0}, requests_rate_limited_{0},
+      requests_superseded_{0}, requests_forgotten_{0};
+  std::atomic<uint64_t> swap_dds_lost_{0}, swap_dds_rejected_{0};
   std::atomic<bool> stop_{false};
   eprosima::fastdds::dds::WaitSet waitset_;       ///< swap requests and wake_
   eprosima::fastdds::dds::GuardCondition wake_;   ///< stop()
@@ -130,6 +183,7 @@ class ControllerNode {
 
   StateListener state_listener_{this};
   ControlWriterListener control_listener_{this};
+  SwapReaderListener swap_listener_{this};
   std::unique_ptr<services::DdsNode> dds_;
   eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* control_writer_ = nullptr;

@@ -90,6 +90,8 @@ int run(int argc, char** argv) {
   node->stop();
   const quad::controller::ControlLoopStatus s = node->status();
   spdlog::info("stopped (signal {})", quad::services::Shutdown::signalNumber());
+  const quad::controller::ControllerNode::SwapCounts sc = node->swapCounts();
+  const quad::controller::StateWriters& writers = node->stateWriters();
   quad::services::KeyValueSummary summary;
   summary.count("states_received", s.states)
       .count("controls_published", s.controls)
@@ -97,8 +99,20 @@ int run(int argc, char** argv) {
       .count("states_rejected", s.states_rejected)
       .count("solve_failures", s.solve_failures)
       .count("seq_gaps", s.seq_gaps)
+      .count("seq_jumps", s.seq_jumps)
+      .count("seq_regressions", s.seq_regressions)
+      .count("state_writers_seen", writers.writersSeen())
+      .count("state_writer_overflows", writers.overflows())
+      .count("states_flood_dropped", writers.dropped())
+      .count("swap_requests_received", sc.received)
+      .count("swap_requests_resent", sc.resent)
       .count("swaps_applied", s.swaps_applied)
-      .count("swaps_rejected", s.swaps_rejected)
+      .count("swaps_rejected", s.swaps_rejected + sc.rate_limited)
+      .count("swaps_rate_limited", sc.rate_limited)
+      .count("swaps_superseded", sc.superseded)
+      .count("swap_requests_forgotten", sc.forgotten)
+      .count("swap_requests_dds_lost", sc.dds_lost)
+      .count("swap_requests_dds_rejected", sc.dds_rejected)
       .text("active_controller", quad::control::toString(s.active))
       .count("deadline_misses", node->deadlineMisses())
       .count("dds_deadline_misses", node->ddsDeadlineMisses())

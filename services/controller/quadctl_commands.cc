@@ -54,8 +54,13 @@ void printStatus(const quad::msg::ControllerStatus& s) {
       .count("states_rejected", s.states_rejected())
       .count("solve_failures", s.solve_failures())
       .count("seq_gaps", s.seq_gaps())
+      .count("seq_jumps", s.seq_jumps())
+      .count("seq_regressions", s.seq_regressions())
+      .count("states_flood_dropped", s.states_flood_dropped())
       .count("swaps_applied", s.swaps_applied())
       .count("swaps_rejected", s.swaps_rejected())
+      .count("swaps_rate_limited", s.swaps_rate_limited())
+      .count("swaps_superseded", s.swaps_superseded())
       .count("deadline_misses", s.deadline_misses())
       .count("dds_deadline_misses", s.dds_deadline_misses())
       .text("stamp_ns", std::to_string(s.stamp_ns()));
@@ -152,15 +157,21 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
     request.r_diag(*o.r);
   }
 
-  // Resend (same id; the controller handles it once) until the controller answers: the first
-  // write can still be lost if the controller has not matched this writer yet.
+  // Resend (same id) until the outcome is final: the first write can still be lost if the
+  // controller has not matched this writer yet, and with many requests at once the status that
+  // carried the outcome can be replaced before it is read. The controller handles an id once
+  // and answers a resend again with the outcome it already has (docs/architecture.md, Hot
+  // swap). A write that times out (the controller's request queue is full: the reliable writer
+  // holds it back) is tried again at the next resend.
   constexpr auto kResend = std::chrono::milliseconds(250);
   auto next_send = Clock::now();
-  bool answered = false;
   bool seen_pending = false;
+  bool sent = false;
   while (!quad::services::Shutdown::requested()) {
-    if (!answered && Clock::now() >= next_send) {
-      if (!swap_writer->write(&request)) {
+    if (Clock::now() >= next_send) {
+      if (swap_writer->write(&request)) {
+        sent = true;
+      } else if (!sent && Clock::now() >= deadline) {
         std::fprintf(stderr, "quadctl: cannot write the swap request\n");
         return 1;
       }
@@ -172,7 +183,6 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
       if (!info.valid_data || s.vehicle_id() != o.vehicle) continue;
       const auto id = static_cast<unsigned long long>(request.request_id());
       if (s.last_request_id() == request.request_id()) {
-        answered = true;
         switch (s.last_request_result()) {
           case quad::msg::REQUEST_APPLIED:
             std::printf("applied: %s from seq %llu\n", s.active_controller().c_str(),
@@ -210,7 +220,6 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
                        static_cast<unsigned long long>(s.active_since_seq()));
           return 4;
         case quad::msg::REQUEST_PENDING:
-          answered = true;
           seen_pending = true;
           break;
         default: break;

@@ -34,6 +34,9 @@ namespace pb = quad::runlog::pb;
   X(lost_states)                                                                             \
   X(lost_controls)          /* same for controls (by state_seq) */                           \
   X(stale_controls_monitor) /* answered a state older than the newest one seen */            \
+  /* a state seq or control state_seq more than kMaxSeqGap ahead: an anomaly, not lost */     \
+  X(seq_jumps)                                                                               \
+  X(seq_regressions) /* a seq lower than the previous one: a new run or another writer */    \
   X(plant_controls_late)                                                                     \
   X(failsafe_entries) /* plant's */                                                          \
   X(duplicate_states) /* same state seq again (e.g. a lockstep resend) */                    \

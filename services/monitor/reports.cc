@@ -229,6 +229,8 @@ std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
   for (const VehicleFigures* v : vehicles) t += v->counters;
   out.count("deadline_misses", t.deadlineMisses());
   out.count("lost_samples", t.lostSamples());
+  out.count("seq_jumps", t.seq_jumps);
+  out.count("seq_regressions", t.seq_regressions);
   out.count("stale_controls", t.staleControls());
   out.count("failsafe_entries", t.failsafe_entries);
   out.count("duplicates", t.duplicates());

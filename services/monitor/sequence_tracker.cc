@@ -7,9 +7,12 @@ bool SequenceTracker::onState(uint64_t seq, bool final_state, Counters& counters
   if (have_state_) {
     if (seq == last_state_seq_) {
       ++(loop_started_ ? counters.duplicate_states : counters.state_repeats_before_loop);
+    } else if (seq > last_state_seq_ && seq - last_state_seq_ > kMaxSeqGap) {
+      ++counters.seq_jumps;
     } else if (seq > last_state_seq_) {
       counters.lost_states += missedMultiples(last_state_seq_, seq, every_nth_cycle_);
     } else {
+      ++counters.seq_regressions;
       have_control_ = false;
       loop_started_ = false;
       new_run = true;
@@ -26,8 +29,12 @@ void SequenceTracker::onControl(uint64_t state_seq, Counters& counters) {
   if (have_control_) {
     if (state_seq == last_control_seq_) {
       ++counters.duplicate_controls;
+    } else if (state_seq > last_control_seq_ && state_seq - last_control_seq_ > kMaxSeqGap) {
+      ++counters.seq_jumps;
     } else if (state_seq > last_control_seq_) {
       counters.lost_controls += missedMultiples(last_control_seq_, state_seq, every_nth_cycle_);
+    } else {
+      ++counters.seq_regressions;
     }
   }
   have_control_ = true;

@@ -18,6 +18,7 @@
 
 #include "common/control/sdre.h"
 #include "common/model/quadrotor.h"
+#include "services/contract/codes.h"
 
 namespace quad::controller {
 namespace {
@@ -288,6 +289,34 @@ TEST(ControlLoop, CountsSeqGapsAsMissedStatesAndAnswersResentStates) {
   EXPECT_EQ(s.controls, 7u);
   EXPECT_EQ(s.repeats, 1u);  // the second 5
   EXPECT_EQ(s.states, 7u);
+}
+
+// GIVEN the plant's writer and a foreign writer of the same vehicle interleaved WHEN the foreign
+// seqs jump a million ahead and fall back THEN each writer's seqs are accounted on their own:
+// the plant's stream has no gap, the foreign one counts jumps and regressions, never millions
+// of missed states.
+TEST(ControlLoop, AccountsSeqsPerWriterAndCountsJumpsAndRegressionsAsAnomalies) {
+  ControlLoop loop = makeLoop(ControllerKind::kModified);
+  const model::State x = model::paperInitialState();
+  StepResult r;
+  const uint64_t foreign[] = {1'000'000, 5, 3'000'000, 7, 7'000'000};
+  for (uint64_t k = 0; k < 5; ++k) {
+    ASSERT_TRUE(loop.step(100 + k, x, &r, 0));
+    ASSERT_TRUE(loop.step(foreign[k], x, &r, 1));
+  }
+  ASSERT_TRUE(loop.step(104 + contract::kMaxSeqGap, x, &r, 0));  // the largest step counted
+  ControlLoopStatus s = loop.status();
+  EXPECT_EQ(s.seq_gaps, contract::kMaxSeqGap - 1);
+  EXPECT_EQ(s.seq_jumps, 2u);        // 5 -> 3e6, 7 -> 7e6
+  EXPECT_EQ(s.seq_regressions, 2u);  // 1e6 -> 5, 3e6 -> 7
+  EXPECT_EQ(s.controls, 11u);
+  EXPECT_EQ(s.repeats, 0u);
+  // A slot given to a new writer starts afresh: no jump, no regression.
+  loop.forgetWriter(1);
+  ASSERT_TRUE(loop.step(2, x, &r, 1));
+  s = loop.status();
+  EXPECT_EQ(s.seq_jumps, 2u);
+  EXPECT_EQ(s.seq_regressions, 2u);
 }
 
 // GIVEN a state answered at seq n WHEN the plant resends it THEN the answer is the same one, not

@@ -82,6 +82,8 @@ TEST(MonitorReports, KeyValuesMergeTheVehiclesPerLawAndSumTheCounters) {
             "solve_time_p99_us_modified=25.0\n"
             "deadline_misses=5\n"
             "lost_samples=2\n"
+            "seq_jumps=0\n"
+            "seq_regressions=0\n"
             "stale_controls=0\n"
             "failsafe_entries=0\n"
             "duplicates=0\n"

@@ -21,6 +21,27 @@ TEST(MonitorSequenceTracker, OnlyTheMultiplesOfNStrictlyBetweenTwoSeqsAreMissed)
   EXPECT_EQ(missedMultiples(3, 5, 5), 0u);
 }
 
+// GIVEN a running loop WHEN a state's seq jumps more than kMaxSeqGap ahead (a foreign or corrupt
+// writer) and falls back THEN it is one seq jump and one regression, not billions of lost
+// samples; a step of kMaxSeqGap is still counted as lost.
+TEST(MonitorSequenceTracker, AJumpBeyondTheBoundIsAnAnomalyNotLostSamples) {
+  SequenceTracker tracker(10);
+  Counters c;
+  tracker.onState(100, false, c);
+  tracker.onControl(100, c);
+  tracker.onState(100 + 10 * kMaxSeqGap, false, c);
+  tracker.onControl(100 + 10 * kMaxSeqGap, c);
+  EXPECT_EQ(c.lost_states, 0u);
+  EXPECT_EQ(c.lost_controls, 0u);
+  EXPECT_EQ(c.seq_jumps, 2u);
+  EXPECT_TRUE(tracker.onState(110, false, c));  // back to the real writer: a new run
+  tracker.onControl(110, c);                    // the new run's first control: no regression
+  EXPECT_EQ(c.seq_regressions, 1u);
+  tracker.onState(110 + kMaxSeqGap, false, c);
+  EXPECT_EQ(c.lost_states, kMaxSeqGap / 10 - 1);
+  EXPECT_EQ(c.seq_jumps, 2u);
+}
+
 TEST(MonitorSequenceTracker, StatesCountLostAndDuplicatesOnceTheLoopRuns) {
   SequenceTracker tracker(1);
   Counters c;

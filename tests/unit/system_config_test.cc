@@ -183,7 +183,8 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "plant { duration_s: 0 failsafe_after_periods: 1 start_timeout_s: 1e-6 "
       "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 "
       "loop_thread_priority: 0 }\n"
-      "controller { status_period_ms: 10 control_thread_priority: 0 }\n"
+      "controller { status_period_ms: 10 control_thread_priority: 0 "
+      "max_swap_requests_per_s: 0.01 swap_request_burst: 1 }\n"
       "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 }\n",
       kSource);
   EXPECT_EQ(lo.vehicle_id, 0u);
@@ -193,13 +194,16 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
       "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 "
       "loop_thread_priority: 99 }\n"
-      "controller { status_period_ms: 60000 control_thread_priority: 99 }\n"
+      "controller { status_period_ms: 60000 control_thread_priority: 99 "
+      "max_swap_requests_per_s: 1000 swap_request_burst: 1000 }\n"
       "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
   EXPECT_EQ(hi.plant.loop_thread_priority, 99);
   EXPECT_EQ(hi.controller.control_thread_priority, 99);
+  EXPECT_EQ(lo.controller.swap_request_burst, 1u);
+  EXPECT_EQ(hi.controller.max_swap_requests_per_s, 1000.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -319,6 +323,12 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
        "plant.loop_thread_priority = 100: must be in [0, 99]"},
       {"controller { control_thread_priority: 100 }",
        "controller.control_thread_priority = 100: must be in [0, 99]"},
+      {"controller { max_swap_requests_per_s: 0 }",
+       "controller.max_swap_requests_per_s = 0: must be in [0.01, 1000]"},
+      {"controller { max_swap_requests_per_s: 1001 }",
+       "controller.max_swap_requests_per_s = 1001: must be in [0.01, 1000]"},
+      {"controller { swap_request_burst: 0 }",
+       "controller.swap_request_burst = 0: must be in [1, 1000]"},
       {"monitor { every_nth_cycle: 0 }", "monitor.every_nth_cycle = 0: must be in [1, 1000000]"},
       {"monitor { every_nth_cycle: 1000001 }",
        "monitor.every_nth_cycle = 1000001: must be in [1, 1000000]"},
