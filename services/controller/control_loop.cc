@@ -159,7 +159,9 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out,
 
 void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
   WriterSeq& w = writer_seqs_[writer];
-  bool new_trajectory = writer != last_writer_;
+  // States of another writer interleaved with the plant's keep the warm start: it is only the
+  // first guess of the Newton-Kleinman iteration, which falls back to the cold solve when it
+  // does not converge; a restart on every change of writer would make every step cold.
   if (w.have && seq > w.last) {
     const uint64_t step = seq - w.last;
     if (step > contract::kMaxSeqGap) {
@@ -169,9 +171,8 @@ void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
     }
   } else if (w.have && seq < w.last) {
     bump(seq_regressions_);
-    new_trajectory = true;  // a new plant run: the classic warm start belongs to the old flight
+    active_->law->reset();  // a new plant run: the classic warm start belongs to the old flight
   }
-  if (new_trajectory) active_->law->reset();
   w.have = true;
   w.last = seq;
   last_writer_ = writer;
