@@ -309,10 +309,10 @@ void ControllerNode::supervise() {
       awaiting_apply_ = false;
       last_request_id_ = pending_request_id_;
       last_request_result_ = msg::REQUEST_APPLIED;
-      recordOutcome(last_request_id_, msg::REQUEST_APPLIED);
       last_request_message_ = std::string("applied: ") + control::toString(s.active) +
                               " (weight generation " + std::to_string(s.generation) +
                               ") from seq " + std::to_string(s.active_since_seq);
+      recordOutcome(last_request_id_, msg::REQUEST_APPLIED);
       spdlog::info("request {} {}", last_request_id_, last_request_message_);
       publish = true;
     }
