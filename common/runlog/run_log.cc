@@ -26,16 +26,37 @@ constexpr std::size_t kReadChunkBytes = std::size_t{1} << 20;
 constexpr int kMaxLengthBytes = 5;
 constexpr unsigned kMaxLastLengthByte = 0x07;
 
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", s);
+  return buf;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // RunLogWriter
 
 RunLogWriter::RunLogWriter(const std::string& path, double flush_period_s)
-    : path_(path), flush_period_s_(flush_period_s) {
-  if (std::isnan(flush_period_s) || flush_period_s < 0.0) {
-    throw std::invalid_argument("RunLogWriter: flush_period_s = " + std::to_string(flush_period_s) +
-                                ": must be >= 0 [s]");
+    : RunLogWriter(path, [flush_period_s] {
+        RunLogWriterOptions o;
+        o.flush_period_s = flush_period_s;
+        return o;
+      }()) {}
+
+RunLogWriter::RunLogWriter(const std::string& path, const RunLogWriterOptions& options)
+    : path_(path), options_(options) {
+  if (std::isnan(options.flush_period_s) || options.flush_period_s < 0.0) {
+    throw std::invalid_argument("RunLogWriter: flush_period_s = " +
+                                std::to_string(options.flush_period_s) + ": must be >= 0 [s]");
+  }
+  if (options.max_buffer_bytes == 0) {
+    throw std::invalid_argument("RunLogWriter: max_buffer_bytes must be >= 1");
+  }
+  if (!(options.retry_period_s > 0.0) || !std::isfinite(options.retry_period_s)) {
+    throw std::invalid_argument("RunLogWriter: retry_period_s = " +
+                                std::to_string(options.retry_period_s) +
+                                ": must be > 0 and finite [s]");
   }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) {
@@ -47,18 +68,15 @@ RunLogWriter::RunLogWriter(const std::string& path, double flush_period_s)
 }
 
 RunLogWriter::~RunLogWriter() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    try {
-      flushLocked(Clock::now());
-    } catch (...) {
-      // A destructor must not throw; the data that could not be written is lost either way.
-    }
+  try {
+    flushFinal();
+  } catch (...) {
+    // A destructor must not throw; what could not be written is counted as dropped.
   }
   ::close(fd_);
 }
 
-void RunLogWriter::write(const pb::Record& record) {
+bool RunLogWriter::write(const pb::Record& record) {
   // Serialized outside the lock into a per-thread buffer that keeps its capacity, so that
   // listener threads only contend for the append (and the occasional flush).
   thread_local std::string scratch;
@@ -75,12 +93,18 @@ void RunLogWriter::write(const pb::Record& record) {
   record.SerializeWithCachedSizesToArray(target);
 
   std::lock_guard<std::mutex> lock(mutex_);
+  if (scratch.size() > options_.max_buffer_bytes - std::min(buffer_.size(),
+                                                            options_.max_buffer_bytes)) {
+    ++records_dropped_;
+    return false;
+  }
   buffer_.append(scratch);
-  ++records_written_;
+  record_bytes_.push_back(static_cast<std::uint32_t>(scratch.size()));
   const Clock::time_point now = Clock::now();
-  if (buffer_.size() >= kFlushBufferBytes || dueLocked(now)) {
+  if ((buffer_.size() >= kFlushBufferBytes || dueLocked(now)) && mayRetryLocked(now)) {
     flushLocked(now);
   }
+  return true;
 }
 
 void RunLogWriter::flush() {
@@ -91,8 +115,20 @@ void RunLogWriter::flush() {
 void RunLogWriter::flushIfDue() {
   std::lock_guard<std::mutex> lock(mutex_);
   const Clock::time_point now = Clock::now();
-  if (!buffer_.empty() && dueLocked(now)) {
+  if (!buffer_.empty() && dueLocked(now) && mayRetryLocked(now)) {
     flushLocked(now);
+  }
+}
+
+void RunLogWriter::flushFinal() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  try {
+    flushLocked(Clock::now());
+  } catch (...) {
+    records_dropped_ += record_bytes_.size();
+    record_bytes_.clear();
+    buffer_.clear();
+    throw;
   }
 }
 
@@ -101,29 +137,76 @@ std::uint64_t RunLogWriter::recordsWritten() const {
   return records_written_;
 }
 
+std::uint64_t RunLogWriter::recordsBuffered() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return record_bytes_.size();
+}
+
+std::uint64_t RunLogWriter::recordsDropped() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return records_dropped_;
+}
+
+std::uint64_t RunLogWriter::writeFailures() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return write_failures_;
+}
+
 bool RunLogWriter::dueLocked(Clock::time_point now) const {
-  return std::chrono::duration<double>(now - last_flush_).count() >= flush_period_s_;
+  return std::chrono::duration<double>(now - last_flush_).count() >= options_.flush_period_s;
+}
+
+bool RunLogWriter::mayRetryLocked(Clock::time_point now) const {
+  return !failing_ || now >= retry_at_;
 }
 
 void RunLogWriter::flushLocked(Clock::time_point now) {
   std::size_t done = 0;
+  int err = 0;
   while (done < buffer_.size()) {
-    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) {
-        continue;
-      }
-      const int err = errno;
-      // Keep what the kernel did not take; the next flush retries it. last_flush_ is left
-      // alone so that the next write() retries (and reports) at once.
-      buffer_.erase(0, done);
-      throw std::system_error(err, std::generic_category(),
-                              "RunLogWriter: write to '" + path_ + "' failed");
+    const off_t at = file_bytes_ + static_cast<off_t>(done);
+    const ssize_t n = options_.write_at
+                          ? options_.write_at(fd_, buffer_.data() + done, buffer_.size() - done, at)
+                          : ::pwrite(fd_, buffer_.data() + done, buffer_.size() - done, at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      err = n < 0 ? errno : EIO;  // 0 bytes for a non-empty write: no progress possible
+      break;
     }
     done += static_cast<std::size_t>(n);
   }
-  buffer_.clear();
+  // The records the kernel took whole are written; a record cut short is not.
+  std::size_t whole = 0;
+  std::size_t records = 0;
+  while (records < record_bytes_.size() && whole + record_bytes_[records] <= done) {
+    whole += record_bytes_[records];
+    ++records;
+  }
+  records_written_ += records;
+  file_bytes_ += static_cast<off_t>(whole);
+  record_bytes_.erase(record_bytes_.begin(),
+                      record_bytes_.begin() + static_cast<std::ptrdiff_t>(records));
+  buffer_.erase(0, whole);
   last_flush_ = now;
+  if (err == 0) {
+    failing_ = false;
+    return;
+  }
+  // Never leave a torn record in the file: cut it off again (the next write starts at
+  // file_bytes_ anyway, with the same record, so if even this fails the bytes are rewritten).
+  if (done > whole && ::ftruncate(fd_, file_bytes_) != 0) {
+    // Shrinking needs no space; should it fail, the rewrite covers the same bytes.
+  }
+  failing_ = true;
+  ++write_failures_;
+  retry_at_ = now + std::chrono::duration_cast<Clock::duration>(
+                        std::chrono::duration<double>(options_.retry_period_s));
+  throw std::system_error(err, std::generic_category(),
+                          "RunLogWriter: write to '" + path_ + "' failed (" +
+                              std::to_string(record_bytes_.size()) + " records buffered, " +
+                              std::to_string(records_dropped_) +
+                              " dropped so far; next attempt in " + seconds(options_.retry_period_s) +
+                              " s)");
 }
 
 // ---------------------------------------------------------------------------------------------

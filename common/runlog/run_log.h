@@ -9,12 +9,17 @@
 // with write(2) when it flushes. Flushed data survives a crash or SIGKILL of the writer process
 // (it is in the kernel page cache); it does not survive a power loss or kernel crash (no fsync).
 // Unflushed data is lost with the process. A crash during a flush leaves at most a partial last
-// record, which RunLogReader reports through truncatedTail() and otherwise ignores.
+// record, which RunLogReader reports through truncatedTail() and otherwise ignores. A failed
+// write (disk full) never leaves one: see RunLogWriter.
+
+#include <sys/types.h>
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <deque>
+#include <functional>
 #include <mutex>
 #include <string>
 
@@ -28,6 +33,27 @@ inline constexpr std::uint32_t kFormatVersion = 1;
 /// RunLogWriter flushes whenever at least this many bytes are buffered, whatever its period.
 inline constexpr std::size_t kFlushBufferBytes = std::size_t{1} << 20;
 
+/// Default bound of RunLogWriter's buffer while the file cannot be written (e.g. disk full):
+/// records that do not fit are dropped and counted.
+inline constexpr std::size_t kMaxBufferBytes = std::size_t{4} << 20;
+
+/// pwrite(2)'s contract: writes up to n bytes of buf at file offset `offset` of fd and returns
+/// the bytes written (possibly fewer than n), or -1 with errno set. Injectable for tests.
+using WriteAtFunction = std::function<ssize_t(int fd, const void* buf, std::size_t n, off_t offset)>;
+
+struct RunLogWriterOptions {
+  /// See the flush policy of RunLogWriter [s]; >= 0 (+infinity allowed).
+  double flush_period_s = 0.2;
+  /// Bound of the user-space buffer [bytes], >= 1: a record that does not fit (because the file
+  /// cannot be written and the buffer is full) is dropped and counted (recordsDropped()).
+  std::size_t max_buffer_bytes = kMaxBufferBytes;
+  /// After a failed write(2), write() and flushIfDue() do not try again for this long [s], > 0
+  /// (flush() and flushFinal() always try).
+  double retry_period_s = 1.0;
+  /// Empty: ::pwrite.
+  WriteAtFunction write_at;
+};
+
 /// Appends records to a run log file. Thread-safe: the monitor writes from several DDS listener
 /// threads. Each write() serializes outside the lock and appends under it; a flush calls
 /// write(2) under the lock (microseconds into the page cache).
@@ -37,37 +63,61 @@ inline constexpr std::size_t kFlushBufferBytes = std::size_t{1} << 20;
 /// run out. There is no timer thread: a monitor that may fall idle calls flushIfDue() from its
 /// periodic loop so that the last records do not stay buffered. flush_period_s = 0 flushes
 /// every record; +infinity flushes only on flush() and destruction. Independently of the
-/// period, write() also flushes once kFlushBufferBytes are buffered, which bounds the memory
-/// and the data a crash can lose.
+/// period, write() also flushes once kFlushBufferBytes are buffered, which bounds the data a
+/// crash can lose.
+///
+/// Write failures (ENOSPC, EIO, ...): the file only ever holds whole records. The records the
+/// kernel took whole count as written; a record cut short by a short write is truncated off
+/// the file again (ftruncate) and stays buffered with the ones after it. No further write(2)
+/// is tried for retry_period_s; then writing resumes where the file ends, so once space
+/// returns the log continues without a gap other than the dropped records. The buffer is
+/// bounded by max_buffer_bytes; records beyond it are dropped and counted. Every record given
+/// to write() is exactly one of: written (on disk), buffered, dropped.
 class RunLogWriter {
  public:
   /// Creates or truncates the file at path.
-  /// @throws std::invalid_argument if flush_period_s is NaN or negative.
+  /// @throws std::invalid_argument if flush_period_s is NaN or negative, max_buffer_bytes is 0
+  ///   or retry_period_s is not > 0 and finite.
   /// @throws std::system_error (a std::runtime_error) if the file cannot be opened; what()
   ///   names the path and the strerror text.
-  explicit RunLogWriter(const std::string& path, double flush_period_s);
-  /// Flushes (errors are swallowed) and closes the file.
+  RunLogWriter(const std::string& path, const RunLogWriterOptions& options);
+  /// The default options with this flush period.
+  RunLogWriter(const std::string& path, double flush_period_s);
+  /// flushFinal() (errors are swallowed) and closes the file.
   ~RunLogWriter();
 
   RunLogWriter(const RunLogWriter&) = delete;
   RunLogWriter& operator=(const RunLogWriter&) = delete;
 
-  /// Appends one record (varint32 length + bytes), then flushes if the period has run out.
+  /// Appends one record (varint32 length + bytes) to the buffer, then flushes if the period
+  /// has run out (and no failed write is younger than retry_period_s). Returns false if the
+  /// record was dropped because the buffer is full (counted in recordsDropped()).
   /// @throws std::length_error if the record serializes to more than INT32_MAX bytes (nothing
-  ///   is written).
-  /// @throws std::system_error if the flush fails (e.g. ENOSPC); the record was buffered and the
-  ///   bytes the kernel did not take stay buffered for the next flush.
-  void write(const pb::Record& record);
+  ///   is written, nothing counted).
+  /// @throws std::system_error if the flush fails (e.g. ENOSPC); this record stays buffered.
+  bool write(const pb::Record& record);
 
-  /// Hands every buffered byte to the kernel. @throws std::system_error as write().
+  /// Hands every buffered byte to the kernel, whatever the retry period.
+  /// @throws std::system_error as write().
   void flush();
 
-  /// Flushes if there is buffered data and at least flush_period_s has passed since the last
-  /// flush. @throws std::system_error as write().
+  /// Flushes if there is buffered data, at least flush_period_s has passed since the last flush
+  /// and no failed write is younger than retry_period_s. @throws std::system_error as write().
   void flushIfDue();
 
-  /// Records accepted by write() so far (flushed or still buffered).
+  /// The last flush, before the writer is abandoned: flush(), then whatever is still buffered is
+  /// dropped and counted in recordsDropped(), so that written + dropped = every record given.
+  /// @throws std::system_error if that flush failed (after counting).
+  void flushFinal();
+
+  /// Records wholly handed to the kernel: the records of the file.
   std::uint64_t recordsWritten() const;
+  /// Records accepted and not yet written.
+  std::uint64_t recordsBuffered() const;
+  /// Records lost: refused by a full buffer, or still buffered at flushFinal().
+  std::uint64_t recordsDropped() const;
+  /// write(2) calls that failed.
+  std::uint64_t writeFailures() const;
 
   const std::string& path() const { return path_; }
 
@@ -75,16 +125,23 @@ class RunLogWriter {
   using Clock = std::chrono::steady_clock;
 
   bool dueLocked(Clock::time_point now) const;
+  bool mayRetryLocked(Clock::time_point now) const;
   void flushLocked(Clock::time_point now);
 
   const std::string path_;
-  const double flush_period_s_;
+  const RunLogWriterOptions options_;
   int fd_ = -1;
 
   mutable std::mutex mutex_;
-  std::string buffer_;  // serialized records not yet handed to the kernel
+  std::string buffer_;                      // whole serialized records not yet written
+  std::deque<std::uint32_t> record_bytes_;  // framed size of each record in buffer_, in order
+  off_t file_bytes_ = 0;                    // end of the last whole record in the file
   Clock::time_point last_flush_;
+  bool failing_ = false;  // the last write(2) failed
+  Clock::time_point retry_at_;
   std::uint64_t records_written_ = 0;
+  std::uint64_t records_dropped_ = 0;
+  std::uint64_t write_failures_ = 0;
 };
 
 /// Reads a run log sequentially. Never throws on the content of the file: a truncated last

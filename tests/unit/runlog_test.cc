@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -21,6 +22,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -233,7 +235,7 @@ TEST_F(RunLogTest, RoundTripsEveryRecordType) {
     for (const auto& record : records) {
       writer.write(record);
     }
-    EXPECT_EQ(writer.recordsWritten(), records.size());
+    EXPECT_EQ(writer.recordsWritten() + writer.recordsBuffered(), records.size());
   }  // WHEN the writer is destroyed (flush + close)
 
   // THEN they read back equal, in order, with nothing truncated or corrupt
@@ -571,6 +573,7 @@ TEST_F(RunLogTest, ConcurrentWritesFromFourThreadsAreAllReadable) {
     for (auto& thread : threads) {
       thread.join();
     }
+    writer.flush();
     EXPECT_EQ(writer.recordsWritten(), kThreads * kPerThread);
   }
   RunLogReader reader(path_);
@@ -588,6 +591,138 @@ TEST_F(RunLogTest, ConcurrentWritesFromFourThreadsAreAllReadable) {
     EXPECT_EQ(record.event().detail(), "states " + std::to_string(next_count[t]) + " missed");
     ++next_count[t];
   }
+}
+
+// A disk of `capacity` bytes behind RunLogWriter's pwrite: writes what fits (a short write at
+// the edge), then fails with ENOSPC. Counts its calls.
+struct FakeDisk {
+  std::size_t capacity = 0;
+  std::size_t used = 0;
+  int calls = 0;
+  WriteAtFunction fn() {
+    return [this](int fd, const void* buf, std::size_t n, off_t offset) -> ssize_t {
+      ++calls;
+      const auto at = static_cast<std::size_t>(offset);
+      if (at >= capacity) {
+        errno = ENOSPC;
+        return -1;
+      }
+      const std::size_t k = std::min(n, capacity - at);
+      const ssize_t w = ::pwrite(fd, buf, k, offset);
+      if (w > 0) used = std::max(used, at + static_cast<std::size_t>(w));
+      return w;
+    };
+  }
+};
+
+// GIVEN a disk that fills up in the middle of a record, a writer flushing every record with a
+// bounded buffer and a retry period that does not run out during the test
+// WHEN records keep coming, THEN the disk is tried once, not once per record; the file holds
+// only whole records (the torn one is cut off) and exactly recordsWritten() of them; the
+// buffer stops at its bound and every further record is dropped and counted
+// WHEN space returns and the writer flushes THEN writing resumes where the file ends and the
+// file reads back exactly the records that were not dropped, in order.
+TEST_F(RunLogTest, FullDiskKeepsWholeRecordsBoundsTheBufferAndResumes) {
+  const std::size_t framed = framedSize(eventRecord(1, 200));  // counts 200..1000: same size
+  FakeDisk disk;
+  disk.capacity = 10 * framed + framed / 2;  // the 11th record is cut short
+  RunLogWriterOptions options;
+  options.flush_period_s = 0.0;
+  options.retry_period_s = 3600.0;
+  options.max_buffer_bytes = 20 * framed;
+  options.write_at = disk.fn();
+  RunLogWriter writer(path_, options);
+
+  constexpr std::uint64_t kRecords = 100;
+  int errors = 0;
+  std::uint64_t refused = 0;
+  for (std::uint64_t i = 200; i < 200 + kRecords; ++i) {
+    try {
+      if (!writer.write(eventRecord(1, i))) ++refused;
+    } catch (const std::system_error& e) {
+      ++errors;
+      EXPECT_EQ(e.code().value(), ENOSPC);
+      EXPECT_NE(std::string(e.what()).find(path_), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(errors, 1);
+  EXPECT_EQ(disk.calls, 12);  // 10 whole records, the short write, the ENOSPC
+  EXPECT_EQ(writer.recordsWritten(), 10u);
+  EXPECT_EQ(writer.writeFailures(), 1u);
+  EXPECT_EQ(writer.recordsBuffered(), 20u);  // the bound
+  EXPECT_EQ(writer.recordsDropped(), kRecords - 30);
+  EXPECT_EQ(refused, kRecords - 30);
+  writer.flushIfDue();  // within the retry period: no attempt
+  EXPECT_EQ(disk.calls, 12);
+  {
+    RunLogReader reader(path_);
+    EXPECT_EQ(readAll(reader).size(), 10u);
+    EXPECT_FALSE(reader.truncatedTail());  // the torn 11th record was cut off
+    EXPECT_EQ(reader.corruptRecords(), 0u);
+  }
+
+  disk.capacity = std::size_t{1} << 30;  // space returns
+  writer.flush();
+  EXPECT_EQ(writer.recordsWritten(), 30u);
+  EXPECT_EQ(writer.recordsBuffered(), 0u);
+  EXPECT_TRUE(writer.write(eventRecord(1, 1000)));  // writes at once again (period 0)
+  EXPECT_EQ(writer.recordsWritten(), 31u);
+  EXPECT_EQ(writer.recordsWritten() + writer.recordsDropped(), kRecords + 1);
+
+  RunLogReader reader(path_);
+  const std::vector<pb::Record> read = readAll(reader);
+  ASSERT_EQ(read.size(), 31u);
+  EXPECT_FALSE(reader.truncatedTail());
+  for (std::size_t k = 0; k < 30; ++k) EXPECT_EQ(read[k].event().count(), 200 + k);
+  EXPECT_EQ(read[30].event().count(), 1000u);
+}
+
+// GIVEN a writer on a disk that stays full WHEN it is given its last flush THEN what is still
+// buffered is counted as dropped: written + dropped = every record given.
+TEST_F(RunLogTest, FinalFlushOnAFullDiskCountsTheBufferedRecordsAsDropped) {
+  FakeDisk disk;
+  disk.capacity = 0;
+  RunLogWriterOptions options;
+  options.flush_period_s = 3600.0;
+  options.write_at = disk.fn();
+  RunLogWriter writer(path_, options);
+  for (std::uint64_t i = 0; i < 7; ++i) EXPECT_TRUE(writer.write(eventRecord(1, i)));
+  EXPECT_THROW(writer.flushFinal(), std::system_error);
+  EXPECT_EQ(writer.recordsWritten(), 0u);
+  EXPECT_EQ(writer.recordsBuffered(), 0u);
+  EXPECT_EQ(writer.recordsDropped(), 7u);
+}
+
+// GIVEN /dev/full (every write fails with ENOSPC) and a writer that flushes every record with
+// the default 1 s retry period WHEN 2000 records are written THEN write(2) is tried at most
+// once per started second, not per record, and none of the records counts as written.
+TEST_F(RunLogTest, DevFullIsRetriedAtABoundedRateAndNothingCountsAsWritten) {
+  const auto start = std::chrono::steady_clock::now();
+  RunLogWriter writer("/dev/full", 0.0);
+  int errors = 0;
+  for (std::uint64_t i = 0; i < 2000; ++i) {
+    try {
+      writer.write(eventRecord(1, i));
+    } catch (const std::system_error& e) {
+      ++errors;
+      EXPECT_EQ(e.code().value(), ENOSPC);
+    }
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(errors, 1);
+  EXPECT_LE(errors, 1 + static_cast<int>(elapsed_s) + 1);  // a bound, not a timing assertion
+  EXPECT_EQ(writer.recordsWritten(), 0u);
+  EXPECT_EQ(writer.recordsBuffered() + writer.recordsDropped(), 2000u);
+}
+
+TEST_F(RunLogTest, RejectsAZeroBufferBoundAndABadRetryPeriod) {
+  RunLogWriterOptions zero;
+  zero.max_buffer_bytes = 0;
+  EXPECT_THROW(RunLogWriter(path_, zero), std::invalid_argument);
+  RunLogWriterOptions retry;
+  retry.retry_period_s = 0.0;
+  EXPECT_THROW(RunLogWriter(path_, retry), std::invalid_argument);
 }
 
 }  // namespace
