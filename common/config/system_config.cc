@@ -20,6 +20,8 @@ constexpr double kStepTolerance = 1e-9;
 constexpr double kMsToS = 1e-3;
 // system.proto: vehicle_id in [0, 2^31), although its wire type is uint32.
 constexpr uint32_t kMaxVehicleId = 2147483647u;
+// system.proto: monitor.max_vehicles in [1, 64] (each tracked vehicle costs a few MB).
+constexpr uint32_t kMaxMonitorVehicles = 64;
 
 LoopTimingConfig convertLoop(const pb::LoopTiming& l, Validator& v) {
   LoopTimingConfig out{};
@@ -134,6 +136,8 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
   out.flush_period_s = m.flush_period_ms() * kMsToS;
   v.openClosed("monitor.transient_s", m.transient_s(), 0.0, 60.0);
   out.transient_s = m.transient_s();
+  v.closed("monitor.max_vehicles", m.max_vehicles(), 1.0, static_cast<double>(kMaxMonitorVehicles));
+  out.max_vehicles = m.max_vehicles();
   return out;
 }
 

@@ -63,6 +63,7 @@ struct MonitorConfig {
   uint32_t every_nth_cycle;  ///< the monitor receives the loop topics of every N-th cycle, >= 1
   double flush_period_s;     ///< run-log flush period [s]
   double transient_s;        ///< transient measured after each controller switch [s], in (0, 60]
+  uint32_t max_vehicles;     ///< vehicles tracked at most, in [1, 64]; further ids are dropped
 };
 
 struct SystemConfig {

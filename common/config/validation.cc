@@ -1,15 +1,15 @@
 #include "common/config/validation.h"
 
+#include <fcntl.h>
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <system_error>
 
@@ -130,16 +130,33 @@ void parseText(const std::string& text, const std::string& source, google::proto
 }
 
 std::string readConfigFile(const std::string& path, const std::string& what) {
+  // POSIX reads rather than an ifstream: a stream's read error surfaces as a raw
+  // basic_filebuf::underflow exception from istreambuf_iterator, not as a ConfigError.
   const std::string prefix = path + ": cannot read " + what + ": ";
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw ConfigError(prefix + "is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    throw ConfigError(prefix + (err != 0 ? std::strerror(err) : "cannot open file"));
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw ConfigError(prefix + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw ConfigError(prefix + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw ConfigError(prefix + "is a directory");
+  std::string text;
+  char buf[8192];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw ConfigError(prefix + "read error: " + std::strerror(errno));
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > kMaxConfigFileBytes) {
+      throw ConfigError(prefix + "longer than " + std::to_string(kMaxConfigFileBytes) +
+                        " bytes: not a config file");
+    }
   }
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw ConfigError(prefix + "read error");
   return text;
 }
 
@@ -218,8 +235,23 @@ quad::model::State convertInitialState(const google::protobuf::RepeatedField<dou
            "psidot]");
     return x0;
   }
+  // Physical ranges (system.proto / experiment.proto), by kind of entry: 0 position, 1 velocity,
+  // 2 Euler angle, 3 Euler-angle rate.
+  static constexpr double kPi = 3.14159265358979323846;
+  static constexpr double kLimit[4] = {kMaxInitialPosition, kMaxInitialVelocity, kPi,
+                                       kMaxInitialAngularRate};
+  const std::string range[4] = {
+      "in [-" + formatBound(kMaxInitialPosition) + ", " + formatBound(kMaxInitialPosition) +
+          "] [m]",
+      "in [-" + formatBound(kMaxInitialVelocity) + ", " + formatBound(kMaxInitialVelocity) +
+          "] [m/s]",
+      "in [-pi, pi] [rad]",
+      "in [-" + formatBound(kMaxInitialAngularRate) + ", " +
+          formatBound(kMaxInitialAngularRate) + "] [rad/s]"};
   for (int i = 0; i < 12; ++i) {
-    v.finite(indexed(path, i), values.Get(i));
+    const int kind = i < 6 ? (i % 2) : 2 + (i % 2);
+    const double x = values.Get(i);
+    v.require(indexed(path, i), x, std::abs(x) <= kLimit[kind], range[kind]);
     x0(i) = values.Get(i);
   }
   return x0;

@@ -8,6 +8,7 @@
 #include <google/protobuf/repeated_field.h>
 
 #include <array>
+#include <cstddef>
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,7 +58,11 @@ class Validator {
 /// ConfigError with "<source>:<line>:<col>: <message>" lines on syntax errors.
 void parseText(const std::string& text, const std::string& source, google::protobuf::Message* msg);
 
-/// The whole file at path. Throws ConfigError "<path>: cannot read <what>: <reason>".
+/// A config file longer than this is refused (e.g. /dev/zero given as a config) [bytes].
+inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{1} << 20;
+
+/// The whole file at path. Throws ConfigError "<path>: cannot read <what>: <reason>" when it
+/// cannot be opened, is a directory, fails to read (EIO) or is longer than kMaxConfigFileBytes.
 std::string readConfigFile(const std::string& path, const std::string& what);
 
 /// QuadrotorParams block at path (e.g. "params").
@@ -72,7 +77,14 @@ quad::model::ActuatorModel convertActuator(pb::ActuatorModel a, const std::strin
 quad::control::AltitudeConfig convertAltitude(const pb::AltitudeChannel& a, const std::string& path,
                                               Validator& v);
 
-/// Initial state at path: 0 values give eq. (82), otherwise exactly 12 finite values.
+/// Physical ranges of a configured initial state: |position| <= 1000 m, |velocity| <= 50 m/s,
+/// |Euler angle| <= pi rad, |Euler-angle rate| <= 50 rad/s.
+inline constexpr double kMaxInitialPosition = 1000.0;     // [m]
+inline constexpr double kMaxInitialVelocity = 50.0;       // [m/s]
+inline constexpr double kMaxInitialAngularRate = 50.0;    // [rad/s]
+
+/// Initial state at path: 0 values give eq. (82), otherwise exactly 12 values within the
+/// physical ranges above (NaN and infinities fail them).
 quad::model::State convertInitialState(const google::protobuf::RepeatedField<double>& values,
                                        const std::string& path, Validator& v);
 

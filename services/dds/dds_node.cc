@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
@@ -11,6 +12,7 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fstream>
 #include <memory>
+#include <system_error>
 #include <thread>
 
 #include "services/dds/every_nth_filter.h"
@@ -63,9 +65,28 @@ DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& 
     options.profiles_file = QUAD_DEFAULT_PROFILES_FILE;
     source = "default profiles file";
   }
+  const std::string what = source + " = '" + options.profiles_file + "': ";
+  std::error_code ec;
+  if (std::filesystem::is_directory(options.profiles_file, ec)) {
+    throw std::invalid_argument(what + "is a directory, not a Fast DDS XML profiles file");
+  }
   if (!std::ifstream(options.profiles_file).good()) {
-    throw std::invalid_argument(source + " = '" + options.profiles_file +
-                                "': not a readable Fast DDS XML profiles file");
+    throw std::invalid_argument(what + "not a readable Fast DDS XML profiles file");
+  }
+  // Loaded here, so that a file that is not XML, or lacks the participant profile, is a bad
+  // argument (exit 2) of every service rather than a DDS failure later. Fast DDS keeps the
+  // profiles: DdsNode's own load of the same file is then a no-op.
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+    throw std::invalid_argument(what +
+                                "not a valid Fast DDS XML profiles file (the parser's message "
+                                "is above)");
+  }
+  dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::invalid_argument(what + "has no participant profile '" + kParticipantProfile +
+                                "' (see deploy/dds/quad_qos.xml)");
   }
   return options;
 }
@@ -226,18 +247,18 @@ eprosima::fastrtps::Duration_t toDuration(double seconds) {
 }
 
 DdsOptions ddsOptions(const Startup& startup) {
-  DdsOptions options;
-  try {
-    options = resolveDdsOptions(startup.domainFlag(), startup.profilesFlag());
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-  // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs.
+  // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs
+  // (first: loading the profiles below may log the XML parser's errors).
   auto consumer = std::make_unique<dds::StdoutErrConsumer>();
   consumer->stderr_threshold(dds::Log::Kind::Info);
   dds::Log::ClearConsumers();
   dds::Log::RegisterConsumer(std::move(consumer));
-  return options;
+  try {
+    return resolveDdsOptions(startup.domainFlag(), startup.profilesFlag());
+  } catch (const std::invalid_argument& e) {
+    dds::Log::Flush();  // the parser's messages before ours
+    throw UsageError(e.what());
+  }
 }
 
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {

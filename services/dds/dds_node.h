@@ -43,9 +43,10 @@ class DdsError : public std::runtime_error {
 
 /// Resolves the options: `domain_flag` / `profiles_flag` (empty = not given), else
 /// $QUAD_DDS_DOMAIN / $QUAD_DDS_PROFILES, else domain 0 and the profiles file installed beside
-/// the sources (deploy/dds/quad_qos.xml). Throws std::invalid_argument for a domain that is not
-/// an integer in [0, 232] or a profiles file that is not readable, naming the source (flag or
-/// environment) of the bad value.
+/// the sources (deploy/dds/quad_qos.xml). Loads the profiles file into Fast DDS. Throws
+/// std::invalid_argument for a domain that is not an integer in [0, 232] or a profiles file that
+/// is a directory, is not readable, does not load as Fast DDS XML (garbage, empty, binary) or
+/// lacks the participant profile, naming the source (flag or environment) of the bad value.
 DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag);
 
 /// The DDS options of an executable from its --domain / --profiles flags (startup.h), with

@@ -73,6 +73,8 @@ int run(int argc, char** argv) {
   quad::monitor::MonitorStatsOptions stats_options;
   stats_options.every_nth_cycle = mon.every_nth_cycle;
   stats_options.transient_s = mon.transient_s;
+  stats_options.max_vehicles = mon.max_vehicles;
+  stats_options.own_vehicle_id = config.vehicle_id;
   quad::monitor::MonitorStats stats(stats_options);
   quad::monitor::Recorder recorder(&writer, &stats);
 
@@ -128,9 +130,8 @@ int run(int argc, char** argv) {
   quad::services::KeyValueSummary cpu;
   usage_since_start.addTo(&cpu);
   cpu.print(stdout);
-  writer.flush();
-  if (recorder.writeErrors() > 0) {
-    spdlog::error("{} records could not be written to '{}'", recorder.writeErrors(), log_path);
+  if (recorder.recordsDropped() > 0) {
+    spdlog::error("{} records could not be written to '{}'", recorder.recordsDropped(), log_path);
     return 1;
   }
   return 0;

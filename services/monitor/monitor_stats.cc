@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "services/monitor/sequence_tracker.h"
+#include "services/runtime/summary.h"
 
 namespace quad::monitor {
 
@@ -29,6 +30,9 @@ MonitorStats::MonitorStats(const MonitorStatsOptions& options) : options_(option
   }
   if (options.every_nth_cycle < 1) {
     throw std::invalid_argument("MonitorStats: every_nth_cycle must be >= 1");
+  }
+  if (options.max_vehicles < 1) {
+    throw std::invalid_argument("MonitorStats: max_vehicles must be >= 1");
   }
 }
 
@@ -54,7 +58,46 @@ VehicleList MonitorStats::vehicleList() const {
   return list;
 }
 
-void MonitorStats::add(const pb::Record& record) {
+bool MonitorStats::admit(const pb::Record& record, uint32_t* refused_vehicle) {
+  uint32_t id = 0;
+  switch (record.body_case()) {
+    case pb::Record::kState: id = record.state().vehicle_id(); break;
+    case pb::Record::kControl: id = record.control().vehicle_id(); break;
+    case pb::Record::kStatus: id = record.status().vehicle_id(); break;
+    case pb::Record::kPlantReport: id = record.plant_report().vehicle_id(); break;
+    case pb::Record::kEvent:
+      if (record.event().kind() != kEventDeadlineMissedState &&
+          record.event().kind() != kEventDeadlineMissedControl) {
+        return true;  // derived: creates no vehicle
+      }
+      id = record.event().vehicle_id();
+      break;
+    default: return true;
+  }
+  if (vehicles_.count(id) != 0) return true;
+  const auto& own = options_.own_vehicle_id;
+  if (own.has_value() && id == *own) return true;
+  const std::size_t reserved = own.has_value() && vehicles_.count(*own) == 0 ? 1 : 0;
+  if (vehicles_.size() + reserved < options_.max_vehicles) return true;
+
+  ++refused_samples_;
+  if (refused_vehicle != nullptr) *refused_vehicle = id;
+  if (refused_ids_.size() < kMaxRefusedIdsTracked && refused_ids_.insert(id).second) {
+    pb::Record rec;
+    rec.set_monitor_time_ns(record.monitor_time_ns());
+    auto* ev = rec.mutable_event();
+    ev->set_vehicle_id(id);
+    ev->set_kind("vehicle_refused");
+    ev->set_count(1);
+    ev->set_detail("monitor.max_vehicles = " + std::to_string(options_.max_vehicles) +
+                   " vehicles tracked: the samples of this vehicle are dropped");
+    derived_.push_back(std::move(rec));
+  }
+  return false;
+}
+
+bool MonitorStats::add(const pb::Record& record, uint32_t* refused_vehicle) {
+  if (!admit(record, refused_vehicle)) return false;
   const auto body = static_cast<std::size_t>(record.body_case());
   // Derived events are not counted: the live monitor does not feed them back, a replay does.
   if (body < records_by_body_.size() && record.body_case() != pb::Record::kEvent) {
@@ -86,6 +129,7 @@ void MonitorStats::add(const pb::Record& record) {
     case pb::Record::BODY_NOT_SET: break;
   }
   if (touched != nullptr) touched->figures.attribute(touched->active_controller);
+  return true;
 }
 
 MonitorStats::Vehicle* MonitorStats::onState(const pb::StateRecord& s, int64_t monitor_time_ns) {
@@ -281,12 +325,24 @@ std::string MonitorStats::finalSummary() const {
                              recordsOf(pb::Record::kStatus), recordsOf(pb::Record::kPlantReport),
                              recordsOf(pb::Record::kEvent)};
   const VehicleList list = vehicleList();
-  return formatFinalSummary(
+  std::string table = formatFinalSummary(
       {run_, records, options_.every_nth_cycle, options_.transient_s, swaps_, list});
+  if (refused_samples_ > 0) {
+    table += "refused: " + std::to_string(refused_samples_) + " samples of " +
+             std::to_string(vehiclesRefused()) +
+             (vehiclesRefused() >= kMaxRefusedIdsTracked ? " or more" : "") +
+             " further vehicle ids, dropped (monitor.max_vehicles = " +
+             std::to_string(options_.max_vehicles) + ")\n";
+  }
+  return table;
 }
 
 std::string MonitorStats::keyValues(uint64_t records_written) const {
-  return formatKeyValues(vehicleList(), run_.present, records_written);
+  services::KeyValueSummary refused;
+  refused.count("max_vehicles", options_.max_vehicles)
+      .count("vehicles_refused", vehiclesRefused())
+      .count("vehicles_refused_samples", refused_samples_);
+  return formatKeyValues(vehicleList(), run_.present, records_written) + refused.str();
 }
 
 }  // namespace quad::monitor

@@ -19,16 +19,20 @@
 //
 // Memory: each vehicle's histograms and its state ring are allocated once, when the vehicle's
 // first record arrives; afterwards add() does not allocate per sample (only a swap or a derived
-// record does).
+// record does). At most options.max_vehicles vehicles are allocated: the records of further
+// vehicle ids are refused, counted and dropped (a hostile participant cannot exhaust memory).
 //
 // Not thread-safe: one caller at a time (the monitor holds a mutex around it).
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "common/runlog/runlog.pb.h"
@@ -52,7 +56,18 @@ struct MonitorStatsOptions {
   uint64_t every_nth_cycle = 1;
   /// monitor.transient_s: simulated time measured after each swap [s], > 0.
   double transient_s = 1.0;
+  /// monitor.max_vehicles: at most this many vehicles are tracked (>= 1); the records of any
+  /// further vehicle_id are refused and counted (each tracked vehicle costs a few MB of
+  /// histograms, docs/benchmarks.md).
+  uint32_t max_vehicles = 8;
+  /// The configured vehicle_id: always accepted (one of the max_vehicles slots is kept for it
+  /// until it is seen), so that foreign ids arriving first cannot lock it out.
+  std::optional<uint32_t> own_vehicle_id;
 };
+
+/// At most this many distinct refused vehicle ids are remembered (vehiclesRefused() counts
+/// them exactly up to this, then stays at it).
+inline constexpr std::size_t kMaxRefusedIdsTracked = 4096;
 
 class MonitorStats {
  public:
@@ -62,7 +77,11 @@ class MonitorStats {
   MonitorStats& operator=(const MonitorStats&) = delete;
 
   /// Consumes one record (any body). Swaps and completed transients become derived records.
-  void add(const pb::Record& record);
+  /// Returns false, with the id in *refused_vehicle (if not null), when the record belongs to a
+  /// vehicle that is not tracked while max_vehicles are: the record is only counted
+  /// (vehiclesRefusedSamples), and the first refusal of each id derives a "vehicle_refused"
+  /// MonitorEvent.
+  bool add(const pb::Record& record, uint32_t* refused_vehicle = nullptr);
 
   /// Hands every derived record produced since the last call (SwapEvent, TransientRecord,
   /// MonitorEvent) to `sink`, in order, and forgets them. The monitor appends them to its log.
@@ -105,11 +124,17 @@ class MonitorStats {
   /// Records consumed, by body; for kEvent only the counted deadline-miss events.
   uint64_t recordsOf(pb::Record::BodyCase body) const;
   const MonitorStatsOptions& options() const { return options_; }
+  /// Distinct vehicle ids refused (saturates at kMaxRefusedIdsTracked).
+  uint64_t vehiclesRefused() const { return refused_ids_.size(); }
+  /// Records refused because their vehicle was not tracked (max_vehicles reached).
+  uint64_t vehiclesRefusedSamples() const { return refused_samples_; }
 
  private:
   struct Vehicle;
 
   Vehicle& vehicle(uint32_t id);
+  /// False if the record is of a vehicle that may not be tracked (counts the refusal).
+  bool admit(const pb::Record& record, uint32_t* refused_vehicle);
   const Vehicle* findVehicle(uint32_t id) const;
   VehicleList vehicleList() const;
   // Each returns the vehicle whose counters it may have changed (null: none).
@@ -125,6 +150,8 @@ class MonitorStats {
 
   MonitorStatsOptions options_;
   std::map<uint32_t, std::unique_ptr<Vehicle>> vehicles_;
+  std::unordered_set<uint32_t> refused_ids_;  // at most kMaxRefusedIdsTracked
+  uint64_t refused_samples_ = 0;
   std::vector<SwapSummary> swaps_;
   std::vector<pb::Record> derived_;
   RunSummary run_;

@@ -48,31 +48,64 @@ Times are integers [ns] (monitor_time_ns, source_time_ns, reception_time_ns: sys
 ns since the Unix epoch; stamp_ns: plant steady clock); other numbers use %.17g.
 
 A log whose last record is cut short (monitor killed during a write) is read up to that record;
-a warning on stderr says how many bytes were skipped, and the exit status stays 0.
+a warning on stderr says how many bytes were skipped, and the exit status stays 0. An empty
+LOG is a warning (exit 0). A LOG that does not start with a RunInfo record of format 1 (random
+bytes, another file) is not a run log: exit 2, naming the file and why.
 
-Exit status: 0 on success, 1 if LOG cannot be read or OUTDIR cannot be written, 2 on bad usage.
+Exit status: 0 on success, 1 if LOG cannot be read or OUTDIR cannot be written, 2 on bad usage
+or a LOG that is not a run log.
 )";
 
-/// Options of the run from the log's RunInfo config text (defaults if absent or unparsable).
+/// Options of the run from the log's RunInfo config text (defaults if unparsable).
 quad::monitor::MonitorStatsOptions optionsFrom(const pb::Record& first) {
   quad::monitor::MonitorStatsOptions options;
-  std::string text;
-  if (first.has_run_info()) {
-    text = first.run_info().config_text();
-  } else {
-    std::cerr << "quad_runlog: warning: the log does not start with a RunInfo record; using the "
-                 "default monitor settings\n";
-  }
   try {
-    const auto config = quad::config::parseSystemConfig(text, "RunInfo.config_text");
+    const auto config =
+        quad::config::parseSystemConfig(first.run_info().config_text(), "RunInfo.config_text");
     options.every_nth_cycle = config.monitor.every_nth_cycle;
     options.transient_s = config.monitor.transient_s;
+    options.max_vehicles = config.monitor.max_vehicles;
+    options.own_vehicle_id = config.vehicle_id;
   } catch (const quad::config::ConfigError& e) {
     std::cerr << "quad_runlog: warning: the RunInfo config does not parse, using the default "
                  "monitor settings:\n"
               << e.what() << "\n";
   }
   return options;
+}
+
+/// Opens the log and reads its first record into *first. A run log starts with a RunInfo
+/// record of kFormatVersion (quad_monitor writes and flushes it before anything else).
+/// Returns false for an empty file (warned). Throws UsageError "'<path>' is not a run log:
+/// <why>" for any other file whose start is not such a record.
+bool readFirstRecord(RunLogReader& reader, pb::Record* first) {
+  const std::string& path = reader.path();
+  const std::string not_a_log = "'" + path + "' is not a run log: ";
+  const bool any = reader.next(first);
+  if (reader.corruptRecords() > 0) {
+    throw quad::services::UsageError(not_a_log + "its first record does not parse");
+  }
+  if (!any) {
+    if (reader.truncatedTail()) {
+      throw quad::services::UsageError(
+          not_a_log + "its " + std::to_string(reader.bytesSkipped()) +
+          " bytes hold no whole record (no valid length prefix and body)");
+    }
+    std::cerr << "quad_runlog: warning: '" << path << "' is empty: it holds no record\n";
+    return false;
+  }
+  if (!first->has_run_info()) {
+    throw quad::services::UsageError(not_a_log +
+                                     "its first record is not a RunInfo (a monitor's log starts "
+                                     "with one)");
+  }
+  if (first->run_info().format_version() != quad::runlog::kFormatVersion) {
+    throw quad::services::UsageError(
+        not_a_log + "RunInfo.format_version = " +
+        std::to_string(first->run_info().format_version()) + ", this reader reads version " +
+        std::to_string(quad::runlog::kFormatVersion));
+  }
+  return true;
 }
 
 void warnTail(const RunLogReader& reader) {
@@ -89,14 +122,13 @@ void warnTail(const RunLogReader& reader) {
 int summary(const std::string& path) {
   RunLogReader reader(path);
   pb::Record record;
-  const bool any = reader.next(&record);
-  quad::monitor::MonitorStats stats(optionsFrom(record));
+  const bool any = readFirstRecord(reader, &record);
+  quad::monitor::MonitorStats stats(any ? optionsFrom(record)
+                                        : quad::monitor::MonitorStatsOptions{});
   if (any) {
     do {
       stats.add(record);
     } while (reader.next(&record));
-  } else {
-    std::cerr << "quad_runlog: warning: '" << path << "' holds no record\n";
   }
   stats.finish();
   warnTail(reader);
@@ -170,6 +202,8 @@ std::string header(const std::string& prefix, const char* name, int n, const std
 
 int csv(const std::string& path, const std::string& outdir) {
   RunLogReader reader(path);  // first: a missing log is reported before anything is created
+  pb::Record r;
+  bool have = readFirstRecord(reader, &r);  // and a file that is not a run log
   quad::services::createDirectories(outdir);
   CsvFile states(outdir, "states.csv",
                  header("monitor_time_ns,vehicle_id,seq,sim_time_s,stamp_ns", "x", 12, "") +
@@ -205,10 +239,9 @@ int csv(const std::string& path, const std::string& outdir) {
                  "count,detail");
   uint64_t run_infos = 0;
 
-  pb::Record r;
   std::vector<std::string> f;
   auto s = [](auto v) { return std::to_string(v); };
-  while (reader.next(&r)) {
+  for (; have; have = reader.next(&r)) {
     f.clear();
     const std::string t = s(r.monitor_time_ns());
     switch (r.body_case()) {

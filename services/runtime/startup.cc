@@ -62,6 +62,13 @@ config::SystemConfig Startup::systemConfig(const std::vector<ConfigOverride>& ov
   std::string source = config_path_.empty() ? "<defaults>" : config_path_;
   config_text_ = config_path_.empty() ? "" : config::readSystemConfigFile(config_path_);
   config::pb::SystemConfig msg = config::parseSystemConfigText(config_text_, source);
+  // A file that sets nothing is a mistake (a wrong or emptied file), not a request for the
+  // defaults: those are what running without --config means.
+  if (!config_path_.empty() && msg.ByteSizeLong() == 0) {
+    throw config::ConfigError(config_path_ +
+                              ": sets no field (empty, or only comments): give the fields to "
+                              "change, or omit --config to run on the built-in defaults");
+  }
   for (std::size_t i = 0; i < overrides.size(); ++i) {
     source += (i == 0 ? " with " : ", ") + overrides[i].flag + " " + overrides[i].value;
     overrides[i].apply(&msg);

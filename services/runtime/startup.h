@@ -46,7 +46,8 @@ class Startup {
   void parse(int argc, char** argv);
 
   /// The system config: --config FILE, else the built-in defaults, with `overrides` applied in
-  /// order, validated once. Throws config::ConfigError naming the source and every bad field.
+  /// order, validated once. Throws config::ConfigError naming the source and every bad field,
+  /// and for a FILE that sets no field (empty or only comments: omit --config for the defaults).
   config::SystemConfig systemConfig(const std::vector<ConfigOverride>& overrides = {});
   /// The config file's text as read by systemConfig() ("" for the built-in defaults).
   const std::string& configText() const { return config_text_; }

@@ -30,3 +30,16 @@ quad_add_gtest(controller_cli_test SRC controller_cli_test.cc
 target_compile_definitions(controller_cli_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>" QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>")
 add_dependencies(controller_cli_test quad_controller quadctl)
+quad_add_gtest(bad_files_test SRC bad_files_test.cc LABELS process)
+target_compile_definitions(bad_files_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
+add_dependencies(bad_files_test quad_plant quad_controller quadctl quad_monitor quad_runlog_cli)
+quad_add_gtest(monitor_bounds_test SRC monitor_bounds_test.cc LIBS quad_service_dds quad_runlog
+               LABELS process)
+target_compile_definitions(monitor_bounds_test PRIVATE
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>" QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
+add_dependencies(monitor_bounds_test quad_monitor quad_runlog_cli)

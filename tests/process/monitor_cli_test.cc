@@ -150,14 +150,14 @@ TEST_F(MonitorCli, BadArgumentsExitTwoNamingTheProblem) {
 }
 
 // stdout is the summary: Fast DDS's own error messages go to stderr with ours.
-TEST_F(MonitorCli, BrokenProfilesFileExitsOneWithFastDdsMessagesOnStderrOnly) {
+TEST_F(MonitorCli, BrokenProfilesFileExitsTwoWithFastDdsMessagesOnStderrOnly) {
   const std::string xml = dir_ + "/bad.xml";
   std::ofstream(xml) << "<?xml version=\"1.0\"?>\n<profiles><x>\n";
   const auto r = runToCompletion(
       {kMonitor, "--profiles", xml, "--domain", kDomain, "--log", dir_ + "/m.qlog"}, {}, 20s);
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_THAT(r.err, HasSubstr("bad.xml"));
+  EXPECT_THAT(r.err, HasSubstr("--profiles = '" + xml + "': not a valid Fast DDS XML"));
   EXPECT_THAT(r.err, HasSubstr("XMLPARSER"));  // Fast DDS's own message
 }
 

@@ -179,12 +179,12 @@ TEST_F(PlantCli, BadConfigExitsTwoNamingTheField) {
 }
 
 // stdout is the key=value summary: Fast DDS's own error messages go to stderr with ours.
-TEST_F(PlantCli, BrokenProfilesFileExitsOneWithFastDdsMessagesOnStderrOnly) {
+TEST_F(PlantCli, BrokenProfilesFileExitsTwoWithFastDdsMessagesOnStderrOnly) {
   const std::string xml = writeConfig(dir_, "bad.xml", "<?xml version=\"1.0\"?>\n<profiles><x>\n");
   const auto r = runToCompletion({kPlant, "--profiles", xml, "--domain", "91"});
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_THAT(r.err, HasSubstr("bad.xml"));
+  EXPECT_THAT(r.err, HasSubstr("--profiles = '" + xml + "': not a valid Fast DDS XML"));
   EXPECT_THAT(r.err, HasSubstr("XMLPARSER"));  // Fast DDS's own message
 }
 

@@ -130,9 +130,10 @@ TEST(ExperimentConfig, DiagonalQAndRGiveDiagonalMatrices) {
 
 TEST(ExperimentConfig, ExplicitInitialStateIsUsedInOrder) {
   const ExperimentConfig cfg = parseExperimentConfig(
-      kOneWeight + "simulation { initial_state: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12] }",
+      kOneWeight + "simulation { initial_state: [1, 2, 3, 4, 5, 6, 0.7, 0.8, 0.9, 1, 1.1, 1.2] }",
       kSource);
-  for (int i = 0; i < 12; ++i) EXPECT_EQ(cfg.simulation.x0(i), i + 1.0);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(cfg.simulation.x0(i), i + 1.0);
+  for (int i = 6; i < 12; ++i) EXPECT_DOUBLE_EQ(cfg.simulation.x0(i), 0.1 * (i + 1));
 }
 
 TEST(ExperimentConfig, RotorActuatorIsMapped) {
@@ -304,9 +305,11 @@ TEST(ExperimentConfig, RejectsNaNAndInfinityInEveryKindOfField) {
       {"simulation { duration_s: nan }", "simulation.duration_s = nan: must be in (0, 3600]"},
       {"simulation { dt_s: nan }", "simulation.dt_s = nan: must be in (0, 0.1]"},
       {"simulation { initial_state: [0, 0, 0, nan, 0, 0, 0, 0, 0, 0, 0, 0] }",
-       "simulation.initial_state[3] = nan: must be finite"},
+       "simulation.initial_state[3] = nan: must be in [-50, 50] [m/s]"},
       {"simulation { initial_state: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -inf] }",
-       "simulation.initial_state[11] = -inf: must be finite"},
+       "simulation.initial_state[11] = -inf: must be in [-50, 50] [rad/s]"},
+      {"simulation { initial_state: [0, 1e308, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0] }",
+       "simulation.initial_state[1] = 1e+308: must be in [-50, 50] [m/s]"},
   });
   expectAll(
       {

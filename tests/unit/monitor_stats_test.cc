@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -144,6 +145,74 @@ TEST(MonitorStats, LoopLatencyIsKeptPerVehicleAndController) {
   EXPECT_THAT(kv, HasSubstr("records_written=42\n"));
   EXPECT_THAT(kv, HasSubstr("vehicles=2\n"));
   EXPECT_THAT(kv, HasSubstr("run_info=0\n"));
+}
+
+// GIVEN a bound of 3 vehicles, the configured vehicle 7 not yet seen
+// WHEN samples of 10 other vehicle ids arrive, then vehicle 7's
+// THEN only two foreign vehicles are tracked (one slot stays kept for vehicle 7), vehicle 7 is
+// tracked when it comes, every sample of the others is refused and counted, each refused id
+// derives one vehicle_refused event, and the summary says so.
+TEST(MonitorStats, VehiclesBeyondTheBoundAreNotCreatedAndTheirSamplesCounted) {
+  MonitorStatsOptions options;
+  options.max_vehicles = 3;
+  options.own_vehicle_id = 7;
+  MonitorStats stats(options);
+  uint64_t refused = 0;
+  for (uint64_t seq = 0; seq < 5; ++seq) {
+    for (uint32_t id = 100; id < 110; ++id) {
+      uint32_t who = 0;
+      for (const pb::Record& r : {state(id, seq, 0.001 * static_cast<double>(seq)),
+                                  control(id, seq, pb::CLASSIC), status(id, "classic", 0, 0),
+                                  report(id, seq, seq)}) {
+        if (!stats.add(r, &who)) {
+          ++refused;
+          EXPECT_EQ(who, id);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(stats.vehicles(), (std::vector<uint32_t>{100, 101}));
+  EXPECT_TRUE(stats.add(state(7, 0, 0.0)));
+  EXPECT_EQ(stats.vehicles(), (std::vector<uint32_t>{7, 100, 101}));
+  EXPECT_FALSE(stats.add(state(3, 0, 0.0)));  // full now
+
+  EXPECT_EQ(refused, 5u * 8u * 4u);
+  EXPECT_EQ(stats.vehiclesRefusedSamples(), refused + 1);
+  EXPECT_EQ(stats.vehiclesRefused(), 9u);
+  EXPECT_EQ(stats.recordsOf(pb::Record::kState), 2u * 5u + 1u);  // refused ones are not counted
+  EXPECT_EQ(stats.counters(105).lost_states, 0u);
+  int events = 0;
+  stats.drainDerived([&](const pb::Record& r) {
+    if (r.has_event() && r.event().kind() == "vehicle_refused") {
+      ++events;
+      EXPECT_THAT(r.event().detail(), HasSubstr("monitor.max_vehicles = 3"));
+    }
+  });
+  EXPECT_EQ(events, 9);
+  const std::string kv = stats.keyValues(0);
+  EXPECT_THAT(kv, HasSubstr("vehicles=3\n"));
+  EXPECT_THAT(kv, HasSubstr("max_vehicles=3\n"));
+  EXPECT_THAT(kv, HasSubstr("vehicles_refused=9\n"));
+  EXPECT_THAT(kv, HasSubstr("vehicles_refused_samples=" + std::to_string(refused + 1) + "\n"));
+  EXPECT_THAT(stats.finalSummary(),
+              HasSubstr("refused: 161 samples of 9 further vehicle ids, dropped "
+                        "(monitor.max_vehicles = 3)"));
+}
+
+TEST(MonitorStats, RefusedIdsAreRememberedUpToABound) {
+  MonitorStatsOptions options;
+  options.max_vehicles = 1;
+  MonitorStats stats(options);
+  for (uint32_t id = 0; id < kMaxRefusedIdsTracked + 100; ++id) stats.add(state(id, 0, 0.0));
+  EXPECT_EQ(stats.vehicles().size(), 1u);
+  EXPECT_EQ(stats.vehiclesRefused(), kMaxRefusedIdsTracked);
+  EXPECT_EQ(stats.vehiclesRefusedSamples(), kMaxRefusedIdsTracked + 99);
+}
+
+TEST(MonitorStats, RejectsAZeroVehicleBound) {
+  MonitorStatsOptions options;
+  options.max_vehicles = 0;
+  EXPECT_THROW(MonitorStats{options}, std::invalid_argument);
 }
 
 TEST(MonitorStats, OneWayAndSolveTimesComeFromTheRecordTimestamps) {

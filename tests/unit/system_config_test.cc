@@ -74,6 +74,7 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_EQ(cfg.monitor.every_nth_cycle, 10u);
   EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.2);
   EXPECT_EQ(cfg.monitor.transient_s, 1.0);
+  EXPECT_EQ(cfg.monitor.max_vehicles, 8u);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -172,8 +173,9 @@ TEST(SystemConfig, DiagonalWeightsAreUsedInOrder) {
 
 TEST(SystemConfig, ExplicitInitialStateIsUsedInOrder) {
   const SystemConfig cfg = parseSystemConfig(
-      "plant { initial_state: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12] }", kSource);
-  for (int i = 0; i < 12; ++i) EXPECT_EQ(cfg.plant.x0(i), i + 1.0);
+      "plant { initial_state: [1, 2, 3, 4, 5, 6, 0.7, 0.8, 0.9, 1, 1.1, 1.2] }", kSource);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(cfg.plant.x0(i), i + 1.0);
+  for (int i = 6; i < 12; ++i) EXPECT_DOUBLE_EQ(cfg.plant.x0(i), 0.1 * (i + 1));
 }
 
 TEST(SystemConfig, AcceptsBoundaryValues) {
@@ -182,9 +184,11 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "loop { rate_hz: 1 deadline_periods: 1 }\n"
       "plant { duration_s: 0 failsafe_after_periods: 1 start_timeout_s: 1e-6 "
       "lockstep_timeout_s: 1e-6 lockstep_resend_ms: 1 report_period_ms: 10 "
-      "loop_thread_priority: 0 }\n"
+      "loop_thread_priority: 0 initial_state: [-1000, -50, -1000, -50, -1000, -50, "
+      "-3.141592653589793, -50, -3.141592653589793, -50, -3.141592653589793, -50] }\n"
       "controller { status_period_ms: 10 control_thread_priority: 0 }\n"
-      "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 }\n",
+      "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 "
+      "max_vehicles: 1 }\n",
       kSource);
   EXPECT_EQ(lo.vehicle_id, 0u);
   const SystemConfig hi = parseSystemConfig(
@@ -192,13 +196,18 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "loop { rate_hz: 10000 deadline_periods: 1000 }\n"
       "plant { duration_s: 86400 failsafe_after_periods: 100000 start_timeout_s: 3600 "
       "lockstep_timeout_s: 3600 lockstep_resend_ms: 10000 report_period_ms: 40 "
-      "loop_thread_priority: 99 }\n"
+      "loop_thread_priority: 99 initial_state: [1000, 50, 1000, 50, 1000, 50, "
+      "3.141592653589793, 50, 3.141592653589793, 50, 3.141592653589793, 50] }\n"
       "controller { status_period_ms: 60000 control_thread_priority: 99 }\n"
-      "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 }\n",
+      "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 "
+      "max_vehicles: 64 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
   EXPECT_EQ(hi.plant.loop_thread_priority, 99);
+  EXPECT_EQ(lo.monitor.max_vehicles, 1u);
+  EXPECT_EQ(hi.monitor.max_vehicles, 64u);
+  EXPECT_EQ(hi.plant.x0(10), 3.141592653589793);
   EXPECT_EQ(hi.controller.control_thread_priority, 99);
 }
 
@@ -330,6 +339,19 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
        "samples per report)"},
       {"monitor { transient_s: 0 }", "monitor.transient_s = 0: must be in (0, 60]"},
       {"monitor { transient_s: 61 }", "monitor.transient_s = 61: must be in (0, 60]"},
+      {"monitor { max_vehicles: 0 }", "monitor.max_vehicles = 0: must be in [1, 64]"},
+      {"monitor { max_vehicles: 65 }", "monitor.max_vehicles = 65: must be in [1, 64]"},
+      // Physical ranges of the initial state, by kind of entry.
+      {"plant { initial_state: [0, 0, 0, 0, 1e308, 0, 0, 0, 0, 0, 0, 0] }",
+       "plant.initial_state[4] = 1e+308: must be in [-1000, 1000] [m]"},
+      {"plant { initial_state: [-1000.5, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0] }",
+       "plant.initial_state[0] = -1000.5: must be in [-1000, 1000] [m]"},
+      {"plant { initial_state: [0, 0, 0, 50.1, 0, 0, 0, 0, 0, 0, 0, 0] }",
+       "plant.initial_state[3] = 50.1: must be in [-50, 50] [m/s]"},
+      {"plant { initial_state: [0, 0, 0, 0, 0, 0, 0, 0, 3.2, 0, 0, 0] }",
+       "plant.initial_state[8] = 3.2: must be in [-pi, pi] [rad]"},
+      {"plant { initial_state: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -51] }",
+       "plant.initial_state[11] = -51: must be in [-50, 50] [rad/s]"},
   });
 }
 
@@ -347,7 +369,7 @@ TEST(SystemConfig, RejectsNaNAndInfinityInEveryKindOfField) {
        "plant.lockstep_resend_ms = nan: must be in [1, 10000]"},
       {"plant { report_period_ms: -inf }", "plant.report_period_ms = -inf: must be in [10, 1000]"},
       {"plant { initial_state: [0, 0, 0, 0, 0, 0, nan, 0, 0, 0, 0, 0] }",
-       "plant.initial_state[6] = nan: must be finite"},
+       "plant.initial_state[6] = nan: must be in [-pi, pi] [rad]"},
       {"controller { weights { q_diag: nan r_diag: 1 } }",
        "controller.weights.q_diag[0] = nan: must be >= 0 and finite"},
       {"controller { weights { q_diag: 1 r_diag: [1, 1, inf] } }",
