@@ -6,3 +6,8 @@ target_link_libraries(sdre_bench PRIVATE quad_control quad_model quad_math bench
 add_executable(wakeup_latency wakeup_latency.cc)
 quad_warnings(wakeup_latency)
 target_link_libraries(wakeup_latency PRIVATE quad_service_runtime)
+
+# Samples of many vehicle ids for the monitor's memory figure (bench/monitor_memory.sh).
+add_executable(fake_vehicles fake_vehicles.cc)
+quad_warnings(fake_vehicles)
+target_link_libraries(fake_vehicles PRIVATE quad_service_dds)
