@@ -156,7 +156,8 @@ TEST_F(MonitorBounds, StatesOfManyVehicleIdsAreCountedAndDroppedBeyondTheBound) 
   ASSERT_GT(rss_before, 0u);
   std::cerr << "monitor RSS: " << rss_before << " kB before, " << rss_after << " kB after "
             << kVehicles << " vehicle ids\n";
-  EXPECT_LT(rss_after, rss_before + 40u * 1024u) << "20 vehicles would take ~96 MB";
+  // A margin for the sanitizer build; 20 unbounded vehicles would take ~96 MB.
+  EXPECT_LT(rss_after, rss_before + 60u * 1024u);
 
   // The refused samples are not in the log; the replay sees the tracked vehicles only.
   const auto r = runToCompletion({kRunlog, "summary", dir_ + "/m.qlog"}, {}, 30s);
