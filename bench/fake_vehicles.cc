@@ -101,6 +101,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return quad::services::runMain("fake_vehicles", [&] { return run(argc, argv); },
-                                 quad::services::Signals::kDefault);
+  return quad::services::runMain(
+      "fake_vehicles", [&] { return run(argc, argv); }, quad::services::Signals::kDefault);
 }

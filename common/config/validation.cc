@@ -240,14 +240,13 @@ quad::model::State convertInitialState(const google::protobuf::RepeatedField<dou
   static constexpr double kPi = 3.14159265358979323846;
   static constexpr double kLimit[4] = {kMaxInitialPosition, kMaxInitialVelocity, kPi,
                                        kMaxInitialAngularRate};
-  const std::string range[4] = {
-      "in [-" + formatBound(kMaxInitialPosition) + ", " + formatBound(kMaxInitialPosition) +
-          "] [m]",
-      "in [-" + formatBound(kMaxInitialVelocity) + ", " + formatBound(kMaxInitialVelocity) +
-          "] [m/s]",
-      "in [-pi, pi] [rad]",
-      "in [-" + formatBound(kMaxInitialAngularRate) + ", " +
-          formatBound(kMaxInitialAngularRate) + "] [rad/s]"};
+  const std::string range[4] = {"in [-" + formatBound(kMaxInitialPosition) + ", " +
+                                    formatBound(kMaxInitialPosition) + "] [m]",
+                                "in [-" + formatBound(kMaxInitialVelocity) + ", " +
+                                    formatBound(kMaxInitialVelocity) + "] [m/s]",
+                                "in [-pi, pi] [rad]",
+                                "in [-" + formatBound(kMaxInitialAngularRate) + ", " +
+                                    formatBound(kMaxInitialAngularRate) + "] [rad/s]"};
   for (int i = 0; i < 12; ++i) {
     const int kind = i < 6 ? (i % 2) : 2 + (i % 2);
     const double x = values.Get(i);

@@ -79,9 +79,9 @@ quad::control::AltitudeConfig convertAltitude(const pb::AltitudeChannel& a, cons
 
 /// Physical ranges of a configured initial state: |position| <= 1000 m, |velocity| <= 50 m/s,
 /// |Euler angle| <= pi rad, |Euler-angle rate| <= 50 rad/s.
-inline constexpr double kMaxInitialPosition = 1000.0;     // [m]
-inline constexpr double kMaxInitialVelocity = 50.0;       // [m/s]
-inline constexpr double kMaxInitialAngularRate = 50.0;    // [rad/s]
+inline constexpr double kMaxInitialPosition = 1000.0;   // [m]
+inline constexpr double kMaxInitialVelocity = 50.0;     // [m/s]
+inline constexpr double kMaxInitialAngularRate = 50.0;  // [rad/s]
 
 /// Initial state at path: 0 values give eq. (82), otherwise exactly 12 values within the
 /// physical ranges above (NaN and infinities fail them).

@@ -54,9 +54,9 @@ RunLogWriter::RunLogWriter(const std::string& path, const RunLogWriterOptions& o
     throw std::invalid_argument("RunLogWriter: max_buffer_bytes must be >= 1");
   }
   if (!(options.retry_period_s > 0.0) || !std::isfinite(options.retry_period_s)) {
-    throw std::invalid_argument("RunLogWriter: retry_period_s = " +
-                                std::to_string(options.retry_period_s) +
-                                ": must be > 0 and finite [s]");
+    throw std::invalid_argument(
+        "RunLogWriter: retry_period_s = " + std::to_string(options.retry_period_s) +
+        ": must be > 0 and finite [s]");
   }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) {
@@ -93,8 +93,8 @@ bool RunLogWriter::write(const pb::Record& record) {
   record.SerializeWithCachedSizesToArray(target);
 
   std::lock_guard<std::mutex> lock(mutex_);
-  if (scratch.size() > options_.max_buffer_bytes - std::min(buffer_.size(),
-                                                            options_.max_buffer_bytes)) {
+  if (scratch.size() >
+      options_.max_buffer_bytes - std::min(buffer_.size(), options_.max_buffer_bytes)) {
     ++records_dropped_;
     return false;
   }
@@ -201,12 +201,11 @@ void RunLogWriter::flushLocked(Clock::time_point now) {
   ++write_failures_;
   retry_at_ = now + std::chrono::duration_cast<Clock::duration>(
                         std::chrono::duration<double>(options_.retry_period_s));
-  throw std::system_error(err, std::generic_category(),
-                          "RunLogWriter: write to '" + path_ + "' failed (" +
-                              std::to_string(record_bytes_.size()) + " records buffered, " +
-                              std::to_string(records_dropped_) +
-                              " dropped so far; next attempt in " + seconds(options_.retry_period_s) +
-                              " s)");
+  throw std::system_error(
+      err, std::generic_category(),
+      "RunLogWriter: write to '" + path_ + "' failed (" + std::to_string(record_bytes_.size()) +
+          " records buffered, " + std::to_string(records_dropped_) +
+          " dropped so far; next attempt in " + seconds(options_.retry_period_s) + " s)");
 }
 
 // ---------------------------------------------------------------------------------------------

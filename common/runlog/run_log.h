@@ -39,7 +39,8 @@ inline constexpr std::size_t kMaxBufferBytes = std::size_t{4} << 20;
 
 /// pwrite(2)'s contract: writes up to n bytes of buf at file offset `offset` of fd and returns
 /// the bytes written (possibly fewer than n), or -1 with errno set. Injectable for tests.
-using WriteAtFunction = std::function<ssize_t(int fd, const void* buf, std::size_t n, off_t offset)>;
+using WriteAtFunction =
+    std::function<ssize_t(int fd, const void* buf, std::size_t n, off_t offset)>;
 
 struct RunLogWriterOptions {
   /// See the flush policy of RunLogWriter [s]; >= 0 (+infinity allowed).

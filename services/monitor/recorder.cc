@@ -66,9 +66,10 @@ void Recorder::writeLocked(const runlog::pb::Record& record) {
     if (!writer_->write(record)) {
       uint64_t suppressed = 0;
       if (drop_log_.allow(services::steadyNowNs(), &suppressed)) {
-        spdlog::error("run log: '{}' is not being written and its buffer is full: {} records "
-                      "dropped so far",
-                      writer_->path(), writer_->recordsDropped());
+        spdlog::error(
+            "run log: '{}' is not being written and its buffer is full: {} records "
+            "dropped so far",
+            writer_->path(), writer_->recordsDropped());
       }
     }
   } catch (const std::exception& e) {

@@ -101,9 +101,9 @@ bool readFirstRecord(RunLogReader& reader, pb::Record* first) {
   }
   if (first->run_info().format_version() != quad::runlog::kFormatVersion) {
     throw quad::services::UsageError(
-        not_a_log + "RunInfo.format_version = " +
-        std::to_string(first->run_info().format_version()) + ", this reader reads version " +
-        std::to_string(quad::runlog::kFormatVersion));
+        not_a_log +
+        "RunInfo.format_version = " + std::to_string(first->run_info().format_version()) +
+        ", this reader reads version " + std::to_string(quad::runlog::kFormatVersion));
   }
   return true;
 }

@@ -136,8 +136,8 @@ TEST_F(BadFiles, InitialStateOutsideThePhysicalRangesExitsTwo) {
 // GIVEN an empty file THEN a warning and exit 0.
 TEST_F(BadFiles, RunlogRefusesAFileThatIsNotARunLogAndWarnsOnAnEmptyOne) {
   for (uint32_t seed = 1; seed <= 5; ++seed) {
-    const std::string file = write("random" + std::to_string(seed) + ".qlog",
-                                   randomBytes(1000 * seed, seed));
+    const std::string file =
+        write("random" + std::to_string(seed) + ".qlog", randomBytes(1000 * seed, seed));
     for (const std::vector<std::string>& argv :
          {std::vector<std::string>{QUAD_RUNLOG_BIN, "summary", file},
           {QUAD_RUNLOG_BIN, "csv", file, dir_ + "/csv"}}) {

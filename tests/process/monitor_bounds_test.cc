@@ -151,7 +151,8 @@ TEST_F(MonitorBounds, StatesOfManyVehicleIdsAreCountedAndDroppedBeyondTheBound) 
   EXPECT_GE(std::stoull(kv["vehicles_refused"]), 15u) << file("mon.out");
   EXPECT_LE(std::stoull(kv["vehicles_refused"]), 2 * kVehicles - 3);
   EXPECT_GE(std::stoull(kv["vehicles_refused_samples"]), std::stoull(kv["vehicles_refused"]));
-  EXPECT_THAT(file("mon.out"), HasSubstr("further vehicle ids, dropped (monitor.max_vehicles = 4)"));
+  EXPECT_THAT(file("mon.out"),
+              HasSubstr("further vehicle ids, dropped (monitor.max_vehicles = 4)"));
   EXPECT_THAT(file("mon.err"), HasSubstr("dropped: monitor.max_vehicles = 4 vehicles"));
   ASSERT_GT(rss_before, 0u);
   std::cerr << "monitor RSS: " << rss_before << " kB before, " << rss_after << " kB after "

@@ -161,9 +161,9 @@ TEST(MonitorStats, VehiclesBeyondTheBoundAreNotCreatedAndTheirSamplesCounted) {
   for (uint64_t seq = 0; seq < 5; ++seq) {
     for (uint32_t id = 100; id < 110; ++id) {
       uint32_t who = 0;
-      for (const pb::Record& r : {state(id, seq, 0.001 * static_cast<double>(seq)),
-                                  control(id, seq, pb::CLASSIC), status(id, "classic", 0, 0),
-                                  report(id, seq, seq)}) {
+      for (const pb::Record& r :
+           {state(id, seq, 0.001 * static_cast<double>(seq)), control(id, seq, pb::CLASSIC),
+            status(id, "classic", 0, 0), report(id, seq, seq)}) {
         if (!stats.add(r, &who)) {
           ++refused;
           EXPECT_EQ(who, id);
