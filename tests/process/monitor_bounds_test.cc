@@ -167,14 +167,14 @@ TEST_F(MonitorBounds, StatesOfManyVehicleIdsAreCountedAndDroppedBeyondTheBound) 
   EXPECT_EQ(quad::testing::parseKeyValues(r.out)["records_written"], kv["records_written"]);
 }
 
-// GIVEN the monitor's log on a 64 KB tmpfs that a filler file has nearly filled
+// GIVEN the monitor's log on a 256 KB tmpfs that a 240 KB filler file has nearly filled
 // WHEN states keep coming THEN the writes fail (logged), the file keeps only whole records
 // WHEN the filler is removed THEN writing resumes; at SIGINT records_written is exactly the
 // number of records quad_runlog reads from the file, nothing was dropped, no torn tail.
 TEST_F(MonitorBounds, FullDiskKeepsTheLogReadableAndWritingResumesWhenSpaceReturns) {
   const std::string disk = dir_ + "/disk";
   std::filesystem::create_directories(disk);
-  const auto mounted = runToCompletion({"mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", disk});
+  const auto mounted = runToCompletion({"mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", disk});
   if (mounted.exit_code != 0) GTEST_SKIP() << "cannot mount a tmpfs (needs root): " << mounted.err;
   struct Unmount {
     std::string path;
@@ -182,7 +182,7 @@ TEST_F(MonitorBounds, FullDiskKeepsTheLogReadableAndWritingResumesWhenSpaceRetur
   } unmount{disk};
   {
     std::ofstream filler(disk + "/filler", std::ios::binary);
-    filler << std::string(48 * 1024, 'f');
+    filler << std::string(240 * 1024, 'f');  // 16 KB left: ~90 state records
   }
   ChildProcess monitor;
   startMonitor(&monitor, 152,
@@ -196,21 +196,30 @@ TEST_F(MonitorBounds, FullDiskKeepsTheLogReadableAndWritingResumesWhenSpaceRetur
   const auto full_by = Clock::now() + 30s;
   while (readFile(dir_ + "/mon.err").find("No space left on device") == std::string::npos &&
          Clock::now() < full_by) {
-    for (int k = 0; k < 20; ++k) publisher.publish(1, seq++);
+    // ~200 states/s: what arrives until the error is seen waits in the buffer, and must fit in
+    // the 240 KB freed below even if this loop is slow to see it.
+    for (int k = 0; k < 2; ++k) publisher.publish(1, seq++);
     std::this_thread::sleep_for(10ms);
   }
   ASSERT_THAT(file("mon.err"), HasSubstr("No space left on device"));
-  {
+  // A write in progress (the writer retries once a second, and a short write is cut off again
+  // at once) can show a partial last record for a moment; a torn record left behind stays.
+  bool whole_records_only = false;
+  uint64_t torn_bytes = 0;
+  for (int attempt = 0; attempt < 5 && !whole_records_only; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(30ms);
     quad::runlog::RunLogReader reader(disk + "/m.qlog");
     quad::runlog::pb::Record r;
     while (reader.next(&r)) {
     }
-    EXPECT_FALSE(reader.truncatedTail()) << reader.bytesSkipped() << " bytes of a torn record";
+    whole_records_only = !reader.truncatedTail();
+    torn_bytes = reader.bytesSkipped();
   }
+  EXPECT_TRUE(whole_records_only) << torn_bytes << " bytes of a torn record";
   std::filesystem::remove(disk + "/filler");
-  // Beyond the writer's 1 s retry period, with states still coming.
+  // Beyond the writer's 1 s retry period, with states still coming (at most 250 of them).
   const auto resume_end = Clock::now() + 2500ms;
-  while (Clock::now() < resume_end) {
+  for (int k = 0; k < 250 && Clock::now() < resume_end; ++k) {
     publisher.publish(1, seq++);
     std::this_thread::sleep_for(10ms);
   }
@@ -219,7 +228,7 @@ TEST_F(MonitorBounds, FullDiskKeepsTheLogReadableAndWritingResumesWhenSpaceRetur
   ASSERT_EQ(monitor.waitFor(20s), std::optional<int>(0)) << file("mon.err");
 
   auto kv = quad::testing::parseKeyValues(file("mon.out"));
-  EXPECT_EQ(kv["records_dropped"], "0") << file("mon.out");
+  EXPECT_EQ(kv["records_dropped"], "0") << file("mon.out") << file("mon.err");
   EXPECT_GE(std::stoull(kv["log_write_failures"]), 1u);
   const uint64_t written = std::stoull(kv["records_written"]);
   EXPECT_GT(written, 100u);
@@ -227,7 +236,8 @@ TEST_F(MonitorBounds, FullDiskKeepsTheLogReadableAndWritingResumesWhenSpaceRetur
   const auto r = runToCompletion({kRunlog, "summary", disk + "/m.qlog"}, {}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, Not(HasSubstr("truncated")));
-  EXPECT_EQ(quad::testing::parseKeyValues(r.out)["records_written"], kv["records_written"]);
+  EXPECT_EQ(quad::testing::parseKeyValues(r.out)["records_written"], kv["records_written"])
+      << file("mon.err");
 }
 
 }  // namespace
