@@ -40,3 +40,16 @@ target_compile_definitions(input_anomaly_test PRIVATE
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(input_anomaly_test quad_plant quad_controller quad_monitor)
+quad_add_gtest(bad_files_test SRC bad_files_test.cc LABELS process)
+target_compile_definitions(bad_files_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
+add_dependencies(bad_files_test quad_plant quad_controller quadctl quad_monitor quad_runlog_cli)
+quad_add_gtest(monitor_bounds_test SRC monitor_bounds_test.cc LIBS quad_service_dds quad_runlog
+               LABELS process)
+target_compile_definitions(monitor_bounds_test PRIVATE
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>" QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
+add_dependencies(monitor_bounds_test quad_monitor quad_runlog_cli)
