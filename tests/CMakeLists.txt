@@ -26,5 +26,6 @@ function(quad_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+add_subdirectory(tools)
 add_subdirectory(unit)
 add_subdirectory(process)

@@ -49,6 +49,9 @@ class ControllerNode {
   uint64_t deadlineMisses() const { return control_deadline_.misses(); }
   /// Longest time between two controls of one such run [ns].
   int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
+  /// Malformed state and swap samples dropped; participants of another IDL contract (DdsNode).
+  uint64_t malformedSamples() const { return dds_->malformedSamples(); }
+  uint64_t contractMismatches() const { return dds_->contractMismatches(); }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
   /// flies (off both ways: services/runtime/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {

@@ -102,7 +102,9 @@ int run(int argc, char** argv) {
       .text("active_controller", quad::control::toString(s.active))
       .count("deadline_misses", node->deadlineMisses())
       .count("dds_deadline_misses", node->ddsDeadlineMisses())
-      .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3);
+      .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3)
+      .count("malformed_samples", node->malformedSamples())
+      .count("contract_mismatches", node->contractMismatches());
   usage_since_start.addTo(&summary);
   summary.print(stdout);
   return 0;

@@ -2,6 +2,7 @@
 // ControllerStatus; `swap` asks for another control law (and optionally new weights) and waits
 // until the controller has applied or rejected it.
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -104,9 +105,23 @@ int run(int argc, char** argv) {
 
   quad::services::DdsNode node(o.dds, "quadctl");
   auto* status_reader = node.createReader(quad::services::kControllerStatusTopic);
-  if (o.command == "status") return quad::controller::runStatus(o, status_reader);
-  auto* swap_writer = node.createWriter(quad::services::kSwapRequestTopic);
-  return quad::controller::runSwap(o, status_reader, swap_writer);
+  int status = 0;
+  if (o.command == "status") {
+    status = quad::controller::runStatus(o, status_reader);
+  } else {
+    auto* swap_writer = node.createWriter(quad::services::kSwapRequestTopic);
+    status = quad::controller::runSwap(o, status_reader, swap_writer);
+  }
+  // Said on stderr (stdout carries the status lines): what was dropped or refused on the way.
+  if (const uint64_t n = node.malformedSamples(); n > 0) {
+    std::fprintf(stderr, "quadctl: %llu malformed controller status samples dropped\n",
+                 static_cast<unsigned long long>(n));
+  }
+  if (const uint64_t n = node.contractMismatches(); n > 0) {
+    std::fprintf(stderr, "quadctl: %llu participants of another IDL contract not matched\n",
+                 static_cast<unsigned long long>(n));
+  }
+  return status;
 }
 
 }  // namespace

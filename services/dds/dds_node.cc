@@ -1,5 +1,6 @@
 #include "services/dds/dds_node.h"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -13,7 +14,11 @@
 #include <memory>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
 #include "services/dds/every_nth_filter.h"
+#include "services/runtime/clock.h"
+#include "services/runtime/rate_limit.h"
 
 namespace quad::services {
 
@@ -70,7 +75,71 @@ DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& 
   return options;
 }
 
-DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(options) {
+std::string contractOfUserData(const std::vector<eprosima::fastrtps::rtps::octet>& user_data) {
+  const std::string text(user_data.begin(), user_data.end());
+  const std::string prefix = kContractUserDataPrefix;
+  const std::size_t at = text.find(prefix);
+  if (at == std::string::npos) return {};
+  std::string hash;
+  for (std::size_t i = at + prefix.size(); i < text.size() && hash.size() < 64; ++i) {
+    const char c = text[i];
+    if (!std::isxdigit(static_cast<unsigned char>(c))) break;
+    hash += c;
+  }
+  return hash;
+}
+
+std::shared_ptr<MalformedSampleCounter> DdsInputCounters::topicCounter(const std::string& topic) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& c : topics_) {
+    if (c->topic() == topic) return c;
+  }
+  topics_.push_back(std::make_shared<MalformedSampleCounter>(topic));
+  return topics_.back();
+}
+
+uint64_t DdsInputCounters::malformedSamples() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  uint64_t sum = 0;
+  for (const auto& c : topics_) sum += c->count();
+  return sum;
+}
+
+// Compares every discovered participant's contract (USER_DATA) with this process's. Runs on a
+// Fast DDS discovery thread; logs at most once a second.
+class DdsNode::ContractListener final : public dds::DomainParticipantListener {
+ public:
+  ContractListener(std::string ours, std::shared_ptr<DdsInputCounters> counters)
+      : ours_(std::move(ours)), counters_(std::move(counters)) {}
+
+  void on_participant_discovery(dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
+    if (theirs == ours_) return;
+    counters_->countContractMismatch();
+    uint64_t suppressed = 0;
+    if (warning_.allow(steadyNowNs(), &suppressed)) {
+      spdlog::warn(
+          "participant {} uses IDL contract {}, this process {}: its endpoints are not matched "
+          "({} more mismatched participants not logged)",
+          info.info.m_participantName.to_string(),
+          theirs.empty() ? std::string("<none> (no quad-idl USER_DATA)") : theirs, ours_,
+          suppressed);
+    }
+  }
+
+ private:
+  const std::string ours_;
+  const std::shared_ptr<DdsInputCounters> counters_;
+  RateLimiter warning_;
+};
+
+DdsNode::DdsNode(const DdsOptions& options, const std::string& name, std::string_view contract)
+    : options_(options),
+      counters_(std::make_shared<DdsInputCounters>()),
+      contract_listener_(std::make_unique<ContractListener>(std::string(contract), counters_)) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot load DDS profiles from '" + options.profiles_file +
@@ -83,7 +152,12 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name) : options_(
                    options.profiles_file + "'");
   }
   qos.name(name);
-  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id), qos);
+  const std::string user_data = std::string(kContractUserDataPrefix) + std::string(contract);
+  qos.user_data().setValue(
+      std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  // Mask none: the listener gets the discovery callbacks (never masked) and no entity status.
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id), qos,
+                                             contract_listener_.get(), dds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("cannot create the DDS participant on domain " +
                    std::to_string(options.domain_id));
@@ -121,6 +195,7 @@ void DdsNode::shutdown() {
     for (auto* w : writers) w->set_listener(nullptr);
   }
   participant_->delete_contained_entities();
+  participant_->set_listener(nullptr);
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   participant_ = nullptr;
   publisher_ = nullptr;
@@ -131,7 +206,7 @@ void DdsNode::shutdown() {
 dds::Topic* DdsNode::topic(const TopicSpec& spec) {
   auto it = topics_.find(spec.name);
   if (it != topics_.end()) return it->second;
-  dds::TypeSupport type(spec.make_type());
+  dds::TypeSupport type(spec.make_type(spec, counters_->topicCounter(spec.name)));
   const std::string type_name = type.get_type_name();
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot register DDS type " + type_name);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -14,11 +15,16 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <atomic>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <vector>
 
+#include "services/dds/guarded_type.h"
 #include "services/dds/topics.h"
 #include "services/runtime/startup.h"
 
@@ -53,6 +59,30 @@ DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& 
 /// UsageError naming the flag or variable of a bad value.
 DdsOptions ddsOptions(const Startup& startup);
 
+/// The participant USER_DATA prefix that carries the IDL contract hash: "quad-idl=<hash>".
+inline constexpr const char* kContractUserDataPrefix = "quad-idl=";
+
+/// The contract hash in a participant's USER_DATA ("quad-idl=<hash>"); empty if it has none.
+std::string contractOfUserData(const std::vector<eprosima::fastrtps::rtps::octet>& user_data);
+
+/// What a node dropped or refused from remote participants, shared by the node, its types and
+/// its discovery listener, so that it can be read after the node is gone. Thread-safe.
+class DdsInputCounters {
+ public:
+  /// The malformed-sample counter of `topic` (made on first use).
+  std::shared_ptr<MalformedSampleCounter> topicCounter(const std::string& topic);
+  /// Samples dropped as malformed, summed over the topics.
+  uint64_t malformedSamples() const;
+  /// Remote participants discovered with another IDL contract than this build's, or none.
+  uint64_t contractMismatches() const { return contract_mismatches_.load(); }
+  void countContractMismatch() { contract_mismatches_.fetch_add(1); }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::shared_ptr<MalformedSampleCounter>> topics_;  // one per topic (<= 5 + tests)
+  std::atomic<uint64_t> contract_mismatches_{0};
+};
+
 /// Deadline of a topic [s]; <= 0 or infinite means none.
 struct Deadline {
   double period_s = 0.0;
@@ -61,8 +91,13 @@ struct Deadline {
 class DdsNode {
  public:
   /// Loads the profiles file and creates the participant (profile quad_participant) on the
-  /// domain, named `name` in discovery. Throws DdsError.
-  DdsNode(const DdsOptions& options, const std::string& name);
+  /// domain, named `name` in discovery, with USER_DATA "quad-idl=<contract>" (default: this
+  /// build's kIdlContractHash; another value only for tests that play an other build). A remote
+  /// participant whose USER_DATA names another contract, or none, is logged (rate-limited, both
+  /// contracts named) and counted (contractMismatches()); its endpoints do not match ours,
+  /// because the registered type names carry the contract (topics.h). Throws DdsError.
+  DdsNode(const DdsOptions& options, const std::string& name,
+          std::string_view contract = msg::kIdlContractHash);
   ~DdsNode();
   DdsNode(const DdsNode&) = delete;
   DdsNode& operator=(const DdsNode&) = delete;
@@ -91,6 +126,13 @@ class DdsNode {
   /// listener callback runs. Safe to call twice.
   void shutdown();
 
+  /// Samples dropped as malformed on this node's topics (services/dds/guarded_type.h).
+  uint64_t malformedSamples() const { return counters_->malformedSamples(); }
+  /// Remote participants of another IDL contract (see the constructor).
+  uint64_t contractMismatches() const { return counters_->contractMismatches(); }
+  /// Both counts, readable after the node is destroyed.
+  std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
+
   int domainId() const { return options_.domain_id; }
   const DdsOptions& options() const { return options_; }
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
@@ -99,7 +141,11 @@ class DdsNode {
   eprosima::fastdds::dds::TopicDescription* everyNthCycle(eprosima::fastdds::dds::Topic* topic,
                                                           uint64_t n);
 
+  class ContractListener;
+
   DdsOptions options_;
+  std::shared_ptr<DdsInputCounters> counters_;
+  std::unique_ptr<ContractListener> contract_listener_;  // outlives participant_
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

@@ -6,6 +6,8 @@
 
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
+#include "services/dds/guarded_type.h"
+#include "services/dds/topics.h"
 
 namespace quad::services {
 
@@ -52,7 +54,10 @@ class FilterBase : public dds::IContentFilter {
 template <class T>
 class EveryNthFilter final : public FilterBase {
  public:
-  EveryNthFilter(const dds::TopicDataType* type, uint64_t n) : type_(type), n_(n) {}
+  EveryNthFilter(const dds::TopicDataType* type, uint64_t n)
+      : type_(type),
+        guarded_(dynamic_cast<GuardedType*>(const_cast<dds::TopicDataType*>(type))),
+        n_(n) {}
 
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&,
                 const GUID_t&) const override {
@@ -60,7 +65,12 @@ class EveryNthFilter final : public FilterBase {
     T sample;
     // deserialize() only reads the payload; the interface just is not const-correct.
     auto* p = const_cast<SerializedPayload*>(&payload);
-    if (!const_cast<dds::TopicDataType*>(type_)->deserialize(p, &sample)) {
+    // A guarded type (every type DdsNode registers) decodes without counting: a malformed
+    // sample passes and is counted once, when the reader drops it on take.
+    const bool decoded = guarded_ != nullptr
+                             ? guarded_->tryDeserialize(p, &sample, nullptr)
+                             : const_cast<dds::TopicDataType*>(type_)->deserialize(p, &sample);
+    if (!decoded) {
       return true;  // not ours to judge: the reader's own checks will see it
     }
     return everyNthPasses(cycleOf(sample), n_);
@@ -68,6 +78,7 @@ class EveryNthFilter final : public FilterBase {
 
  private:
   const dds::TopicDataType* type_;
+  GuardedType* const guarded_;  // null for a type that is not guarded
   const uint64_t n_;
 };
 
@@ -90,9 +101,11 @@ class EveryNthFactory final : public dds::IContentFilterFactory {
     const std::optional<uint64_t> n = parseEveryNth(filter_expression);
     if (!n || filter_parameters.length() != 0) return ReturnCode_t::RETCODE_BAD_PARAMETER;
     FilterBase* made = nullptr;
-    if (std::strcmp(type_name, msg::VehicleStatePubSubType().getName()) == 0) {
+    // The IDL type, with or without the contract hash of the registered name (topics.h).
+    const std::string_view idl_type = idlTypeName(type_name);
+    if (idl_type == msg::VehicleStatePubSubType().getName()) {
       made = new EveryNthFilter<msg::VehicleState>(data_type, *n);
-    } else if (std::strcmp(type_name, msg::ControlCommandPubSubType().getName()) == 0) {
+    } else if (idl_type == msg::ControlCommandPubSubType().getName()) {
       made = new EveryNthFilter<msg::ControlCommand>(data_type, *n);
     } else {
       return ReturnCode_t::RETCODE_BAD_PARAMETER;

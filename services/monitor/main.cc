@@ -126,6 +126,8 @@ int run(int argc, char** argv) {
   spdlog::info("final summary:\n{}", summary);
   std::cout << summary << std::flush;
   quad::services::KeyValueSummary cpu;
+  cpu.count("malformed_samples", node.malformedSamples())
+      .count("contract_mismatches", node.contractMismatches());
   usage_since_start.addTo(&cpu);
   cpu.print(stdout);
   writer.flush();

@@ -51,11 +51,17 @@ class MonitorNode {
   /// calling thread; no sink call follows. Idempotent.
   void shutdown();
 
+  /// Samples dropped as malformed, participants of another IDL contract (DdsNode); also after
+  /// shutdown().
+  uint64_t malformedSamples() const { return input_->malformedSamples(); }
+  uint64_t contractMismatches() const { return input_->contractMismatches(); }
+
  private:
   class Listeners;
   RecordSink sink_;
   std::unique_ptr<Listeners> listeners_;  // must outlive node_ (destroyed after it)
   std::unique_ptr<services::DdsNode> node_;
+  std::shared_ptr<const services::DdsInputCounters> input_;  // node_'s, kept after shutdown()
 };
 
 }  // namespace quad::monitor

@@ -140,6 +140,8 @@ int run(int argc, char** argv) {
     }
     quad::services::KeyValueSummary summary;
     quad::plant::addSummary(cfg, *core, counters, &summary);
+    summary.count("malformed_samples", node.malformedSamples())
+        .count("contract_mismatches", node.contractMismatches());
     usage_since_start.addTo(&summary);
     summary.print(stdout);
   }

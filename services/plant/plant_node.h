@@ -52,6 +52,9 @@ class PlantNode {
   void shutdown();
 
   int domainId() const { return node_.domainId(); }
+  /// Malformed control samples dropped; participants of another IDL contract (DdsNode).
+  uint64_t malformedSamples() const { return node_.malformedSamples(); }
+  uint64_t contractMismatches() const { return node_.contractMismatches(); }
 
  private:
   class ControlListener;

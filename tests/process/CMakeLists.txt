@@ -30,3 +30,15 @@ quad_add_gtest(controller_cli_test SRC controller_cli_test.cc
 target_compile_definitions(controller_cli_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>" QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>")
 add_dependencies(controller_cli_test quad_controller quadctl)
+
+# Malformed samples from tests/tools/quad_hostile on every topic while the services run
+# (domains 120-124).
+quad_add_gtest(hostile_input_test SRC hostile_input_test.cc LABELS process)
+target_compile_definitions(hostile_input_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(hostile_input_test quad_plant quad_controller quadctl quad_monitor quad_hostile)

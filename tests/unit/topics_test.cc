@@ -19,8 +19,12 @@ TEST(Topics, EveryTopicHasAUniqueNameAndTheIdlTypeItNames) {
   std::set<std::string> names;
   for (const TopicSpec* spec : kTopics) {
     EXPECT_TRUE(names.insert(spec->name).second) << spec->name;
-    dds::TypeSupport type(spec->make_type());
-    EXPECT_EQ(type.get_type_name(), spec->type) << spec->name;
+    dds::TypeSupport type(spec->make_type(*spec, nullptr));
+    // The registered name is the IDL type with this build's contract hash (topics.h).
+    const std::string registered = type.get_type_name();
+    EXPECT_EQ(std::string(idlTypeName(registered)), spec->type) << spec->name;
+    EXPECT_EQ(registered, contractTypeName(spec->type)) << spec->name;
+    EXPECT_EQ(std::string(msg::kIdlContractHash).size(), 16u);
   }
 }
 
