@@ -42,3 +42,15 @@ target_compile_definitions(hostile_input_test PRIVATE
   QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(hostile_input_test quad_plant quad_controller quadctl quad_monitor quad_hostile)
+
+# A build of another IDL contract (tests/tools/quad_skew_publisher) is refused and reported
+# (domains 125-126).
+quad_add_gtest(contract_skew_test SRC contract_skew_test.cc LABELS process)
+target_compile_definitions(contract_skew_test PRIVATE
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_SKEW_BIN="$<TARGET_FILE:quad_skew_publisher>"
+  QUAD_IDL_CONTRACT_HASH="${QUAD_IDL_CONTRACT_HASH}"
+  QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
