@@ -3,10 +3,11 @@
 //
 // It joins the domain through services::DdsNode (same participant profile, same IDL contract in
 // USER_DATA), registers a raw TopicDataType under the SAME registered type name as the topic's
-// real type (topics.h: contractTypeName) and creates its writer from the topic's own writer
-// profile (with a 1 ms DEADLINE on the loop topics), so it matches the real readers (the status topic is TRANSIENT_LOCAL: its last sample
-// is replayed to readers that join later, as long as this process runs; see --linger). The
-// payload bytes are written as given: the middleware never decodes them on this side.
+// real type (topics.h: contractTypeName; --type-name to play another build) and creates its
+// writer from the topic's own writer profile, with a 1 ms DEADLINE on the loop topics, so it
+// matches the real readers (the status topic is TRANSIENT_LOCAL: its last sample is replayed to
+// readers that join later, as long as this process runs; see --linger). The payload bytes are
+// written as given: the middleware never decodes them on this side.
 //
 // Kinds (CDR little endian unless said; the body starts with the vehicle id as the key field):
 //   bad-encapsulation     encapsulation bytes 00 FF 00 00, then a zero body (fastcdr throws
