@@ -1,5 +1,7 @@
 #include "services/dds/dds_node.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -13,8 +15,6 @@
 #include <fstream>
 #include <memory>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 
 #include "services/dds/every_nth_filter.h"
 #include "services/runtime/clock.h"
@@ -112,8 +112,8 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
   ContractListener(std::string ours, std::shared_ptr<DdsInputCounters> counters)
       : ours_(std::move(ours)), counters_(std::move(counters)) {}
 
-  void on_participant_discovery(dds::DomainParticipant*,
-                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+  void on_participant_discovery(
+      dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
     if (info.status != Info::DISCOVERED_PARTICIPANT) return;
     const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());

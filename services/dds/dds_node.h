@@ -3,6 +3,7 @@
 // RAII wrapper of one DDS participant with one publisher and one subscriber, created from the
 // XML profiles of deploy/dds/quad_qos.xml. Every service owns exactly one DdsNode.
 
+#include <atomic>
 #include <cstdint>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -15,7 +16,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>

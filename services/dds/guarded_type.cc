@@ -27,9 +27,10 @@ void MalformedSampleCounter::record(const std::string& reason) {
   const uint64_t total = count_.fetch_add(1, std::memory_order_relaxed) + 1;
   uint64_t suppressed = 0;
   if (warning_.allow(steadyNowNs(), &suppressed)) {
-    spdlog::warn("{}: malformed sample dropped: {} ({} dropped on this topic so far, {} more not "
-                 "logged)",
-                 topic_, reason, total, suppressed);
+    spdlog::warn(
+        "{}: malformed sample dropped: {} ({} dropped on this topic so far, {} more not "
+        "logged)",
+        topic_, reason, total, suppressed);
   }
 }
 
@@ -49,8 +50,7 @@ void MalformedSampleCounter::decodeFailed(const void* type, const void* payload,
   // of a new sample in the same buffer, which keyComputed() then counts).
   const bool counted_before = forget(payload);
   if (!counted_before) record(reason);
-  t_last_failure = {type, payload, data, !counted_before,
-                    counted_before ? reason : std::string()};
+  t_last_failure = {type, payload, data, !counted_before, counted_before ? reason : std::string()};
 }
 
 void MalformedSampleCounter::decodeSucceeded(const void* type, const void* payload,

@@ -29,12 +29,13 @@
 // (at most kMaxRemembered payloads are remembered; beyond that a sample may count twice). The
 // every-N-th-cycle content filter uses tryDeserialize(), which neither counts nor logs.
 
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <atomic>
 #include <cstdint>
 #include <exception>
 #include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/rtps/common/InstanceHandle.h>
-#include <fastdds/rtps/common/SerializedPayload.h>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -96,8 +97,8 @@ class GuardedType {
 };
 
 /// `Generated` is a fastddsgen PubSubType (e.g. msg::VehicleStatePubSubType). Usable on its own
-/// (fuzz targets, unit tests): GuardedPubSubType<msg::VehicleStatePubSubType> t("quad/vehicle_state");
-/// msg::VehicleState s; bool ok = t.deserialize(&payload, &s);
+/// (fuzz targets, unit tests): GuardedPubSubType<msg::VehicleStatePubSubType>
+/// t("quad/vehicle_state"); msg::VehicleState s; bool ok = t.deserialize(&payload, &s);
 template <class Generated>
 class GuardedPubSubType final : public Generated, public GuardedType {
  public:

@@ -7,10 +7,10 @@
 #include <array>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
+#include "idl/contract_version.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/controller_swapPubSubTypes.h"
 #include "idl/plant_reportPubSubTypes.h"
-#include "idl/contract_version.h"
 #include "idl/vehicle_statePubSubTypes.h"
 #include "services/dds/guarded_type.h"
 

@@ -73,11 +73,11 @@ void expectSkewRefused(int domain, bool legacy) {
     const std::string err = readFile(dir.path() + "/" + service + ".err");
     EXPECT_GE(number(kv, "contract_mismatches"), 1) << service;
     EXPECT_EQ(number(kv, "malformed_samples"), 0) << service;
-    EXPECT_NE(err.find(message), std::string::npos) << service << " did not report\n  "
-                                                     << message << "\n" << err;
+    EXPECT_NE(err.find(message), std::string::npos)
+        << service << " did not report\n  " << message << "\n"
+        << err;
   }
-  EXPECT_EQ(number(parseKeyValues(readFile(dir.path() + "/controller.out")), "states_received"),
-            0);
+  EXPECT_EQ(number(parseKeyValues(readFile(dir.path() + "/controller.out")), "states_received"), 0);
   if (::testing::Test::HasFailure()) dir.keep();
 }
 

@@ -25,9 +25,8 @@ using quad::testing::runToCompletion;
 using quad::testing::ScopedTempDir;
 using namespace std::chrono_literals;
 
-const std::vector<std::string> kKinds = {"bad-encapsulation", "truncated",
-                                         "random",            "oversized",
-                                         "huge-sequence-length", "long-string"};
+const std::vector<std::string> kKinds = {
+    "bad-encapsulation", "truncated", "random", "oversized", "huge-sequence-length", "long-string"};
 
 double number(const std::map<std::string, std::string>& kv, const std::string& key) {
   const auto it = kv.find(key);
@@ -65,12 +64,11 @@ class HostileInputTest : public ::testing::Test {
   // find `readers` matched readers and send everything (exit 0).
   void sendEveryKind(const std::string& topic, int readers = 1, int count = 10) {
     for (const auto& kind : kKinds) {
-      const auto r = runToCompletion({QUAD_HOSTILE_BIN, "--domain", domain_, "--profiles",
-                                      QUAD_PROFILES_FILE, "--topic", topic, "--kind", kind,
-                                      "--count", std::to_string(count), "--rate", "200",
-                                      "--wait", "30", "--readers", std::to_string(readers),
-                                      "--seed", "7"},
-                                     {}, 90s);
+      const auto r = runToCompletion(
+          {QUAD_HOSTILE_BIN, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE, "--topic",
+           topic, "--kind", kind, "--count", std::to_string(count), "--rate", "200", "--wait", "30",
+           "--readers", std::to_string(readers), "--seed", "7"},
+          {}, 90s);
       EXPECT_EQ(r.exit_code, 0) << topic << " " << kind << ":\n" << r.out << r.err;
       EXPECT_EQ(parseKeyValues(r.out)["samples_sent"], std::to_string(count)) << r.out;
     }
@@ -166,8 +164,7 @@ TEST_F(HostileInputTest, MonitorSurvivesMalformedStatusesAndReports) {
   EXPECT_GE(number(parseKeyValues(text("monitor.out")), "malformed_samples"), 20)
       << text("monitor.out");
   const std::string err = text("monitor.err");
-  EXPECT_NE(err.find("quad/controller_status: malformed sample dropped"), std::string::npos)
-      << err;
+  EXPECT_NE(err.find("quad/controller_status: malformed sample dropped"), std::string::npos) << err;
   EXPECT_NE(err.find("quad/plant_report: malformed sample dropped"), std::string::npos) << err;
 }
 
@@ -177,9 +174,9 @@ TEST_F(HostileInputTest, MonitorSurvivesMalformedStatusesAndReports) {
 TEST_F(HostileInputTest, QuadctlSurvivesAReplayedMalformedStatus) {
   setUpRun(124, "");
   ChildProcess hostile;
-  hostile.start({QUAD_HOSTILE_BIN, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE,
-                 "--topic", "quad/controller_status", "--kind", "bad-encapsulation", "--count",
-                 "1", "--wait", "0", "--linger", "120"},
+  hostile.start({QUAD_HOSTILE_BIN, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE, "--topic",
+                 "quad/controller_status", "--kind", "bad-encapsulation", "--count", "1", "--wait",
+                 "0", "--linger", "120"},
                 {}, file("hostile.out"), file("hostile.err"));
   std::this_thread::sleep_for(1s);  // the sample is in the writer's history
   const auto r = runToCompletion({QUAD_QUADCTL_BIN, "--domain", domain_, "--profiles",

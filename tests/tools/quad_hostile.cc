@@ -21,7 +21,8 @@
 //   long-string           a 2000-character string at that field
 //
 // stdout: key=value lines at exit: samples_sent, readers_matched. Exit 0 when every sample was
-// written, 1 if fewer than --readers readers matched within --wait or a write failed, 2 for bad usage.
+// written, 1 if fewer than --readers readers matched within --wait or a write failed, 2 for bad
+// usage.
 
 #include <algorithm>
 #include <chrono>
@@ -48,8 +49,8 @@ using eprosima::fastrtps::rtps::InstanceHandle_t;
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 using quad::services::UsageError;
 
-const char* const kKinds[] = {"bad-encapsulation", "truncated",          "random",
-                              "oversized",         "huge-sequence-length", "long-string"};
+const char* const kKinds[] = {"bad-encapsulation",    "truncated",  "random", "oversized",
+                              "huge-sequence-length", "long-string"};
 
 // A payload as bytes; the raw type copies it into the RTPS payload untouched.
 using Bytes = std::vector<uint8_t>;
@@ -193,8 +194,8 @@ dds::TopicDataType* makeRawType(const quad::services::TopicSpec&,
 
 int run(int argc, char** argv) {
   std::string topic_name, kind, count_text = "10", rate_text = "100", seed_text = "1",
-                                vehicle_text = "1", wait_text = "10", linger_text = "0",
-                                type_name, readers_text = "1";
+                                vehicle_text = "1", wait_text = "10", linger_text = "0", type_name,
+                                readers_text = "1";
   std::string topics, kinds;
   for (const auto* spec : quad::services::kTopics) topics += std::string(" ") + spec->name;
   for (const char* k : kKinds) kinds += std::string(" ") + k;
@@ -204,21 +205,27 @@ int run(int argc, char** argv) {
       "quad_hostile: publishes raw malformed samples on one topic of the system (a test tool)\n"
       "usage: quad_hostile [--domain N] [--profiles FILE] --topic NAME --kind KIND [--count N]\n"
       "                    [--rate HZ] [--seed S] [--vehicle ID] [--wait S] [--linger S]\n"
-      "  --topic NAME   one of:" + topics + "\n"
-      "  --kind KIND    one of:" + kinds + "\n"
-      "  --count N      samples to send, [1, 1000000] (default 10)\n"
-      "  --rate HZ      samples per second, (0, 100000] (default 100)\n"
-      "  --seed S       seed of the random kind, an integer >= 0 (default 1)\n"
-      "  --vehicle ID   key (vehicle_id) of the samples, [0, 2^31) (default 1)\n"
-      "  --wait S       wait up to S s for --readers matched readers first, [0, 3600]\n"
-      "                 (default 10; 0 = do not wait)\n"
-      "  --readers N    readers to wait for, [1, 1000] (default 1)\n"
-      "  --linger S     stay on the domain S s after the last sample, [0, 3600] (default 0;\n"
-      "                 transient-local topics replay the last sample to late readers)\n"
-      "  --type-name T  register the raw type as T instead of the topic's registered type name\n"
-      "                 (e.g. the bare IDL name, as a build without the contract hash has it)\n"
-      "stdout: samples_sent=, readers_matched= at exit. Exit 0 all sent, 1 too few readers matched\n"
-      "within --wait or a write failed, 2 bad usage.\n" +
+      "  --topic NAME   one of:" +
+          topics +
+          "\n"
+          "  --kind KIND    one of:" +
+          kinds +
+          "\n"
+          "  --count N      samples to send, [1, 1000000] (default 10)\n"
+          "  --rate HZ      samples per second, (0, 100000] (default 100)\n"
+          "  --seed S       seed of the random kind, an integer >= 0 (default 1)\n"
+          "  --vehicle ID   key (vehicle_id) of the samples, [0, 2^31) (default 1)\n"
+          "  --wait S       wait up to S s for --readers matched readers first, [0, 3600]\n"
+          "                 (default 10; 0 = do not wait)\n"
+          "  --readers N    readers to wait for, [1, 1000] (default 1)\n"
+          "  --linger S     stay on the domain S s after the last sample, [0, 3600] (default 0;\n"
+          "                 transient-local topics replay the last sample to late readers)\n"
+          "  --type-name T  register the raw type as T instead of the topic's registered type "
+          "name\n"
+          "                 (e.g. the bare IDL name, as a build without the contract hash has it)\n"
+          "stdout: samples_sent=, readers_matched= at exit. Exit 0 all sent, 1 too few readers "
+          "matched\n"
+          "within --wait or a write failed, 2 bad usage.\n" +
           quad::services::commonFlagsHelp(common),
       common);
   auto& args = startup.args();
@@ -250,8 +257,8 @@ int run(int argc, char** argv) {
     return static_cast<uint64_t>(v);
   };
   const uint64_t count = integer("--count", count_text, 1, 1e6, "an integer in [1, 1000000]");
-  const double rate = quad::services::parseNumber("--rate", rate_text, 0.0, 1e5,
-                                                  "a rate in (0, 100000] Hz");
+  const double rate =
+      quad::services::parseNumber("--rate", rate_text, 0.0, 1e5, "a rate in (0, 100000] Hz");
   if (rate <= 0.0) throw UsageError("--rate '" + rate_text + "': must be a rate in (0, 100000] Hz");
   const uint64_t seed = integer("--seed", seed_text, 0, 9e15, "an integer >= 0");
   g_vehicle = static_cast<uint32_t>(
@@ -271,17 +278,17 @@ int run(int argc, char** argv) {
   quad::services::DdsNode node(dds_options, "quad_hostile");
   // The loop topics' readers may request a DEADLINE (the monitor's do): offer a 1 ms one, which
   // satisfies any they request.
-  const bool loop_topic = spec == &quad::services::kVehicleStateTopic ||
-                          spec == &quad::services::kControlCommandTopic;
-  dds::DataWriter* writer = node.createWriter(
-      raw_spec, quad::services::Deadline{loop_topic ? 0.001 : 0.0}, nullptr,
-      dds::StatusMask::none());
+  const bool loop_topic =
+      spec == &quad::services::kVehicleStateTopic || spec == &quad::services::kControlCommandTopic;
+  dds::DataWriter* writer =
+      node.createWriter(raw_spec, quad::services::Deadline{loop_topic ? 0.001 : 0.0}, nullptr,
+                        dds::StatusMask::none());
 
   quad::services::KeyValueSummary summary;
   int status = 0;
   if (wait_s > 0.0 && !quad::services::waitForReaders(writer, readers, wait_s)) {
-    std::fprintf(stderr, "quad_hostile: fewer than %d readers of %s matched within %g s\n",
-                 readers, spec->name, wait_s);
+    std::fprintf(stderr, "quad_hostile: fewer than %d readers of %s matched within %g s\n", readers,
+                 spec->name, wait_s);
     status = 1;
   }
   uint64_t sent = 0;

@@ -76,8 +76,8 @@ int run(int argc, char** argv) {
   const std::string contract = QUAD_SKEW_CONTRACT_HASH;
   if (!legacy) {
     const std::string user_data = "quad-idl=" + contract;
-    pqos.user_data().setValue(std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(),
-                                                                           user_data.end()));
+    pqos.user_data().setValue(
+        std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
   }
   dds::DomainParticipant* participant = factory->create_participant(domain, pqos);
   if (participant == nullptr) throw std::runtime_error("cannot create the participant");
@@ -94,8 +94,8 @@ int run(int argc, char** argv) {
   wqos.deadline().period = eprosima::fastrtps::Duration_t(0, 1000000);  // 1 ms: matches any
   dds::DataWriter* writer = publisher->create_datawriter(topic, wqos);
   if (topic == nullptr || writer == nullptr) throw std::runtime_error("cannot create the writer");
-  std::fprintf(stderr, "quad_skew_publisher: type %s, contract %s\n",
-               type.get_type_name().c_str(), legacy ? "<none>" : contract.c_str());
+  std::fprintf(stderr, "quad_skew_publisher: type %s, contract %s\n", type.get_type_name().c_str(),
+               legacy ? "<none>" : contract.c_str());
 
   // Let discovery happen first, so that a matching reader (there should be none) would get the
   // samples.
@@ -114,8 +114,9 @@ int run(int argc, char** argv) {
     next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
     std::this_thread::sleep_until(next);
   }
-  std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                            std::chrono::duration<double>(duration_s)));
+  std::this_thread::sleep_until(start +
+                                std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(duration_s)));
   dds::PublicationMatchedStatus matched;
   writer->get_publication_matched_status(matched);
   std::printf("samples_sent=%llu\nreaders_matched=%d\n", static_cast<unsigned long long>(sent),
