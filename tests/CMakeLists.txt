@@ -26,6 +26,7 @@ function(quad_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+add_subdirectory(tools)
 # The Fuzz build type builds the libFuzzer targets only (deploy/fuzz.sh).
 if(CMAKE_BUILD_TYPE STREQUAL "Fuzz")
   add_subdirectory(fuzz)

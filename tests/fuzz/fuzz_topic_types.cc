@@ -32,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const auto& topics = quad::services::kTopics;
   static std::unique_ptr<TopicDataType> types[topics.size()];
   const std::size_t index = data[0] % topics.size();
-  if (!types[index]) types[index].reset(topics[index]->make_type());
+  if (!types[index]) types[index].reset(topics[index]->make_type(*topics[index], nullptr));
   TopicDataType& type = *types[index];
 
   SerializedPayload_t payload(static_cast<uint32_t>(size - 1));

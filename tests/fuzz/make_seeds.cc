@@ -32,7 +32,7 @@ void topicSeeds(const fs::path& dir) {
   fs::create_directories(dir);
   for (std::size_t i = 0; i < quad::services::kTopics.size(); ++i) {
     std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type(
-        quad::services::kTopics[i]->make_type());
+        quad::services::kTopics[i]->make_type(*quad::services::kTopics[i], nullptr));
     void* sample = type->createData();
     eprosima::fastrtps::rtps::SerializedPayload_t payload(type->m_typeSize);
     if (!type->serialize(sample, &payload)) throw std::runtime_error("serialize failed");

@@ -53,3 +53,27 @@ quad_add_gtest(monitor_bounds_test SRC monitor_bounds_test.cc LIBS quad_service_
 target_compile_definitions(monitor_bounds_test PRIVATE
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>" QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
 add_dependencies(monitor_bounds_test quad_monitor quad_runlog_cli)
+
+# Malformed samples from tests/tools/quad_hostile on every topic while the services run
+# (domains 120-124).
+quad_add_gtest(hostile_input_test SRC hostile_input_test.cc LABELS process)
+target_compile_definitions(hostile_input_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(hostile_input_test quad_plant quad_controller quadctl quad_monitor quad_hostile)
+
+# A build of another IDL contract (tests/tools/quad_skew_publisher) is refused and reported
+# (domains 125-126).
+quad_add_gtest(contract_skew_test SRC contract_skew_test.cc LABELS process)
+target_compile_definitions(contract_skew_test PRIVATE
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_SKEW_BIN="$<TARGET_FILE:quad_skew_publisher>"
+  QUAD_IDL_CONTRACT_HASH="${QUAD_IDL_CONTRACT_HASH}"
+  QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
