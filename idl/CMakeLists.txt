@@ -28,7 +28,7 @@ target_include_directories(quad_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/ge
 target_link_libraries(quad_idl PUBLIC fastrtps fastcdr)
 
 # The IDL contract hash (docs/architecture.md, IDL contract): SHA-256 over the topic IDL files,
-# sorted by name, each as "<name>\n<contents>\n"; its first 16 hex digits go into the generated
+# sorted by path, each as "<name>\n<contents>\n"; its first 16 hex digits go into the generated
 # header idl/contract_version.h (kIdlContractHash) in the build tree. Editing an IDL file
 # re-runs CMake, so the hash follows the files. quad_idl_contract_hash() is also used by tests
 # that build a deliberately different contract (tests/data/skew).

@@ -64,6 +64,10 @@ RunLogWriter::RunLogWriter(const std::string& path, const RunLogWriterOptions& o
     throw std::system_error(err, std::generic_category(),
                             "RunLogWriter: cannot open '" + path + "' for writing");
   }
+  // A pipe or FIFO (e.g. --log /dev/stdout | ...) cannot be written at an offset: append there
+  // (a torn record cannot be taken back from a pipe; the reader reports it as a torn tail).
+  struct stat st {};
+  seekable_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
   last_flush_ = Clock::now();
 }
 
@@ -167,7 +171,9 @@ void RunLogWriter::flushLocked(Clock::time_point now) {
     const off_t at = file_bytes_ + static_cast<off_t>(done);
     const ssize_t n = options_.write_at
                           ? options_.write_at(fd_, buffer_.data() + done, buffer_.size() - done, at)
-                          : ::pwrite(fd_, buffer_.data() + done, buffer_.size() - done, at);
+                          : seekable_
+                              ? ::pwrite(fd_, buffer_.data() + done, buffer_.size() - done, at)
+                              : ::write(fd_, buffer_.data() + done, buffer_.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       err = n < 0 ? errno : EIO;  // 0 bytes for a non-empty write: no progress possible
@@ -194,7 +200,7 @@ void RunLogWriter::flushLocked(Clock::time_point now) {
   }
   // Never leave a torn record in the file: cut it off again (the next write starts at
   // file_bytes_ anyway, with the same record, so if even this fails the bytes are rewritten).
-  if (done > whole && ::ftruncate(fd_, file_bytes_) != 0) {
+  if (seekable_ && done > whole && ::ftruncate(fd_, file_bytes_) != 0) {
     // Shrinking needs no space; should it fail, the rewrite covers the same bytes.
   }
   failing_ = true;

@@ -132,6 +132,7 @@ class RunLogWriter {
   const std::string path_;
   const RunLogWriterOptions options_;
   int fd_ = -1;
+  bool seekable_ = true;  // a regular file: written with pwrite at file_bytes_
 
   mutable std::mutex mutex_;
   std::string buffer_;                      // whole serialized records not yet written

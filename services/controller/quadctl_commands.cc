@@ -169,12 +169,7 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
   bool sent = false;
   while (!quad::services::Shutdown::requested()) {
     if (Clock::now() >= next_send) {
-      if (swap_writer->write(&request)) {
-        sent = true;
-      } else if (!sent && Clock::now() >= deadline) {
-        std::fprintf(stderr, "quadctl: cannot write the swap request\n");
-        return 1;
-      }
+      if (swap_writer->write(&request)) sent = true;
       next_send = Clock::now() + kResend;
     }
     quad::msg::ControllerStatus s;
@@ -227,6 +222,10 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
     }
     if (Clock::now() >= deadline) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (!sent && !quad::services::Shutdown::requested()) {
+    std::fprintf(stderr, "quadctl: cannot write the swap request\n");
+    return 1;
   }
   if (seen_pending) {
     std::fprintf(stderr,

@@ -7,5 +7,5 @@ set -euo pipefail
 fuzzer="$1" seeds="$2" runs="$3"
 scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
-exec "$fuzzer" -seed=1 -runs="$runs" -max_len=4096 -rss_limit_mb=2048 -timeout=10 \
+"$fuzzer" -seed=1 -runs="$runs" -max_len=4096 -rss_limit_mb=2048 -timeout=10 \
   -print_final_stats=1 "$scratch" "$seeds"

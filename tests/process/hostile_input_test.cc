@@ -119,7 +119,7 @@ TEST_F(HostileInputTest, PlantFliesOnThroughMalformedControls) {
 // GIVEN a controller and a monitor WHEN malformed states of every kind arrive THEN both run on,
 // exit 0 on SIGINT and count them.
 TEST_F(HostileInputTest, ControllerAndMonitorSurviveMalformedStates) {
-  setUpRun(121, "");
+  setUpRun(121, "vehicle_id: 1\n");
   ChildProcess controller, monitor;
   start(&controller, QUAD_CONTROLLER_BIN, "controller");
   start(&monitor, QUAD_MONITOR_BIN, "monitor", {"--log", file("run.qlog")});
@@ -137,7 +137,7 @@ TEST_F(HostileInputTest, ControllerAndMonitorSurviveMalformedStates) {
 // GIVEN a controller WHEN malformed swap requests of every kind arrive THEN it still answers
 // quadctl and exits 0 on SIGINT, having counted them.
 TEST_F(HostileInputTest, ControllerSurvivesMalformedSwapRequests) {
-  setUpRun(122, "");
+  setUpRun(122, "vehicle_id: 1\n");
   ChildProcess controller;
   start(&controller, QUAD_CONTROLLER_BIN, "controller");
   sendEveryKind("quad/swap_request");
@@ -154,7 +154,7 @@ TEST_F(HostileInputTest, ControllerSurvivesMalformedSwapRequests) {
 // GIVEN a monitor WHEN malformed controller statuses and plant reports of every kind arrive THEN
 // it exits 0 on SIGINT and counts them.
 TEST_F(HostileInputTest, MonitorSurvivesMalformedStatusesAndReports) {
-  setUpRun(123, "");
+  setUpRun(123, "vehicle_id: 1\n");
   ChildProcess monitor;
   start(&monitor, QUAD_MONITOR_BIN, "monitor", {"--log", file("run.qlog")});
   sendEveryKind("quad/controller_status");
@@ -172,7 +172,7 @@ TEST_F(HostileInputTest, MonitorSurvivesMalformedStatusesAndReports) {
 // quadctl status joins (the sample is replayed to it) THEN quadctl ends with its normal "no
 // status" answer (exit 1) and says it dropped a malformed sample; it does not abort.
 TEST_F(HostileInputTest, QuadctlSurvivesAReplayedMalformedStatus) {
-  setUpRun(124, "");
+  setUpRun(124, "vehicle_id: 1\n");
   ChildProcess hostile;
   hostile.start({QUAD_HOSTILE_BIN, "--domain", domain_, "--profiles", QUAD_PROFILES_FILE, "--topic",
                  "quad/controller_status", "--kind", "bad-encapsulation", "--count", "1", "--wait",

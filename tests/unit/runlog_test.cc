@@ -725,5 +725,32 @@ TEST_F(RunLogTest, RejectsAZeroBufferBoundAndABadRetryPeriod) {
   EXPECT_THROW(RunLogWriter(path_, retry), std::invalid_argument);
 }
 
+// GIVEN a pipe as the log (quad_monitor --log /dev/stdout | ...), which cannot be written at an
+// offset WHEN records are written and flushed THEN they arrive in the pipe whole and in order.
+TEST(RunLogWriterPipe, AppendsToAPipe) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  {
+    RunLogWriter writer("/proc/self/fd/" + std::to_string(fds[1]), 0.0);
+    for (std::uint64_t i = 0; i < 3; ++i) writer.write(eventRecord(1, i));
+    writer.flush();
+    EXPECT_EQ(writer.recordsWritten(), 3u);
+  }
+  ::close(fds[1]);
+  std::string bytes;
+  char chunk[4096];
+  for (ssize_t n; (n = ::read(fds[0], chunk, sizeof chunk)) > 0;) {
+    bytes.append(chunk, static_cast<std::size_t>(n));
+  }
+  ::close(fds[0]);
+  google::protobuf::io::ArrayInputStream raw(bytes.data(), static_cast<int>(bytes.size()));
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    pb::Record r;
+    bool clean_eof = false;
+    ASSERT_TRUE(google::protobuf::util::ParseDelimitedFromZeroCopyStream(&r, &raw, &clean_eof));
+    EXPECT_EQ(r.event().count(), i);
+  }
+}
+
 }  // namespace
 }  // namespace quad::runlog
