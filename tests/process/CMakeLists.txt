@@ -30,16 +30,17 @@ quad_add_gtest(controller_cli_test SRC controller_cli_test.cc
 target_compile_definitions(controller_cli_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>" QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>")
 add_dependencies(controller_cli_test quad_controller quadctl)
-# Foreign states with seq anomalies and a swap request flood against the flying system (label
-# dds, serial: real time at 1 kHz).
+# Foreign states with seq anomalies, a swap request flood, and everything of a hostile
+# participant at once, against the flying system (label dds, serial: real time).
 quad_add_gtest(input_anomaly_test SRC input_anomaly_test.cc
                LIBS quad_service_dds quad_model LABELS dds RUN_SERIAL)
 target_compile_definitions(input_anomaly_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
-add_dependencies(input_anomaly_test quad_plant quad_controller quad_monitor)
+add_dependencies(input_anomaly_test quad_plant quad_controller quad_monitor quad_hostile)
 quad_add_gtest(bad_files_test SRC bad_files_test.cc LABELS process)
 target_compile_definitions(bad_files_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"

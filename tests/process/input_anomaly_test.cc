@@ -159,7 +159,8 @@ void expectLoopSurvivedAnomalies(const KeyValues& plant, const KeyValues& ctl,
 TEST_F(InputAnomalyTest, ForeignStatesWithSeqJumpsAt1kHzKeepTheLoopFlying) {
   setUpRun(140, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
   auto foreign = node();
-  dds::DataWriter* writer = foreign->createWriter(quad::services::kVehicleStateTopic);
+  dds::DataWriter* writer =
+      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
   startAll();
   ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
   std::this_thread::sleep_for(1s);
@@ -192,7 +193,8 @@ TEST_F(InputAnomalyTest, ForeignStatesWithSeqJumpsAt1kHzKeepTheLoopFlying) {
 TEST_F(InputAnomalyTest, ForeignStateFloodKeepsTheLoopFlying) {
   setUpRun(141, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
   auto foreign = node();
-  dds::DataWriter* writer = foreign->createWriter(quad::services::kVehicleStateTopic);
+  dds::DataWriter* writer =
+      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
   startAll();
   ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
   std::this_thread::sleep_for(1s);
@@ -347,6 +349,113 @@ TEST_F(InputAnomalyTest, SwapRequestFloodEveryRequestAnsweredAndRateLimited) {
   // docs/testing.md) may still trip it once.
   EXPECT_LE(number(plant, "failsafe_entries"), 1) << diagnostics();
   EXPECT_LE(number(plant, "failsafe_cycles"), 0.02 * number(plant, "cycles")) << diagnostics();
+}
+
+// GIVEN plant (200 Hz, until SIGINT), controller and monitor (at most 4 vehicles) flying WHEN
+// one hostile participant does everything of the hardening issue at once: every malformed kind
+// of tests/tools/quad_hostile on every topic, a vehicle's states from a foreign writer with seq
+// jumps and regressions, states of 12 foreign vehicle ids, and a flood of 300 swap requests
+// THEN every service ends with exit 0 on SIGINT, the plant never leaves its safe envelope
+// (terminal=none, converged attitude, not stuck in the failsafe), and the counters report each
+// kind of attack.
+TEST_F(InputAnomalyTest, HostileParticipantEverythingAtOnceWhileFlying) {
+  setUpRun(143,
+           "loop { rate_hz: 200 }\n"
+           "plant { mode: PLANT_REALTIME duration_s: 0 }\n"
+           "monitor { max_vehicles: 4 }\n");
+  auto hostile = node();
+  // Offers a 1 ms deadline: the monitor's state reader requests one in real time and would not
+  // match a writer that offers none.
+  dds::DataWriter* states =
+      hostile->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
+  dds::DataWriter* swaps = hostile->createWriter(quad::services::kSwapRequestTopic);
+  startAll();
+  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  ASSERT_TRUE(quad::services::waitForReaders(swaps, 1, 20.0)) << diagnostics();
+
+  // The typed attacks run beside the malformed samples.
+  std::atomic<uint64_t> foreign_states{0}, other_vehicle_states{0}, swap_requests{0};
+  std::thread typed([&] {
+    foreign_states = publishForeignStates(states, 1000us, 2000ms);
+    quad::msg::VehicleState s;
+    for (uint32_t round = 0; round < 10; ++round) {
+      for (uint32_t id = 100; id < 112; ++id) {
+        s.vehicle_id(id);
+        s.seq(1000 * round);  // a multiple of the monitor's every_nth_cycle (10): not filtered
+        if (states->write(&s)) ++other_vehicle_states;
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    quad::msg::SwapRequest r;
+    r.vehicle_id(1);
+    for (uint64_t id = 1; id <= 300; ++id) {
+      r.request_id(id);
+      r.controller(id % 2 == 0 ? "classic" : "modified");
+      r.has_weights(id % 3 == 0);
+      r.q_diag({id % 3 == 0 ? 1e6 : 1.0, 1, 1, 1, 1, 1});  // every third cannot fly
+      r.r_diag({id % 3 == 0 ? 1e-3 : 1.0, 1, 1});
+      if (swaps->write(&r)) ++swap_requests;
+    }
+  });
+  // Every malformed kind, the five topics at once.
+  const std::vector<std::string> kinds = {"bad-encapsulation",    "truncated",  "random",
+                                          "oversized", "huge-sequence-length", "long-string"};
+  for (const auto& kind : kinds) {
+    std::vector<ChildProcess> senders(quad::services::kTopics.size());
+    for (std::size_t t = 0; t < senders.size(); ++t) {
+      senders[t].start({QUAD_HOSTILE_BIN, "--domain", std::to_string(domain_), "--profiles",
+                        QUAD_PROFILES_FILE, "--topic", quad::services::kTopics[t]->name,
+                        "--kind", kind, "--count", "5", "--rate", "100", "--wait", "30",
+                        "--readers", "1", "--seed", "11"},
+                       {}, dir_ + "/hostile_" + std::to_string(t) + ".out",
+                       dir_ + "/hostile_" + std::to_string(t) + ".err");
+    }
+    for (std::size_t t = 0; t < senders.size(); ++t) {
+      EXPECT_EQ(senders[t].waitFor(60s), std::optional<int>(0))
+          << kind << " on " << quad::services::kTopics[t]->name << ":\n"
+          << file("hostile_" + std::to_string(t) + ".err");
+    }
+  }
+  typed.join();
+  std::this_thread::sleep_for(1s);
+  plant_.signal(SIGINT);
+  finish();
+  hostile->shutdown();
+
+  const auto plant = parseKeyValues(file("plant.out"));
+  const auto ctl = parseKeyValues(file("controller.out"));
+  const auto mon = parseKeyValues(file("monitor.out"));
+  std::printf("typed: %llu foreign states, %llu of other vehicles, %llu swap requests\n",
+              static_cast<unsigned long long>(foreign_states.load()),
+              static_cast<unsigned long long>(other_vehicle_states.load()),
+              static_cast<unsigned long long>(swap_requests.load()));
+  for (const char* key : {"malformed_samples", "failsafe_entries", "failsafe_exits",
+                          "final_attitude_norm", "terminal"}) {
+    std::printf("plant %s=%s\n", key, plant.count(key) ? plant.at(key).c_str() : "?");
+  }
+  for (const char* key : {"malformed_samples", "seq_jumps", "seq_regressions",
+                          "states_rejected", "swaps_rate_limited", "swaps_rejected"}) {
+    std::printf("controller %s=%s\n", key, ctl.count(key) ? ctl.at(key).c_str() : "?");
+  }
+  for (const char* key : {"malformed_samples", "vehicles_refused", "lost_samples"}) {
+    std::printf("monitor %s=%s\n", key, mon.count(key) ? mon.at(key).c_str() : "?");
+  }
+  EXPECT_GE(foreign_states.load(), 1000u);
+  EXPECT_EQ(swap_requests.load(), 300u);
+  // Safe: never diverged, converged, not left in the failsafe.
+  EXPECT_EQ(plant.count("terminal") ? plant.at("terminal") : "?", "none") << diagnostics();
+  EXPECT_LT(number(plant, "final_attitude_norm"), 0.1) << diagnostics();
+  EXPECT_LE(number(plant, "failsafe_entries") - number(plant, "failsafe_exits"), 1)
+      << diagnostics();
+  // Each attack is counted by the services it reached.
+  EXPECT_GE(number(plant, "malformed_samples"), 1);
+  EXPECT_GE(number(ctl, "malformed_samples"), 1);
+  EXPECT_GE(number(mon, "malformed_samples"), 1);
+  EXPECT_GE(number(ctl, "seq_jumps"), 1);
+  EXPECT_GE(number(ctl, "seq_regressions"), 1);
+  EXPECT_GE(number(ctl, "states_rejected"), 1);  // the other vehicles' states
+  EXPECT_GE(number(ctl, "swaps_rate_limited"), 1);
+  EXPECT_GE(number(mon, "vehicles_refused"), 1);
 }
 
 }  // namespace
