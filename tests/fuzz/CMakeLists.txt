@@ -31,7 +31,7 @@ quad_add_fuzzer(fuzz_experiment_config SRC fuzz_experiment_config.cc LIBS quad_c
 quad_add_fuzzer(fuzz_runlog_reader SRC fuzz_runlog_reader.cc LIBS quad_runlog RUNS 10000)
 quad_add_fuzzer(fuzz_swap_request SRC fuzz_swap_request.cc LIBS quad_control_loop quad_config
                 RUNS 2000)
-quad_add_fuzzer(fuzz_topic_types SRC fuzz_topic_types.cc LIBS quad_service_dds)
+quad_add_fuzzer(fuzz_topic_types SRC fuzz_topic_types.cc LIBS quad_service_dds RUNS 200000)
 
 # Writes the seed corpora of the targets above (run once by hand, output committed):
 #   build-fuzz/tests/fuzz/fuzz_make_seeds tests/fuzz/corpus

@@ -157,8 +157,15 @@ TEST_F(MonitorBounds, StatesOfManyVehicleIdsAreCountedAndDroppedBeyondTheBound) 
   ASSERT_GT(rss_before, 0u);
   std::cerr << "monitor RSS: " << rss_before << " kB before, " << rss_after << " kB after "
             << kVehicles << " vehicle ids\n";
-  // A margin for the sanitizer build; 20 unbounded vehicles would take ~96 MB.
-  EXPECT_LT(rss_after, rss_before + 60u * 1024u);
+  // A margin for the sanitizer builds; 20 unbounded vehicles would take ~96 MB (Release),
+  // ThreadSanitizer about doubles what the monitor's allocations cost in RSS (75 MB measured
+  // for the 3 tracked vehicles).
+#if defined(__SANITIZE_THREAD__)
+  constexpr std::uint64_t kMarginKb = 120u * 1024u;
+#else
+  constexpr std::uint64_t kMarginKb = 60u * 1024u;
+#endif
+  EXPECT_LT(rss_after, rss_before + kMarginKb);
 
   // The refused samples are not in the log; the replay sees the tracked vehicles only.
   const auto r = runToCompletion({kRunlog, "summary", dir_ + "/m.qlog"}, {}, 30s);
