@@ -25,9 +25,9 @@ using eprosima::fastrtps::rtps::SerializedPayload_t;
 
 using StateType = GuardedPubSubType<msg::VehicleStatePubSubType>;
 
-// A payload holding exactly `bytes`.
+// A payload holding exactly `bytes`, in a buffer with room for any VehicleState sample.
 SerializedPayload_t payloadOf(const std::vector<uint8_t>& bytes) {
-  SerializedPayload_t p(static_cast<uint32_t>(bytes.size() + 8));
+  SerializedPayload_t p(static_cast<uint32_t>(bytes.size() + 1024));
   if (!bytes.empty()) std::memcpy(p.data, bytes.data(), bytes.size());
   p.length = static_cast<uint32_t>(bytes.size());
   return p;
@@ -132,6 +132,7 @@ TEST(GuardedType, TheReceptionDecodeAndTheTakeOfOneSampleCountOnce) {
   msg::VehicleStatePubSubType plain;
   msg::VehicleState in;
   SerializedPayload_t good = valid(plain, in);
+  ASSERT_LE(good.length, p.max_size);
   std::memcpy(p.data, good.data, good.length);
   p.length = good.length;
   EXPECT_TRUE(type.deserialize(&p, &key_object));
