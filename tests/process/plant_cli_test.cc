@@ -137,6 +137,13 @@ class TestController : public dds::DataReaderListener {
   std::atomic<uint64_t> non_finite_states_{0};
 };
 
+/// True once the state marked final has reached `controller` (within 10 s: the plant has
+/// exited by then, but under the sanitizers on a loaded machine the sample can be read late).
+bool finalArrives(const TestController& controller) {
+  return quad::testing::eventually([&] { return controller.finalSeen(); },
+                                   std::chrono::seconds(10));
+}
+
 class PlantCli : public ::testing::Test {
  protected:
   quad::testing::ScopedTempDir tmp_{"plant_cli_"};
@@ -259,7 +266,7 @@ TEST_F(PlantCli, LockstepReproducesTheOfflineRunExactly) {
   EXPECT_EQ(std::stod(kv.at("sim_time_s")), 0.2);
   EXPECT_EQ(std::stod(kv.at("final_attitude_norm")), expected.x.back().segment<6>(6).norm());
   EXPECT_GT(std::stod(kv.at("loop_latency_max_us")), 0.0);
-  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_TRUE(finalArrives(controller));
 }
 
 TEST_F(PlantCli, LockstepGivesUpWhenAStateStaysUnanswered) {
@@ -285,7 +292,7 @@ TEST_F(PlantCli, LockstepGivesUpWhenAStateStaysUnanswered) {
   EXPECT_GT(controller.states(), 55u);
   std::string header;
   EXPECT_EQ(readTrajectory(csv, &header).size(), 51u);
-  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_TRUE(finalArrives(controller));
 }
 
 TEST_F(PlantCli, RealtimeEntersAndLeavesTheFailsafeWhenTheControllerPauses) {
@@ -324,7 +331,7 @@ TEST_F(PlantCli, RealtimeEntersAndLeavesTheFailsafeWhenTheControllerPauses) {
   EXPECT_LE(rows[39].numbers[18], 39.0);  // answered, or held from an earlier answer
   EXPECT_EQ(rows[95].failsafe, 0);
   EXPECT_EQ(rows[95].controller, "classic");
-  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_TRUE(finalArrives(controller));
 }
 
 TEST_F(PlantCli, HugeControlsEndInTheTerminalSafeStateWithoutANonFiniteState) {
@@ -358,9 +365,8 @@ TEST_F(PlantCli, HugeControlsEndInTheTerminalSafeStateWithoutANonFiniteState) {
   EXPECT_EQ(std::stod(kv.at("final_attitude_norm")),
             quad::model::paperInitialState().segment<6>(6).norm());
   // No state the controller received was ever non-finite; the last valid one came as final.
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_TRUE(finalArrives(controller));
   EXPECT_EQ(controller.nonFiniteStates(), 0u);
-  EXPECT_TRUE(controller.finalSeen());
   EXPECT_EQ(controller.finalSeq(), 0u);
   std::string header;
   const auto rows = readTrajectory(csv, &header);
@@ -388,9 +394,8 @@ TEST_F(PlantCli, LockstepHugeControlsNeverPublishANonFiniteState) {
   EXPECT_EQ(kv.at("terminal"), "state_envelope");
   EXPECT_GE(std::stol(kv.at("cycles")), 1);
   EXPECT_LT(std::stol(kv.at("cycles")), 1000);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_TRUE(finalArrives(controller));
   EXPECT_EQ(controller.nonFiniteStates(), 0u);
-  EXPECT_TRUE(controller.finalSeen());
   EXPECT_EQ(controller.finalSeq(), static_cast<uint64_t>(std::stol(kv.at("cycles"))));
 }
 
@@ -418,8 +423,7 @@ TEST_F(PlantCli, SigintEndsAnUnboundedRunCleanly) {
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(cycles) + 1);  // states 0..cycles
   EXPECT_EQ(rows.back().numbers[0], static_cast<double>(cycles));
   EXPECT_THAT(readFile(dir_ + "/err"), HasSubstr("stopped by SIGINT"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  EXPECT_TRUE(controller.finalSeen());
+  EXPECT_TRUE(finalArrives(controller));
 }
 
 }  // namespace

@@ -274,6 +274,20 @@ inline bool waitForFileContains(const std::string& path, const std::string& need
   }
 }
 
+/// Polls `pred` every ~10 ms until it holds. @return false at the deadline. For what arrives
+/// over DDS after a process has exited: on a loaded machine it may take a while to be read.
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) return false;
+    std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+        deadline - now, std::chrono::milliseconds(10)));
+  }
+  return true;
+}
+
 /// Creates a fresh directory /tmp/<prefix>XXXXXX. @throws std::runtime_error on failure.
 inline std::string makeTempDir(const std::string& prefix) {
   std::string tmpl = "/tmp/" + prefix + "XXXXXX";
