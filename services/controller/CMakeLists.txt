@@ -1,6 +1,6 @@
 # The controller service: a DDS-free core (the control loop with the hot swap of the law), the
 # quad_controller service around it, and the quadctl command-line client.
-add_library(quad_control_loop STATIC control_loop.cc state_writers.cc)
+add_library(quad_control_loop STATIC control_loop.cc state_writers.cc answer_watches.cc)
 quad_warnings(quad_control_loop)
 target_include_directories(quad_control_loop PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_control_loop PUBLIC quad_control quad_config quad_contract)

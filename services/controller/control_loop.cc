@@ -177,7 +177,12 @@ void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
     }
   } else if (w.have && seq < w.last) {
     bump(seq_regressions_);
-    active_->law->reset();  // a new plant run: the classic warm start belongs to the old flight
+    // The writer whose flight the warm start follows starts a new run: the warm start belongs
+    // to the old flight. Another writer going back (a replay, a hostile participant) leaves it.
+    if (writer == last_writer_) active_->law->reset();
+  } else if (!w.have && seq == 0) {
+    // A writer new to its slot starts at state 0: a new plant run, the warm start follows it.
+    active_->law->reset();
   }
   w.have = true;
   w.last = seq;

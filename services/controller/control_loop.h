@@ -122,8 +122,10 @@ class ControlLoop {
   /// active law. Seqs are accounted per writer: a forward step of at most contract::kMaxSeqGap
   /// counts as gaps (seq - previous - 1 states missed), a larger one as a seq jump (an anomaly,
   /// not missed states), a smaller seq as a regression (a new run); all are stepped normally. The
-  /// classic law's warm start is reset on a regression (interleaved writers keep it: it is only
-  /// the first guess of an iteration that falls back to the cold solve).
+  /// classic law's warm start follows a new run: it is reset on a regression of the writer
+  /// whose state was stepped last and on state 0 of a writer new to its slot; another writer's
+  /// regression and interleaved writers keep it (it is only the first guess of an iteration that
+  /// falls back to the cold solve).
   /// A resent state (the same seq as the last successful step with a bit-identical x) is not a
   /// new cycle: it gets that step's result again (out->repeated, nothing solved, no swap picked
   /// up), so every cycle is answered by exactly one solve and one law, however often the plant

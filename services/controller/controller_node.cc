@@ -61,7 +61,7 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
                                    control::LawAcceptance{}.min_decay_fraction}),
       writers_(kStateRateFactor * config.loop.rate_hz,
                std::max(1.0, kStateRateFactor * config.loop.rate_hz * kStateBurstS)),
-      control_deadline_(services::secondsToNs(config.loop.deadline_s)),
+      answer_watches_(services::secondsToNs(config.loop.deadline_s)),
       swap_tokens_(static_cast<double>(config.controller.swap_request_burst)) {
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
@@ -114,7 +114,7 @@ void ControllerNode::StateListener::on_data_available(dds::DataReader* reader) {
 
 void ControllerNode::ControlWriterListener::on_offered_deadline_missed(
     dds::DataWriter*, const dds::OfferedDeadlineMissedStatus& status) {
-  if (status.total_count_change > 0 && node_->plant_flying_.load(std::memory_order_relaxed)) {
+  if (status.total_count_change > 0 && node_->answer_watches_.flying()) {
     node_->dds_deadline_misses_.fetch_add(static_cast<uint64_t>(status.total_count_change),
                                           std::memory_order_relaxed);
   }
@@ -204,6 +204,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
   const StateWriters::Admission admission = writers_.onState(writer, steady_now);
   if (admission.fresh) {
     loop_.forgetWriter(admission.slot);
+    answer_watches_.forget(admission.slot);
     uint64_t suppressed = 0;
     if (writer_log_.allow(steady_now, &suppressed)) {
       spdlog::info("state writer {} of vehicle {} heard (slot {}; {} writers so far, {} states "
@@ -222,7 +223,7 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
     return;
   }
-  plant_flying_.store((state_.flags() & msg::STATE_FLAG_FINAL) == 0, std::memory_order_relaxed);
+  answer_watches_.stateArrived(admission.slot, (state_.flags() & msg::STATE_FLAG_FINAL) != 0);
   const auto& xs = state_.x();
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {
@@ -262,34 +263,24 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
     return;
   }
-  watchDeadline();
+  watchDeadline(admission.slot);
 }
 
-void ControllerNode::watchDeadline() {
+void ControllerNode::watchDeadline(std::size_t slot) {
   if ((state_.flags() & msg::STATE_FLAG_LOCKSTEP) != 0) return;
-  // A plant run starts at state 1: the plant publishes state 0 every 10 ms until its first
-  // control arrives, so the answers to state 0 are no loop yet. A lower seq than the last one
-  // answered is a new plant run: the silence before it is none of this controller's misses.
-  if (state_.seq() == 0 || (have_answered_seq_ && state_.seq() < last_answered_seq_)) {
-    control_deadline_.reset();
-    have_answered_seq_ = false;
-    if (state_.seq() == 0) return;
-  }
   const int64_t now = services::steadyNowNs();
-  const services::DeadlineCounter::Gap g = control_deadline_.published(now);
+  const services::DeadlineCounter::Gap g = answer_watches_.answered(
+      slot, state_.seq(), (state_.flags() & msg::STATE_FLAG_FINAL) != 0, now);
   if (g.missed > 0) {
     uint64_t suppressed = 0;
     if (deadline_warning_.allow(now, &suppressed)) {
       spdlog::warn(
-          "no control for {:.3f} ms before the one for state seq {} (deadline {} ms; {} "
-          "more not logged)",
-          static_cast<double>(g.gap_ns) * 1e-6, state_.seq(), config_.loop.deadline_s * 1e3,
-          suppressed);
+          "no control for {:.3f} ms before the one for state seq {} of writer slot {} (deadline "
+          "{} ms; {} more not logged)",
+          static_cast<double>(g.gap_ns) * 1e-6, state_.seq(), slot,
+          config_.loop.deadline_s * 1e3, suppressed);
     }
   }
-  have_answered_seq_ = true;
-  last_answered_seq_ = state_.seq();
-  if ((state_.flags() & msg::STATE_FLAG_FINAL) != 0) control_deadline_.reset();
 }
 
 // ---- supervisor ----

@@ -17,6 +17,7 @@
 #include "services/runtime/deadline_counter.h"
 #include "services/runtime/rate_limit.h"
 #include "common/config/system_config.h"
+#include "services/controller/answer_watches.h"
 #include "services/controller/control_loop.h"
 #include "services/controller/recent_requests.h"
 #include "services/controller/state_writers.h"
@@ -43,13 +44,13 @@ class ControllerNode {
 
   ControlLoopStatus status() const { return loop_.status(); }
   /// Control writer DEADLINE (loop.deadline_s) on the controller's steady clock: deadlines that
-  /// passed between two controls of one real-time plant run (from the answer to its state 1 to
-  /// the one to its final state; state 0, resent until answered, and a plant that starts again,
-  /// seq going back, start a new watch). Lockstep states are not watched: there the pace is the
-  /// controller's own.
-  uint64_t deadlineMisses() const { return control_deadline_.misses(); }
+  /// passed between two controls answering one state writer's real-time run, summed over the
+  /// writers (answer_watches.h: from the answer to its state 1 to the one to its final state;
+  /// a writer whose seq goes back starts a new watch of its own). Lockstep states are not
+  /// watched: there the pace is the controller's own.
+  uint64_t deadlineMisses() const { return answer_watches_.misses(); }
   /// Longest time between two controls of one such run [ns].
-  int64_t controlGapMaxNs() const { return control_deadline_.maxGapNs(); }
+  int64_t controlGapMaxNs() const { return answer_watches_.maxGapNs(); }
   /// Malformed state and swap samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return dds_->malformedSamples(); }
   uint64_t contractMismatches() const { return dds_->contractMismatches(); }
@@ -113,8 +114,8 @@ class ControllerNode {
   // Control path (the state reader's listener thread).
   void onStates(eprosima::fastdds::dds::DataReader* reader);
   void handleState(int64_t reception_ns);
-  /// After a control for state_ was written: feeds control_deadline_.
-  void watchDeadline();
+  /// After a control for state_ (of writer slot `slot`) was written: feeds answer_watches_.
+  void watchDeadline(std::size_t slot);
 
   // Supervisor thread.
   void supervise();
@@ -143,10 +144,7 @@ class ControllerNode {
       deadline_warning_, flood_warning_, writer_log_;
   StateWriters writers_;  ///< control path: the state writers, their slots and admission
   std::atomic<uint64_t> dds_deadline_misses_{0};
-  std::atomic<bool> plant_flying_{false};  ///< a state arrived and it was not the final one
-  services::DeadlineCounter control_deadline_;  ///< written by the control path only
-  bool have_answered_seq_ = false;              ///< control path: a real-time state was answered
-  uint64_t last_answered_seq_ = 0;
+  AnswerWatches answer_watches_;  ///< per writer slot; written by the control path only
 
   // Supervisor state.
   msg::SwapRequest swap_;

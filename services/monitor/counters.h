@@ -36,7 +36,11 @@ namespace pb = quad::runlog::pb;
   X(stale_controls_monitor) /* answered a state older than the newest one seen */            \
   /* a state seq or control state_seq more than kMaxSeqGap ahead: an anomaly, not lost */     \
   X(seq_jumps)                                                                               \
-  X(seq_regressions) /* a seq lower than the previous one: a new run or another writer */    \
+  X(seq_regressions) /* a writer's seq lower than its previous one: a new run or a replay */ \
+  /* state and control writers heard (by DDS writer GUID), each with a seq stream of its own */ \
+  X(writers_heard)                                                                           \
+  /* samples of writers beyond kMaxTrackedWriters per direction, sharing one stream */        \
+  X(writers_untracked)                                                                       \
   X(plant_controls_late)                                                                     \
   X(failsafe_entries) /* plant's */                                                          \
   X(duplicate_states) /* same state seq again (e.g. a lockstep resend) */                    \

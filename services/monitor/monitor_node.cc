@@ -49,6 +49,13 @@ int64_t receptionNs(const dds::SampleInfo& info, int64_t monitor_time_ns) {
   return t > 0 ? t : monitor_time_ns;
 }
 
+// The 16 bytes of the sample's writer GUID (its publication handle).
+void setWriterGuid(const dds::SampleInfo& info, std::string* out) {
+  const auto& v = info.publication_handle.value;
+  out->resize(16);
+  for (std::size_t i = 0; i < 16; ++i) (*out)[i] = static_cast<char>(v[i]);
+}
+
 void convert(const msg::VehicleState& m, const dds::SampleInfo& info, pb::Record* rec) {
   auto* s = rec->mutable_state();
   s->set_vehicle_id(m.vehicle_id());
@@ -61,6 +68,7 @@ void convert(const msg::VehicleState& m, const dds::SampleInfo& info, pb::Record
   s->set_flags(m.flags());
   s->set_source_time_ns(toNanoseconds(info.source_timestamp));
   s->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));
+  setWriterGuid(info, s->mutable_writer_guid());
 }
 
 void convert(const msg::ControlCommand& m, const dds::SampleInfo& info, pb::Record* rec) {
@@ -77,6 +85,7 @@ void convert(const msg::ControlCommand& m, const dds::SampleInfo& info, pb::Reco
   c->set_cycle(m.cycle());
   c->set_source_time_ns(toNanoseconds(info.source_timestamp));
   c->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));
+  setWriterGuid(info, c->mutable_writer_guid());
 }
 
 void convert(const msg::ControllerStatus& m, const dds::SampleInfo& info, pb::Record* rec) {

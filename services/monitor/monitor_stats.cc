@@ -139,7 +139,7 @@ MonitorStats::Vehicle* MonitorStats::onState(const pb::StateRecord& s, int64_t m
                      s.reception_time_ns() - s.source_time_ns());
   }
   const bool final_state = (s.flags() & contract::kStateFinal) != 0;
-  if (v.sequence.onState(s.seq(), final_state, v.figures.counters)) {
+  if (v.sequence.onState(s.seq(), final_state, v.figures.counters, s.writer_guid())) {
     v.ring.clear();  // the old run's states must not seed a transient of the new one
     if (v.transient.open()) closeTransient(v, false, monitor_time_ns);
   }
@@ -163,7 +163,7 @@ MonitorStats::Vehicle* MonitorStats::onControl(const pb::ControlRecord& c) {
     v.figures.record(ctl, Figure::kControlOneWayMonitor,
                      c.reception_time_ns() - c.source_time_ns());
   }
-  v.sequence.onControl(c.state_seq(), v.figures.counters);
+  v.sequence.onControl(c.state_seq(), v.figures.counters, c.writer_guid());
   return &v;
 }
 

@@ -231,6 +231,8 @@ std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
   out.count("lost_samples", t.lostSamples());
   out.count("seq_jumps", t.seq_jumps);
   out.count("seq_regressions", t.seq_regressions);
+  out.count("writers_heard", t.writers_heard);
+  out.count("writers_untracked", t.writers_untracked);
   out.count("stale_controls", t.staleControls());
   out.count("failsafe_entries", t.failsafe_entries);
   out.count("duplicates", t.duplicates());

@@ -1,45 +1,86 @@
 #include "services/monitor/sequence_tracker.h"
 
+#include <cstring>
+
 namespace quad::monitor {
 
-bool SequenceTracker::onState(uint64_t seq, bool final_state, Counters& counters) {
-  bool new_run = false;
-  if (have_state_) {
-    if (seq == last_state_seq_) {
+SequenceTracker::Stream& SequenceTracker::find(Streams& streams, std::string_view writer,
+                                               bool* fresh, Counters& counters) {
+  Key key{};  // the unknown writer: all zeros
+  if (writer.size() == key.size()) std::memcpy(key.data(), writer.data(), key.size());
+  *fresh = false;
+  for (std::size_t i = 0; i < kMaxTrackedWriters; ++i) {
+    Stream& s = streams[i];
+    if (s.used && s.key == key) return s;
+    if (!s.used) {
+      s.used = true;
+      s.key = key;
+      *fresh = true;
+      ++counters.writers_heard;
+      return s;
+    }
+  }
+  ++counters.writers_untracked;
+  return streams[kMaxTrackedWriters];
+}
+
+bool SequenceTracker::onState(uint64_t seq, bool final_state, Counters& counters,
+                              std::string_view writer) {
+  bool fresh = false;
+  Stream& s = find(states_, writer, &fresh, counters);
+  bool new_run = fresh && have_state_;  // another writer after the first: a new plant process
+  if (s.have) {
+    if (seq == s.last) {
       ++(loop_started_ ? counters.duplicate_states : counters.state_repeats_before_loop);
-    } else if (seq > last_state_seq_ && seq - last_state_seq_ > kMaxSeqGap) {
+    } else if (seq > s.last && seq - s.last > kMaxSeqGap) {
       ++counters.seq_jumps;
-    } else if (seq > last_state_seq_) {
-      counters.lost_states += missedMultiples(last_state_seq_, seq, every_nth_cycle_);
+    } else if (seq > s.last) {
+      counters.lost_states += missedMultiples(s.last, seq, every_nth_cycle_);
     } else {
       ++counters.seq_regressions;
-      have_control_ = false;
-      loop_started_ = false;
       new_run = true;
     }
   }
+  if (new_run) {
+    for (Stream& c : controls_) c.have = false;  // the new run's controls start afresh
+    loop_started_ = false;
+  }
   have_state_ = true;
-  last_state_seq_ = seq;
+  s.have = true;
+  s.last = seq;
   ended_ = final_state;
   return new_run;
 }
 
-void SequenceTracker::onControl(uint64_t state_seq, Counters& counters) {
+void SequenceTracker::onControl(uint64_t state_seq, Counters& counters, std::string_view writer) {
   loop_started_ = true;
-  if (have_control_) {
-    if (state_seq == last_control_seq_) {
+  bool fresh = false;
+  Stream& s = find(controls_, writer, &fresh, counters);
+  if (s.have) {
+    if (state_seq == s.last) {
       ++counters.duplicate_controls;
-    } else if (state_seq > last_control_seq_ && state_seq - last_control_seq_ > kMaxSeqGap) {
+    } else if (state_seq > s.last && state_seq - s.last > kMaxSeqGap) {
       ++counters.seq_jumps;
-    } else if (state_seq > last_control_seq_) {
-      counters.lost_controls += missedMultiples(last_control_seq_, state_seq, every_nth_cycle_);
+    } else if (state_seq > s.last) {
+      counters.lost_controls += missedMultiples(s.last, state_seq, every_nth_cycle_);
     } else {
       ++counters.seq_regressions;
     }
   }
-  have_control_ = true;
-  last_control_seq_ = state_seq;
-  if (have_state_ && state_seq < last_state_seq_) ++counters.stale_controls_monitor;
+  s.have = true;
+  s.last = state_seq;
+  // The state stream this control most likely answers: the one whose newest seq is nearest.
+  const Stream* nearest = nullptr;
+  uint64_t distance = 0;
+  for (const Stream& st : states_) {
+    if (!st.have) continue;
+    const uint64_t d = st.last > state_seq ? st.last - state_seq : state_seq - st.last;
+    if (nearest == nullptr || d < distance) {
+      nearest = &st;
+      distance = d;
+    }
+  }
+  if (nearest != nullptr && state_seq < nearest->last) ++counters.stale_controls_monitor;
 }
 
 void SequenceTracker::onDeadlineMissed(bool state_reader, uint64_t count,

@@ -4,10 +4,20 @@
 // controls' state_seqs in reception order, and whether the loop is running (for the monitor's
 // deadline misses).
 //
+// Seqs are accounted per DDS writer (the run log's writer_guid): a second writer of a vehicle's
+// states or controls (a replay, a stale or hostile participant, a second controller) has its own
+// stream, so interleaved writers are never read as lost or duplicate samples of one another.
+// Each direction tracks kMaxTrackedWriters writers by GUID; further ones share one overflow
+// stream (counted in writers_untracked). A record without a writer id (16 bytes) is the
+// "unknown" writer, a stream of its own.
+//
 // With monitor.every_nth_cycle = N the monitor receives only the cycles whose seq is a multiple
 // of N, so only the multiples missing between two received seqs are lost.
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <string_view>
 
 #include "services/contract/codes.h"
 #include "services/monitor/counters.h"
@@ -21,23 +31,28 @@ inline constexpr uint64_t missedMultiples(uint64_t a, uint64_t b, uint64_t n) {
 
 /// A forward jump of more than this is an anomaly, not lost samples (services/contract/codes.h).
 inline constexpr uint64_t kMaxSeqGap = contract::kMaxSeqGap;
+/// Writers per direction (states, controls) and vehicle with a seq stream of their own.
+inline constexpr std::size_t kMaxTrackedWriters = 8;
 
 class SequenceTracker {
  public:
   /// @param every_nth_cycle  N >= 1 (checked by the caller).
   explicit SequenceTracker(uint64_t every_nth_cycle) : every_nth_cycle_(every_nth_cycle) {}
 
-  /// Counts the lost, duplicate and repeated states of a state with `seq` into `counters`.
-  /// Returns true if seq is lower than the newest one: a new plant run or a foreign writer (a
-  /// best-effort reader drops older samples of one writer; counted in seq_regressions), which
-  /// also forgets the controls and the loop. A jump of more than kMaxSeqGap seqs is counted in
-  /// seq_jumps, not as lost.
-  bool onState(uint64_t seq, bool final_state, Counters& counters);
+  /// Counts the lost, duplicate and repeated states of a state with `seq` from `writer` (its
+  /// 16-byte GUID; anything else is the unknown writer) into `counters`. Returns true if this
+  /// starts a new run: the writer's seq is lower than its previous one (a new plant run or a
+  /// replay; counted in seq_regressions), or the writer is heard for the first time after
+  /// another one (a new plant process), which also forgets the controls and the loop. A jump of
+  /// more than kMaxSeqGap seqs is counted in seq_jumps, not as lost.
+  bool onState(uint64_t seq, bool final_state, Counters& counters, std::string_view writer = {});
 
-  /// Counts the lost, duplicate and stale controls of a control answering `state_seq`. A lower
-  /// state_seq than the previous control's (a new controller or plant run) resynchronizes
-  /// (seq_regressions); a jump of more than kMaxSeqGap is counted in seq_jumps, not as lost.
-  void onControl(uint64_t state_seq, Counters& counters);
+  /// Counts the lost, duplicate and stale controls of a control answering `state_seq` from
+  /// `writer`. A lower state_seq than that writer's previous control (a new controller or plant
+  /// run) resynchronizes (seq_regressions); a jump of more than kMaxSeqGap is counted in
+  /// seq_jumps, not as lost. Stale: it answers a state older than the newest one of the state
+  /// writer whose newest seq is nearest to state_seq.
+  void onControl(uint64_t state_seq, Counters& counters, std::string_view writer = {});
 
   /// Counts `count` monitor deadline misses of the state (else the control) reader: outside the
   /// loop before the first control and after the final state.
@@ -46,13 +61,25 @@ class SequenceTracker {
   bool loopRunning() const { return loop_started_ && !ended_; }
 
  private:
+  using Key = std::array<uint8_t, 16>;
+  struct Stream {
+    bool used = false;  // the slot belongs to `key` (the overflow slot: to every latecomer)
+    Key key{};
+    bool have = false;  // a seq was seen in this run
+    uint64_t last = 0;
+  };
+  /// kMaxTrackedWriters streams and the overflow one.
+  using Streams = std::array<Stream, kMaxTrackedWriters + 1>;
+  /// The stream of `writer`, taking a free one if it is new (*fresh set), else the overflow one.
+  static Stream& find(Streams& streams, std::string_view writer, bool* fresh,
+                      Counters& counters);
+
   uint64_t every_nth_cycle_;
-  bool have_state_ = false;
-  uint64_t last_state_seq_ = 0;  // also the newest: a lower seq starts a new run
-  bool have_control_ = false;
-  uint64_t last_control_seq_ = 0;
-  bool loop_started_ = false;  // a control was seen
-  bool ended_ = false;         // the newest state was the plant's final one
+  Streams states_{};
+  Streams controls_{};
+  bool have_state_ = false;    // a state of any writer was seen
+  bool loop_started_ = false;  // a control was seen in this run
+  bool ended_ = false;         // the newest state was a plant's final one
 };
 
 }  // namespace quad::monitor

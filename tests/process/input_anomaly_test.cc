@@ -158,6 +158,9 @@ void expectLoopSurvivedAnomalies(const KeyValues& plant, const KeyValues& ctl,
             lost_fraction * cycles + 2.0 * static_cast<double>(foreign_written))
       << diag;
   EXPECT_GE(number(mon, "seq_jumps") + number(mon, "seq_regressions"), 1) << diag;
+  // The monitor tells the writers apart (the run log's writer_guid): the plant's and the
+  // foreign state writers and the controller's control writer at least.
+  EXPECT_GE(number(mon, "writers_heard"), 3) << diag;
   EXPECT_LE(number(mon, "lost_samples"), lost_fraction * 2.0 * cycles / 10.0) << diag;
 }
 

@@ -14,6 +14,7 @@ quad_add_gtest(system_config_test SRC system_config_test.cc LIBS quad_config)
 target_compile_definitions(system_config_test PRIVATE QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 quad_add_gtest(control_loop_test SRC control_loop_test.cc LIBS quad_control_loop)
 quad_add_gtest(state_writers_test SRC state_writers_test.cc LIBS quad_control_loop)
+quad_add_gtest(answer_watches_test SRC answer_watches_test.cc LIBS quad_control_loop)
 quad_add_gtest(plant_core_test SRC plant_core_test.cc LIBS quad_plant_core quad_sim quad_control)
 quad_add_gtest(plant_parts_test SRC control_classifier_test.cc input_hold_test.cc
                loop_report_buffer_test.cc deadline_watch_test.cc LIBS quad_plant_core)

@@ -388,6 +388,29 @@ TEST(ControlLoop, AccountsSeqsPerWriterAndCountsJumpsAndRegressionsAsAnomalies) 
   EXPECT_EQ(s.seq_regressions, 2u);
 }
 
+// GIVEN the classic law flying the plant's states (slot 0, warm-started) WHEN a foreign writer
+// (slot 1) interleaves states whose seq keeps going back THEN the plant's steps stay
+// warm-started; WHEN the plant's own writer goes back (its new run) THEN the next step is cold;
+// and a writer new to its slot starting at state 0 (a new plant run) is answered cold too.
+TEST(ControlLoop, OnlyTheSteppedWritersNewRunResetsTheClassicWarmStart) {
+  ControlLoop loop = makeLoop(ControllerKind::kClassic);
+  Flight flight(&loop);
+  for (int k = 0; k < 5; ++k) flight.step();
+  StepResult r;
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_TRUE(loop.step(1000 - static_cast<uint64_t>(k), flight.state(), &r, 1));
+    EXPECT_TRUE(flight.step().diagnostics.warm_started) << k;
+  }
+  EXPECT_EQ(loop.status().seq_regressions, 9u);
+  ASSERT_TRUE(loop.step(1, flight.state(), &r, 0));  // the plant's writer: back from 15 to 1
+  EXPECT_FALSE(r.diagnostics.warm_started);
+  ASSERT_TRUE(loop.step(2, flight.state(), &r, 0));
+  EXPECT_TRUE(r.diagnostics.warm_started);
+  loop.forgetWriter(2);
+  ASSERT_TRUE(loop.step(0, model::paperInitialState(), &r, 2));
+  EXPECT_FALSE(r.diagnostics.warm_started);
+}
+
 // GIVEN a state answered at seq n WHEN the plant resends it THEN the answer is the same one, not
 // solved again (the classic warm start advances once per cycle), and a swap requested in between
 // takes effect at the next new seq, not on the resend.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace quad::monitor {
 namespace {
 
@@ -117,6 +119,72 @@ TEST(MonitorSequenceTracker, DeadlineMissesOutsideTheLoopAreCountedApart) {
   EXPECT_EQ(c.deadline_missed_state, 2u);
   EXPECT_EQ(c.deadline_missed_control, 3u);
   EXPECT_EQ(c.deadline_missed_outside_loop, 12u);
+}
+
+
+// 16-byte writer GUIDs as the run log records them.
+std::string guid(char n) { return std::string(15, 'g') + n; }
+
+// GIVEN the plant's writer and a foreign writer of the same vehicle interleaved, the foreign one
+// replaying seqs 0..9 over and over WHEN the plant's stream has no gap THEN nothing is
+// lost or duplicate: each writer's seqs are accounted on their own, and the controls answering
+// the plant's states are not stale.
+TEST(MonitorSequenceTracker, InterleavedWritersAreAccountedApart) {
+  SequenceTracker tracker(1);
+  Counters c;
+  const std::string plant = guid('p'), foreign = guid('f'), controller = guid('c');
+  tracker.onState(0, false, c, plant);
+  tracker.onControl(0, c, controller);
+  for (uint64_t n = 1; n <= 100; ++n) {
+    EXPECT_FALSE(tracker.onState(n, false, c, plant));
+    tracker.onState(n % 10, false, c, foreign);
+    tracker.onControl(n, c, controller);
+  }
+  EXPECT_EQ(c.lost_states, 0u);
+  EXPECT_EQ(c.lost_controls, 0u);
+  EXPECT_EQ(c.duplicate_states + c.duplicate_controls, 0u);
+  EXPECT_EQ(c.stale_controls_monitor, 0u);
+  EXPECT_EQ(c.seq_regressions, 10u);  // the foreign writer's own (9 -> 0)
+  EXPECT_EQ(c.writers_heard, 3u);
+  EXPECT_TRUE(tracker.loopRunning());
+}
+
+// GIVEN a plant run WHEN a new plant process (another writer) starts at seq 0 THEN it is a new
+// run: no regression, nothing lost, and its first control is not compared with the old run's.
+TEST(MonitorSequenceTracker, ANewWriterAfterAnotherIsANewRun) {
+  SequenceTracker tracker(1);
+  Counters c;
+  tracker.onState(0, false, c, guid('a'));
+  tracker.onControl(0, c, guid('c'));
+  tracker.onState(500, false, c, guid('a'));
+  tracker.onControl(500, c, guid('c'));
+  EXPECT_TRUE(tracker.onState(0, false, c, guid('b')));
+  EXPECT_FALSE(tracker.loopRunning());
+  tracker.onControl(0, c, guid('c'));
+  tracker.onState(1, false, c, guid('b'));
+  tracker.onControl(1, c, guid('c'));
+  EXPECT_EQ(c.lost_states, 499u);  // 1..499 of run a, before it ended
+  EXPECT_EQ(c.lost_controls, 499u);
+  EXPECT_EQ(c.seq_regressions, 0u);
+  EXPECT_EQ(c.stale_controls_monitor, 0u);
+}
+
+// GIVEN more writers than the table holds WHEN each sends THEN the first kMaxTrackedWriters are
+// tracked apart and the rest share one stream, counted as untracked; the table never grows.
+TEST(MonitorSequenceTracker, WritersBeyondTheTableShareOneStream) {
+  SequenceTracker tracker(1);
+  Counters c;
+  for (char k = 0; k < static_cast<char>(kMaxTrackedWriters + 4); ++k) {
+    tracker.onState(static_cast<uint64_t>(k) * 10, false, c, guid(static_cast<char>('A' + k)));
+  }
+  EXPECT_EQ(c.writers_heard, kMaxTrackedWriters);
+  EXPECT_EQ(c.writers_untracked, 4u);
+  // the 4 latecomers at seqs 80, 90, 100, 110 in one stream: 9 + 9 + 9 lost between them
+  EXPECT_EQ(c.lost_states, 27u);
+  // a record without a 16-byte id is the unknown writer, tracked as one more stream if there
+  // is room (there is none here)
+  tracker.onState(5, false, c, "short");
+  EXPECT_EQ(c.writers_untracked, 5u);
 }
 
 }  // namespace
