@@ -13,6 +13,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   iproute2  # ip netns + veth: the two-host system test
   clang-14 libclang-rt-14-dev  # libFuzzer targets (deploy/fuzz.sh)
+  python3 python3-matplotlib  # figures: deploy/plot.py (run with /usr/bin/python3)
 )
 
 missing=()

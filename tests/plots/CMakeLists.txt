@@ -1,0 +1,14 @@
+# Figures of deploy/plot.py (matplotlib). Shell drivers around the real executables; the
+# interpreter is Debian's, which python3-matplotlib installs into (deploy/install_deps.sh).
+set(QUAD_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with matplotlib, for deploy/plot.py")
+set(plots_env "PYTHON=${QUAD_PYTHON}")
+
+add_test(NAME plots_bad_input
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_plots_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(plots_bad_input PROPERTIES LABELS unit ENVIRONMENT "${plots_env}" TIMEOUT 120)
+
+add_test(NAME plots_experiment
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_plots_test.sh
+                 $<TARGET_FILE:sdre_experiment> ${PROJECT_SOURCE_DIR})
+set_tests_properties(plots_experiment PROPERTIES LABELS process ENVIRONMENT "${plots_env}"
+                     TIMEOUT 300)
