@@ -9,7 +9,9 @@
 # Environment: CONFIG (default deploy/config/system.pb.txt), QUAD_DDS_DOMAIN (default 0),
 # OUT_DIR, BUILD_DIR, SKIP_BUILD=1 (use an existing build), DURATION_S (flight time [s], default:
 # the config's plant.duration_s), SWAP_AT_S (default 3), SWAP_BACK_AT_S (default 3; "none" = no
-# swap back), CHRT (a command prefix for every service, e.g. "taskset -c 1" or "chrt -f 20").
+# swap back), CHRT (a command prefix for every service, e.g. "taskset -c 1" or "chrt -f 20"),
+# PLOTS=1 (after the run, draw the run report from run.qlog: run_timeline.png, run_latency.png
+# and the CSV export csv/, with deploy/plot.py run; PLOTS_CHECK=1 adds its --check sidecars).
 # Each service's summary ends with its CPU use (cpu_percent_of_one_core).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,7 +25,9 @@ out="${OUT_DIR:-$root/results/system}"
 export QUAD_DDS_DOMAIN="${QUAD_DDS_DOMAIN:-0}"
 mkdir -p "$out"
 bin="$build/services"
-for b in plant/quad_plant controller/quad_controller controller/quadctl monitor/quad_monitor; do
+binaries=(plant/quad_plant controller/quad_controller controller/quadctl monitor/quad_monitor)
+if [ "${PLOTS:-0}" = "1" ]; then binaries+=(monitor/quad_runlog); fi
+for b in "${binaries[@]}"; do
   [ -x "$bin/$b" ] || { echo "run_system: $bin/$b missing (build first, or set BUILD_DIR)" >&2; exit 1; }
 done
 duration_flag=()
@@ -82,4 +86,9 @@ pids=()
 echo "== plant";      cat "$out/plant.out"
 echo "== controller"; cat "$out/controller.out"
 echo "== monitor";    cat "$out/monitor.out"
+if [ "${PLOTS:-0}" = "1" ]; then
+  echo "== plots"
+  /usr/bin/python3 "$root/deploy/plot.py" run "$out/run.qlog" --out "$out" \
+    --quad-runlog "$bin/monitor/quad_runlog" ${PLOTS_CHECK:+--check} || status=$?
+fi
 exit "$status"

@@ -10,7 +10,9 @@ import os
 from . import common
 
 LAWS = ("classic", "modified")
-LINESTYLE = {"classic": "-", "modified": "--"}
+# Classic wide and pale, modified thin and dashed on top: both stay visible where they agree.
+STYLE = {"classic": dict(linestyle="-", linewidth=3.0, alpha=0.45),
+         "modified": dict(linestyle="--", linewidth=1.2, alpha=1.0)}
 # (axes id, y label, [(column, name)]); state order of eq. (75).
 PANELS = (
     ("angles", "angle [rad]", [("x7", "phi"), ("x9", "theta"), ("x11", "psi")]),
@@ -58,11 +60,11 @@ def plot_weight_set(csv_dir, weights, out_dir, check):
         ax.grid(True, alpha=0.3)
         for i, (column, name) in enumerate(cols):
             for law in LAWS:
-                line, = ax.plot(data[law]["t"], data[law][column], LINESTYLE[law],
-                                color=f"C{i}", linewidth=1.2, label=f"{name} {law}")
+                line, = ax.plot(data[law]["t"], data[law][column], color=f"C{i}",
+                                label=f"{name} {law}", **STYLE[law])
                 line.set_gid(f"{column}/{law}")
-        ax.legend(loc="upper right", fontsize=8, ncol=len(cols))
-    axes[0].set_title(f"Weight set {weights}: classic SDRE (solid) vs modified SDRE (dashed)")
+        ax.legend(loc="best", fontsize=8, ncol=len(cols))
+    axes[0].set_title(f"Weight set {weights}: classic SDRE (wide, pale) and modified SDRE (dashed)")
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return common.save(fig, os.path.join(out_dir, f"{weights}.png"), check)

@@ -12,3 +12,10 @@ add_test(NAME plots_experiment
                  $<TARGET_FILE:sdre_experiment> ${PROJECT_SOURCE_DIR})
 set_tests_properties(plots_experiment PROPERTIES LABELS process ENVIRONMENT "${plots_env}"
                      TIMEOUT 300)
+
+# The whole system flown by deploy/run_system.sh (label dds, serial: real time; domain 180).
+add_test(NAME plots_run_report
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_report_plots_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(plots_run_report PROPERTIES LABELS dds RUN_SERIAL TRUE
+                     ENVIRONMENT "${plots_env}" TIMEOUT 300)
