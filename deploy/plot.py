@@ -60,13 +60,7 @@ def parse(argv):
 
 def main(argv):
     args = parse(argv)
-    try:  # after --help: matplotlib is slow to import
-        from plots import common, experiment, run_report
-    except ImportError as e:
-        print(f"plot.py: error: {e} (Debian's python3-matplotlib, installed by "
-              f"deploy/install_deps.sh, is for /usr/bin/python3; this is {sys.executable})",
-              file=sys.stderr)
-        return 1
+    from plots import common, experiment, run_report
     try:
         if args.kind == "experiment":
             written = experiment.plot(args.csv_dir, args.out, args.check)
@@ -82,6 +76,11 @@ def main(argv):
         return 1
     except OSError as e:
         print(f"plot.py: error: {e}", file=sys.stderr)
+        return 1
+    except ImportError as e:
+        print(f"plot.py: error: {e} (Debian's python3-matplotlib, installed by "
+              f"deploy/install_deps.sh, is for /usr/bin/python3; this is {sys.executable})",
+              file=sys.stderr)
         return 1
     for path in written:
         print(f"wrote {path}")

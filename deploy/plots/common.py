@@ -5,12 +5,16 @@ import json
 import math
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-
 DPI = 100
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, imported on first use: inputs are checked first,
+    so that a bad input is reported without the import's second or so."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 
 class PlotError(Exception):
@@ -62,7 +66,7 @@ def read_csv(path, numeric, text=()):
 
 
 def new_figure(rows, cols=1, width_in=10.0, height_in=8.0, sharex=False):
-    fig, axes = plt.subplots(rows, cols, figsize=(width_in, height_in), dpi=DPI, sharex=sharex,
+    fig, axes = pyplot().subplots(rows, cols, figsize=(width_in, height_in), dpi=DPI, sharex=sharex,
                              squeeze=False)
     return fig, [ax for row in axes for ax in row]
 
@@ -96,5 +100,5 @@ def save(fig, path, check):
                 json.dump(side, f)
         except OSError as e:
             raise PlotError(f"cannot write '{path}.json': {e}") from None
-    plt.close(fig)
+    pyplot().close(fig)
     return path

@@ -163,10 +163,11 @@ def timeline(states, loops, reports, swaps, out_dir, check):
     times = mark_times(states, loops, reports)
     for gid, label, y in MARKS:
         line, = marks_ax.plot(times[gid], [y] * len(times[gid]), linestyle="none", marker="|",
-                              markersize=12, color="C3", label=f"{label} ({len(times[gid])})")
+                              markersize=12, color="C3", label=label)
         line.set_gid(gid)
     _mark_events(marks_ax, swaps, at, spans, legend=False)
-    marks_ax.set_yticks([y for _, _, y in MARKS], [label for _, label, _ in MARKS])
+    marks_ax.set_yticks([y for _, _, y in MARKS],
+                        [f"{label} ({len(times[gid])})" for gid, label, _ in MARKS])
     marks_ax.set_ylim(-0.7, len(MARKS) - 0.3)
     marks_ax.set_xlabel("plant simulated time [s]")
     axes[0].set_title(f"Run report: {len(t)} states, {len(swaps)} swaps, {len(spans)} failsafe "
