@@ -166,8 +166,11 @@ def timeline(states, loops, reports, swaps, out_dir, check):
                               markersize=12, color="C3", label=label)
         line.set_gid(gid)
     _mark_events(marks_ax, swaps, at, spans, legend=False)
+    totals = {"late": len(times["late"]),
+              "missing": int(max(reports["controls_missing"], default=0)),
+              "deadline": int(max(reports["deadline_misses"], default=0))}
     marks_ax.set_yticks([y for _, _, y in MARKS],
-                        [f"{label} ({len(times[gid])})" for gid, label, _ in MARKS])
+                        [f"{label}: {totals[gid]}" for gid, label, _ in MARKS])
     marks_ax.set_ylim(-0.7, len(MARKS) - 0.3)
     marks_ax.set_xlabel("plant simulated time [s]")
     axes[0].set_title(f"Run report: {len(t)} states, {len(swaps)} swaps, {len(spans)} failsafe "

@@ -19,3 +19,10 @@ add_test(NAME plots_run_report
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(plots_run_report PROPERTIES LABELS dds RUN_SERIAL TRUE
                      ENVIRONMENT "${plots_env}" TIMEOUT 300)
+
+# A synthetic run-log export: failsafe periods, out-of-order states, several vehicles.
+add_test(NAME plots_run_report_csv
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_report_csv_plots_test.sh
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(plots_run_report_csv PROPERTIES LABELS unit ENVIRONMENT "${plots_env}"
+                     TIMEOUT 120)
