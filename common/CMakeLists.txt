@@ -1,5 +1,6 @@
 # Libraries with no middleware in them. Each folder is one target; math/model/control/sim depend
-# on Eigen alone, config adds protobuf (the typed configuration schema), stats is plain C++.
+# on Eigen alone, config adds protobuf (the typed configuration schema), stats and impair are plain
+# C++.
 add_subdirectory(math)
 add_subdirectory(model)
 add_subdirectory(control)
@@ -7,3 +8,4 @@ add_subdirectory(sim)
 add_subdirectory(config)
 add_subdirectory(runlog)
 add_subdirectory(stats)
+add_subdirectory(impair)

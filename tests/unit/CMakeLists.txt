@@ -3,6 +3,7 @@ quad_add_gtest(model_test SRC quadrotor_test.cc LIBS quad_model)
 quad_add_gtest(control_test SRC sdre_test.cc altitude_test.cc closed_loop_test.cc sampled_loop_test.cc
                LIBS quad_control quad_sim)
 quad_add_gtest(histogram_test SRC histogram_test.cc LIBS quad_stats)
+quad_add_gtest(impairment_test SRC impairment_test.cc LIBS quad_impair)
 # Its own binary: it interposes malloc to count allocations, which sanitizers also do.
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Asan|Tsan)$")
   quad_add_gtest(hot_path_alloc_test SRC hot_path_alloc_test.cc
