@@ -153,6 +153,91 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
   return out;
 }
 
+impair::ImpairmentConfig convertLink(const pb::LinkImpairment& l, const std::string& path,
+                                     Validator& v) {
+  const std::string pre = path + ".";
+  impair::ImpairmentConfig out;
+  v.closed(pre + "delay_ms", l.delay_ms(), 0.0, 10000.0);
+  out.fixed_delay_ms = l.delay_ms();
+  const pb::Jitter& j = l.jitter();
+  switch (j.distribution_case()) {
+    case pb::Jitter::DISTRIBUTION_NOT_SET: break;
+    case pb::Jitter::kUniform:
+      out.jitter.kind = impair::JitterKind::kUniform;
+      v.closed(pre + "jitter.uniform.width_ms", j.uniform().width_ms(), 0.0, 10000.0);
+      out.jitter.uniform_width_ms = j.uniform().width_ms();
+      break;
+    case pb::Jitter::kNormal:
+      out.jitter.kind = impair::JitterKind::kNormal;
+      v.closed(pre + "jitter.normal.stddev_ms", j.normal().stddev_ms(), 0.0, 10000.0);
+      out.jitter.normal_stddev_ms = j.normal().stddev_ms();
+      break;
+    case pb::Jitter::kSpikes: {
+      const pb::SpikeJitter& s = j.spikes();
+      out.jitter.kind = impair::JitterKind::kSpikes;
+      v.closed(pre + "jitter.spikes.probability", s.probability(), 0.0, 1.0);
+      if (v.openClosed(pre + "jitter.spikes.min_ms", s.min_ms(), 0.0, 10000.0)) {
+        v.require(pre + "jitter.spikes.max_ms", s.max_ms(),
+                  s.max_ms() >= s.min_ms() && s.max_ms() <= 10000.0,
+                  "in [" + pre + "jitter.spikes.min_ms (= " + formatDouble(s.min_ms()) +
+                      "), 10000] [ms]");
+      }
+      v.openClosed(pre + "jitter.spikes.alpha", s.alpha(), 0.0, 10.0);
+      out.jitter.spike_probability = s.probability();
+      out.jitter.spike_min_ms = s.min_ms();
+      out.jitter.spike_max_ms = s.max_ms();
+      out.jitter.spike_alpha = s.alpha();
+      break;
+    }
+  }
+  const pb::Loss& loss = l.loss();
+  switch (loss.model_case()) {
+    case pb::Loss::MODEL_NOT_SET: break;
+    case pb::Loss::kIndependent:
+      out.loss.kind = impair::LossKind::kIndependent;
+      v.closed(pre + "loss.independent.probability", loss.independent().probability(), 0.0, 1.0);
+      out.loss.probability = loss.independent().probability();
+      break;
+    case pb::Loss::kGilbertElliott: {
+      const pb::GilbertElliottLoss& g = loss.gilbert_elliott();
+      const std::string ge = pre + "loss.gilbert_elliott.";
+      out.loss.kind = impair::LossKind::kGilbertElliott;
+      v.closed(ge + "p_good_to_bad", g.p_good_to_bad(), 0.0, 1.0);
+      v.openClosed(ge + "p_bad_to_good", g.p_bad_to_good(), 0.0, 1.0);
+      v.closed(ge + "loss_good", g.loss_good(), 0.0, 1.0);
+      v.closed(ge + "loss_bad", g.loss_bad(), 0.0, 1.0);
+      out.loss.p_good_to_bad = g.p_good_to_bad();
+      out.loss.p_bad_to_good = g.p_bad_to_good();
+      out.loss.loss_good = g.loss_good();
+      out.loss.loss_bad = g.loss_bad();
+      break;
+    }
+  }
+  switch (l.order()) {
+    case pb::DELIVER_BY_RELEASE_TIME: out.ordering = impair::Ordering::kReleaseTime; break;
+    case pb::DELIVER_FIFO: out.ordering = impair::Ordering::kFifo; break;
+    default:
+      v.fail(pre + "order = " + std::to_string(static_cast<int>(l.order())) +
+             ": must be DELIVER_BY_RELEASE_TIME or DELIVER_FIFO");
+  }
+  v.closed(pre + "max_queue", l.max_queue(), 1.0, 65536.0);
+  out.max_queue = l.max_queue();
+  return out;
+}
+
+InjectionConfig convertInjection(const pb::LatencyInjection& i, Validator& v) {
+  InjectionConfig out;
+  out.seed = i.seed();
+  if (i.has_state_to_controller()) {
+    out.state_to_controller =
+        convertLink(i.state_to_controller(), "injection.state_to_controller", v);
+  }
+  if (i.has_control_to_plant()) {
+    out.control_to_plant = convertLink(i.control_to_plant(), "injection.control_to_plant", v);
+  }
+  return out;
+}
+
 }  // namespace
 
 pb::SystemConfig parseSystemConfigText(const std::string& text, const std::string& source_name) {
@@ -173,6 +258,7 @@ SystemConfig validateSystemConfig(const pb::SystemConfig& msg, const std::string
   out.plant = convertPlant(msg.plant(), msg.loop(), v);
   out.controller = convertController(msg.controller(), v);
   out.monitor = convertMonitor(msg.monitor(), v);
+  out.injection = convertInjection(msg.injection(), v);
   if (!v.errors().empty()) detail::throwErrors(v.errors());
   return out;
 }

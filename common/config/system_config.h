@@ -3,12 +3,14 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "common/config/config_error.h"
 #include "common/config/system.pb.h"
 #include "common/control/controller.h"
 #include "common/control/weights.h"
+#include "common/impair/impairment.h"
 #include "common/model/quadrotor_params.h"
 #include "common/model/state_envelope.h"
 
@@ -71,6 +73,18 @@ struct MonitorConfig {
   uint32_t max_vehicles;     ///< vehicles tracked at most, in [1, 64]; further ids are dropped
 };
 
+/// Injected latency, jitter and loss (system.proto LatencyInjection): a direction without a value
+/// has no injection stage.
+struct InjectionConfig {
+  uint64_t seed;
+  std::optional<impair::ImpairmentConfig> state_to_controller;  ///< applied by the controller
+  std::optional<impair::ImpairmentConfig> control_to_plant;     ///< applied by the plant
+};
+
+/// Stream of InjectionConfig::seed used by each direction (impair::Impairment's `stream`).
+inline constexpr uint64_t kStateToControllerStream = 0;
+inline constexpr uint64_t kControlToPlantStream = 1;
+
 struct SystemConfig {
   uint32_t vehicle_id;  ///< key of every topic, in [0, 2^31)
   quad::model::QuadrotorParams params;
@@ -79,6 +93,7 @@ struct SystemConfig {
   PlantConfig plant;
   ControllerConfig controller;
   MonitorConfig monitor;
+  InjectionConfig injection;
 };
 
 /// Parses protobuf text format into the schema message, without range checks (a caller may

@@ -79,6 +79,10 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_DOUBLE_EQ(cfg.monitor.flush_period_s, 0.2);
   EXPECT_EQ(cfg.monitor.transient_s, 1.0);
   EXPECT_EQ(cfg.monitor.max_vehicles, 8u);
+
+  EXPECT_EQ(cfg.injection.seed, 1u);
+  EXPECT_FALSE(cfg.injection.state_to_controller.has_value());
+  EXPECT_FALSE(cfg.injection.control_to_plant.has_value());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -354,6 +358,73 @@ TEST(SystemConfig, RejectsBadControllerWeightsWithFieldPath) {
        "controller.weights.name = \"Q1\": must match [a-z0-9_]+"},
       {"controller { weights { name: \"\" q_diag: 1 r_diag: 1 } }",
        "controller.weights.name = \"\": must match [a-z0-9_]+"},
+  });
+}
+
+TEST(SystemConfig, InjectionIsConvertedPerDirection) {
+  const SystemConfig cfg = parseSystemConfig(
+      "injection { seed: 9 control_to_plant { delay_ms: 2 jitter { spikes { probability: 0.1 "
+      "min_ms: 3 max_ms: 30 alpha: 2 } } loss { gilbert_elliott { p_good_to_bad: 0.01 "
+      "p_bad_to_good: 0.5 } } order: DELIVER_FIFO max_queue: 100 } }",
+      kSource);
+  EXPECT_EQ(cfg.injection.seed, 9u);
+  EXPECT_FALSE(cfg.injection.state_to_controller.has_value());
+  ASSERT_TRUE(cfg.injection.control_to_plant.has_value());
+  const quad::impair::ImpairmentConfig& c = *cfg.injection.control_to_plant;
+  EXPECT_EQ(c.fixed_delay_ms, 2.0);
+  EXPECT_EQ(c.jitter.kind, quad::impair::JitterKind::kSpikes);
+  EXPECT_EQ(c.jitter.spike_probability, 0.1);
+  EXPECT_EQ(c.jitter.spike_min_ms, 3.0);
+  EXPECT_EQ(c.jitter.spike_max_ms, 30.0);
+  EXPECT_EQ(c.jitter.spike_alpha, 2.0);
+  EXPECT_EQ(c.loss.kind, quad::impair::LossKind::kGilbertElliott);
+  EXPECT_EQ(c.loss.p_good_to_bad, 0.01);
+  EXPECT_EQ(c.loss.p_bad_to_good, 0.5);
+  EXPECT_EQ(c.loss.loss_good, 0.0);
+  EXPECT_EQ(c.loss.loss_bad, 1.0);
+  EXPECT_EQ(c.ordering, quad::impair::Ordering::kFifo);
+  EXPECT_EQ(c.max_queue, 100u);
+  EXPECT_EQ(quad::impair::checkImpairment(c), "");
+
+  // An empty block enables the stage with no impairment (a direction is on when present).
+  const SystemConfig empty = parseSystemConfig("injection { state_to_controller {} }", kSource);
+  ASSERT_TRUE(empty.injection.state_to_controller.has_value());
+  EXPECT_EQ(empty.injection.state_to_controller->fixed_delay_ms, 0.0);
+  EXPECT_EQ(empty.injection.state_to_controller->jitter.kind, quad::impair::JitterKind::kNone);
+  EXPECT_EQ(empty.injection.state_to_controller->ordering, quad::impair::Ordering::kReleaseTime);
+}
+
+TEST(SystemConfig, RejectsOutOfRangeInjectionWithFieldPath) {
+  expectAll({
+      {"injection { control_to_plant { delay_ms: -1 } }",
+       "injection.control_to_plant.delay_ms = -1: must be in [0, 10000]"},
+      {"injection { state_to_controller { delay_ms: 10001 } }",
+       "injection.state_to_controller.delay_ms = 10001: must be in [0, 10000]"},
+      {"injection { control_to_plant { jitter { uniform { width_ms: -0.5 } } } }",
+       "injection.control_to_plant.jitter.uniform.width_ms = -0.5: must be in [0, 10000]"},
+      {"injection { control_to_plant { jitter { normal { stddev_ms: nan } } } }",
+       "injection.control_to_plant.jitter.normal.stddev_ms = nan: must be in [0, 10000]"},
+      {"injection { control_to_plant { jitter { spikes { probability: 1.5 } } } }",
+       "injection.control_to_plant.jitter.spikes.probability = 1.5: must be in [0, 1]"},
+      {"injection { control_to_plant { jitter { spikes { min_ms: 0 } } } }",
+       "injection.control_to_plant.jitter.spikes.min_ms = 0: must be in (0, 10000]"},
+      {"injection { control_to_plant { jitter { spikes { min_ms: 10 max_ms: 5 } } } }",
+       "injection.control_to_plant.jitter.spikes.max_ms = 5: must be in "
+       "[injection.control_to_plant.jitter.spikes.min_ms (= 10), 10000] [ms]"},
+      {"injection { control_to_plant { jitter { spikes { alpha: 0 } } } }",
+       "injection.control_to_plant.jitter.spikes.alpha = 0: must be in (0, 10]"},
+      {"injection { control_to_plant { loss { independent { probability: -0.1 } } } }",
+       "injection.control_to_plant.loss.independent.probability = -0.1: must be in [0, 1]"},
+      {"injection { control_to_plant { loss { gilbert_elliott { p_good_to_bad: 2 } } } }",
+       "injection.control_to_plant.loss.gilbert_elliott.p_good_to_bad = 2: must be in [0, 1]"},
+      {"injection { control_to_plant { loss { gilbert_elliott { p_bad_to_good: 0 } } } }",
+       "injection.control_to_plant.loss.gilbert_elliott.p_bad_to_good = 0: must be in (0, 1]"},
+      {"injection { control_to_plant { loss { gilbert_elliott { loss_bad: 1.1 } } } }",
+       "injection.control_to_plant.loss.gilbert_elliott.loss_bad = 1.1: must be in [0, 1]"},
+      {"injection { control_to_plant { max_queue: 0 } }",
+       "injection.control_to_plant.max_queue = 0: must be in [1, 65536]"},
+      {"injection { control_to_plant { max_queue: 65537 } }",
+       "injection.control_to_plant.max_queue = 65537: must be in [1, 65536]"},
   });
 }
 
