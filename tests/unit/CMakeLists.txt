@@ -27,5 +27,6 @@ quad_add_gtest(every_nth_filter_test SRC every_nth_filter_test.cc LIBS quad_serv
 quad_add_gtest(topics_test SRC topics_test.cc LIBS quad_service_dds LABELS dds)
 quad_add_gtest(guarded_type_test SRC guarded_type_test.cc LIBS quad_service_dds)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_runtime)
+quad_add_gtest(injection_stage_test SRC injection_stage_test.cc LIBS quad_service_runtime)
 quad_add_gtest(deadline_counter_test SRC deadline_counter_test.cc LIBS quad_service_runtime)
 quad_add_gtest(recent_requests_test SRC recent_requests_test.cc LIBS quad_control_loop)
