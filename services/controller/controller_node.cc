@@ -63,6 +63,12 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
                std::max(1.0, kStateRateFactor * config.loop.rate_hz * kStateBurstS)),
       control_deadline_(services::secondsToNs(config.loop.deadline_s)),
       swap_tokens_(static_cast<double>(config.controller.swap_request_burst)) {
+  if (config_.injection.state_to_controller) {
+    injection_ = std::make_unique<services::InjectionStage<ReceivedState>>(
+        *config_.injection.state_to_controller, config_.injection.seed,
+        config::kStateToControllerStream, "state_to_controller",
+        [this](const ReceivedState& r) { deliverState(r); });
+  }
   dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
   const services::Deadline deadline{config_.loop.deadline_s};
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
@@ -103,7 +109,14 @@ void ControllerNode::stop() {
   stop_.store(true);
   wake_.set_trigger_value(true);
   if (supervisor_.joinable()) supervisor_.join();
+  // The stage first: its release thread writes controls through dds_'s writer.
+  if (injection_) injection_->stop();
   dds_->shutdown();
+}
+
+std::optional<services::InjectionReport> ControllerNode::injectionReport() const {
+  if (!injection_) return std::nullopt;
+  return injection_->report();
 }
 
 // ---- control path ----
@@ -167,9 +180,9 @@ void ControllerNode::StateListener::on_subscription_matched(
   }
 }
 
-void ControllerNode::onStates(dds::DataReader* reader) {
+void ControllerNode::raiseControlPathPriority() {
   if (config_.controller.control_thread_priority > 0) {
-    // Whichever middleware thread delivers states runs the control path: raise it once.
+    // Whichever thread delivers states runs the control path: raise it once.
     thread_local bool raised = false;
     if (!raised) {
       raised = true;
@@ -177,11 +190,29 @@ void ControllerNode::onStates(dds::DataReader* reader) {
                                   "controller.control_thread_priority", "control path thread");
     }
   }
+}
+
+void ControllerNode::onStates(dds::DataReader* reader) {
+  raiseControlPathPriority();
+  if (injection_) {
+    while (reader->take_next_sample(&received_.state, &received_.info) ==
+           ReturnCode_t::RETCODE_OK) {
+      if (received_.info.valid_data) injection_->push(received_);
+    }
+    return;
+  }
   // Keep-last 1 history: normally one sample per callback; take everything there is anyway.
   while (reader->take_next_sample(&state_, &state_info_) == ReturnCode_t::RETCODE_OK) {
     if (!state_info_.valid_data) continue;
     handleState(services::systemNowNs());
   }
+}
+
+void ControllerNode::deliverState(const ReceivedState& r) {
+  raiseControlPathPriority();
+  state_ = r.state;
+  state_info_ = r.info;
+  handleState(services::systemNowNs());  // received, for the loop, when released
 }
 
 void ControllerNode::handleState(int64_t reception_ns) {

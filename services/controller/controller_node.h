@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -15,6 +16,7 @@
 
 #include "services/dds/dds_node.h"
 #include "services/runtime/deadline_counter.h"
+#include "services/runtime/injection_stage.h"
 #include "services/runtime/rate_limit.h"
 #include "common/config/system_config.h"
 #include "services/controller/control_loop.h"
@@ -71,6 +73,8 @@ class ControllerNode {
     uint64_t dds_rejected = 0;  ///< the swap reader's sample_rejected count (held back, resent)
   };
   SwapCounts swapCounts() const;
+  /// The state injection stage's counts (injection.state_to_controller); nullopt without one.
+  std::optional<services::InjectionReport> injectionReport() const;
 
  private:
   class StateListener : public eprosima::fastdds::dds::DataReaderListener {
@@ -110,8 +114,18 @@ class ControllerNode {
     ControllerNode* node_;
   };
 
-  // Control path (the state reader's listener thread).
+  // Control path (the state reader's listener thread; with injection, the stage's release
+  // thread from handleState on).
   void onStates(eprosima::fastdds::dds::DataReader* reader);
+  /// A state as taken from DDS, held by the injection stage.
+  struct ReceivedState {
+    msg::VehicleState state;
+    eprosima::fastdds::dds::SampleInfo info;
+  };
+  /// Injection release thread: the held state becomes state_ and is handled now.
+  void deliverState(const ReceivedState& r);
+  /// controller.control_thread_priority on the calling thread, once per thread.
+  void raiseControlPathPriority();
   void handleState(int64_t reception_ns);
   /// After a control for state_ was written: feeds control_deadline_.
   void watchDeadline();
@@ -187,6 +201,10 @@ class ControllerNode {
   StateListener state_listener_{this};
   ControlWriterListener control_listener_{this};
   SwapReaderListener swap_listener_{this};
+  /// injection.state_to_controller, or none: onStates hands states to handleState itself.
+  /// Outlives dds_, whose state listener pushes into it.
+  std::unique_ptr<services::InjectionStage<ReceivedState>> injection_;
+  ReceivedState received_;  ///< state listener thread, with injection
   std::unique_ptr<services::DdsNode> dds_;
   eprosima::fastdds::dds::DataReader* state_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* control_writer_ = nullptr;

@@ -121,6 +121,11 @@ int run(int argc, char** argv) {
       .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3)
       .count("malformed_samples", node->malformedSamples())
       .count("contract_mismatches", node->contractMismatches());
+  if (const auto injected = node->injectionReport()) {
+    quad::services::addInjectionSummary("state_to_controller",
+                                        *config.injection.state_to_controller, *injected,
+                                        &summary);
+  }
   usage_since_start.addTo(&summary);
   summary.print(stdout);
   return 0;

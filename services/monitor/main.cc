@@ -18,6 +18,7 @@
 #include "services/runtime/clock.h"
 #include "services/runtime/shutdown.h"
 #include "services/runtime/startup.h"
+#include "services/runtime/injection_stage.h"
 #include "services/runtime/summary.h"
 
 namespace {
@@ -130,6 +131,18 @@ int run(int argc, char** argv) {
   quad::services::KeyValueSummary cpu;
   cpu.count("malformed_samples", node.malformedSamples())
       .count("contract_mismatches", node.contractMismatches());
+  // The injection the shared config sets up in the plant and the controller: the loop latency
+  // figures above include it (measured); these are the configured distributions.
+  const std::pair<const char*, const std::optional<quad::impair::ImpairmentConfig>*> links[] = {
+      {"state_to_controller", &config.injection.state_to_controller},
+      {"control_to_plant", &config.injection.control_to_plant}};
+  for (const auto& [direction, link] : links) {
+    if (!*link) continue;
+    const std::string key = std::string("injection_") + direction;
+    cpu.text(key, quad::services::describeInjection(**link))
+        .fixed(key + "_delay_p50_ms", quad::impair::delayQuantileMs(**link, 0.5), 3)
+        .fixed(key + "_delay_p99_ms", quad::impair::delayQuantileMs(**link, 0.99), 3);
+  }
   usage_since_start.addTo(&cpu);
   cpu.print(stdout);
   if (recorder.recordsDropped() > 0) {

@@ -109,6 +109,8 @@ int run(int argc, char** argv) {
   node_options.vehicle_id = cfg.vehicle_id;
   node_options.state_deadline_s = cfg.loop.deadline_s;
   node_options.count_deadline_misses = !lockstep;
+  node_options.control_injection = cfg.injection.control_to_plant;
+  node_options.injection_seed = cfg.injection.seed;
   quad::plant::PlantNode node(node_options, *core);
   spdlog::info(
       "{} plant, vehicle {}, {} Hz, {} on DDS domain {}; waiting up to {} s for the first control",
@@ -148,6 +150,10 @@ int run(int argc, char** argv) {
     quad::plant::addSummary(cfg, *core, counters, &summary);
     summary.count("malformed_samples", node.malformedSamples())
         .count("contract_mismatches", node.contractMismatches());
+    if (const auto injected = node.injectionReport()) {
+      quad::services::addInjectionSummary("control_to_plant", *cfg.injection.control_to_plant,
+                                          *injected, &summary);
+    }
     usage_since_start.addTo(&summary);
     summary.print(stdout);
   }

@@ -4,6 +4,7 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include "common/config/system_config.h"
 #include "idl/control_command.h"
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/plant_reportPubSubTypes.h"
@@ -37,13 +38,14 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
  public:
   explicit ControlListener(PlantCore& core) : core_(core) {}
 
+  /// With injection: samples go to the stage, which calls deliver() at their release time.
+  void setInjection(services::InjectionStage<ControlSample>* stage) { injection_ = stage; }
+
   void on_data_available(dds::DataReader* reader) override {
     msg::ControlCommand cmd;
     dds::SampleInfo info;
     while (reader->take_next_sample(&cmd, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      const int64_t steady_now = services::steadyNowNs();
-      const int64_t system_now = services::systemNowNs();
       ControlSample s;
       s.vehicle_id = cmd.vehicle_id();
       s.state_seq = cmd.state_seq();
@@ -53,8 +55,19 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
       const auto controller = static_cast<uint32_t>(cmd.controller());
       s.controller = controller <= 0xffu ? static_cast<uint8_t>(controller) : uint8_t{0xfe};
       s.source_time_ns = services::toNanoseconds(info.source_timestamp);
-      report(s, core_.onControl(s, steady_now, system_now), steady_now);
+      if (injection_ != nullptr) {
+        injection_->push(s);
+      } else {
+        deliver(s);
+      }
     }
+  }
+
+  /// The control arrives at the core now (its loop latency ends here).
+  void deliver(const ControlSample& s) {
+    const int64_t steady_now = services::steadyNowNs();
+    const int64_t system_now = services::systemNowNs();
+    report(s, core_.onControl(s, steady_now, system_now), steady_now);
   }
 
  private:
@@ -104,6 +117,7 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
   }
 
   PlantCore& core_;
+  services::InjectionStage<ControlSample>* injection_ = nullptr;
   services::RateLimiter reject_warn_;
   services::RateLimiter future_warn_;
   services::RateLimiter late_warn_;
@@ -114,7 +128,14 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
     : listener_(std::make_unique<ControlListener>(core)),
       state_listener_(std::make_unique<StateWriterListener>(core)),
+      injection_(options.control_injection
+                     ? std::make_unique<services::InjectionStage<ControlSample>>(
+                           *options.control_injection, options.injection_seed,
+                           config::kControlToPlantStream, "control_to_plant",
+                           [l = listener_.get()](const ControlSample& s) { l->deliver(s); })
+                     : nullptr),
       node_(options.dds, "quad_plant") {
+  listener_->setInjection(injection_.get());
   state_writer_ =
       node_.createWriter(services::kVehicleStateTopic, {options.state_deadline_s},
                          options.count_deadline_misses ? state_listener_.get() : nullptr,
@@ -134,7 +155,13 @@ PlantNode::~PlantNode() {
 }
 
 void PlantNode::shutdown() {
+  if (injection_) injection_->stop();
   node_.shutdown();
+}
+
+std::optional<services::InjectionReport> PlantNode::injectionReport() const {
+  if (!injection_) return std::nullopt;
+  return injection_->report();
 }
 
 bool PlantNode::publishState(const StateOut& state, uint32_t extra_flags) {

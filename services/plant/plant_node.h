@@ -8,12 +8,15 @@
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "idl/plant_report.h"
 #include "idl/vehicle_state.h"
+#include "common/impair/impairment.h"
 #include "services/dds/dds_node.h"
 #include "services/plant/plant_core.h"
+#include "services/runtime/injection_stage.h"
 #include "services/runtime/rate_limit.h"
 
 namespace quad::plant {
@@ -28,6 +31,10 @@ struct PlantNodeOptions {
   /// Whether the state writer's offered-deadline misses count (PlantCore::addDeadlineMisses):
   /// real time only; in lockstep the pace is the controller's.
   bool count_deadline_misses = false;
+  /// Injected latency, jitter and loss of the controls received (injection.control_to_plant);
+  /// none: the listener hands every control to the core itself.
+  std::optional<impair::ImpairmentConfig> control_injection;
+  uint64_t injection_seed = 1;
   // The control reader requests no DEADLINE: the plant classifies every period's control itself,
   // and a reader deadline costs a timer restart per sample (docs/architecture.md, Deadlines).
 };
@@ -48,8 +55,12 @@ class PlantNode {
   /// Waits up to timeout_s for matched readers to acknowledge the reports.
   void flushReports(double timeout_s);
 
-  /// Deletes every entity; no listener callback runs afterwards. Safe to call twice.
+  /// Stops the injection stage, then deletes every entity; no listener callback runs
+  /// afterwards. Safe to call twice.
   void shutdown();
+
+  /// The control injection stage's counts; nullopt without one.
+  std::optional<services::InjectionReport> injectionReport() const;
 
   int domainId() const { return node_.domainId(); }
   /// Malformed control samples dropped; participants of another IDL contract (DdsNode).
@@ -62,6 +73,8 @@ class PlantNode {
 
   std::unique_ptr<ControlListener> listener_;            // outlives node_ (declared first)
   std::unique_ptr<StateWriterListener> state_listener_;  // likewise
+  /// Delivers to listener_; outlives node_, whose listener pushes into it.
+  std::unique_ptr<services::InjectionStage<ControlSample>> injection_;
   services::DdsNode node_;
   eprosima::fastdds::dds::DataWriter* state_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* report_writer_ = nullptr;

@@ -78,3 +78,12 @@ target_compile_definitions(contract_skew_test PRIVATE
   QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
+
+# Injected latency, jitter and loss over real processes (domains 160-169; serial: real time).
+quad_add_gtest(injection_test SRC injection_test.cc LABELS dds RUN_SERIAL)
+target_compile_definitions(injection_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(injection_test quad_plant quad_controller quad_monitor)
