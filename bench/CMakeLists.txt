@@ -11,3 +11,8 @@ target_link_libraries(wakeup_latency PRIVATE quad_service_runtime)
 add_executable(fake_vehicles fake_vehicles.cc)
 quad_warnings(fake_vehicles)
 target_link_libraries(fake_vehicles PRIVATE quad_service_dds)
+
+# Per-sample cost of the latency injection draws and delay line (docs/benchmarks.md).
+add_executable(injection_bench injection_bench.cc)
+quad_warnings(injection_bench)
+target_link_libraries(injection_bench PRIVATE quad_impair benchmark::benchmark)
