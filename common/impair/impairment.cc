@@ -9,7 +9,10 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-bool in(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
+// False for NaN.
+bool in(double v, double lo, double hi) {
+  return v >= lo && v <= hi;
+}
 
 /// Quantile of the truncated Pareto on [min, max], u in [0, 1].
 double paretoQuantile(const JitterConfig& j, double u) {
@@ -23,12 +26,14 @@ double normalQuantile(double q) {
   double lo = -40.0, hi = 40.0;
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < q) lo = mid; else hi = mid;
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < q ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }
 
-double clampDelay(double ms) { return std::clamp(ms, 0.0, kMaxDelayMs); }
+double clampDelay(double ms) {
+  return std::clamp(ms, 0.0, kMaxDelayMs);
+}
 
 }  // namespace
 
@@ -99,8 +104,7 @@ double delayQuantileMs(const ImpairmentConfig& c, double q) {
   return clampDelay(c.fixed_delay_ms);
 }
 
-Impairment::Impairment(const ImpairmentConfig& c, uint64_t seed, uint64_t stream)
-    : config_(c) {
+Impairment::Impairment(const ImpairmentConfig& c, uint64_t seed, uint64_t stream) : config_(c) {
   if (const std::string e = checkImpairment(c); !e.empty()) {
     throw std::invalid_argument("Impairment: " + e);
   }

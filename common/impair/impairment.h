@@ -82,7 +82,7 @@ double delayQuantileMs(const ImpairmentConfig& c, double q);
 /// What happens to one sample.
 struct Decision {
   bool lost = false;
-  int64_t release_ns = 0;  ///< when it is to be delivered (not lost) [ns, the arrival clock]
+  int64_t release_ns = 0;      ///< when it is to be delivered (not lost) [ns, the arrival clock]
   int64_t drawn_delay_ns = 0;  ///< the delay drawn for it (before FIFO hold-back) [ns]
 };
 

@@ -7,9 +7,13 @@
 namespace quad::services {
 namespace {
 
-double ms(int64_t ns) { return static_cast<double>(ns) * 1e-6; }
+double ms(int64_t ns) {
+  return static_cast<double>(ns) * 1e-6;
+}
 
-std::string number(double v) { return fmt::format("{:g}", v); }
+std::string number(double v) {
+  return fmt::format("{:g}", v);
+}
 
 }  // namespace
 
@@ -32,7 +36,9 @@ std::string describeInjection(const impair::ImpairmentConfig& c) {
   const impair::LossConfig& l = c.loss;
   switch (l.kind) {
     case impair::LossKind::kNone: s += "; loss none"; break;
-    case impair::LossKind::kIndependent: s += "; loss independent p " + number(l.probability); break;
+    case impair::LossKind::kIndependent:
+      s += "; loss independent p " + number(l.probability);
+      break;
     case impair::LossKind::kGilbertElliott:
       s += "; loss gilbert_elliott (g->b " + number(l.p_good_to_bad) + ", b->g " +
            number(l.p_bad_to_good) + ", loss g " + number(l.loss_good) + ", b " +

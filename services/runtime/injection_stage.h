@@ -138,8 +138,8 @@ class InjectionStage {
       }
       const int64_t release = line_.nextRelease();
       if (steadyNowNs() < release) {
-        cv_.wait_until(lock, std::chrono::steady_clock::time_point(
-                                 std::chrono::nanoseconds(release)));
+        cv_.wait_until(lock,
+                       std::chrono::steady_clock::time_point(std::chrono::nanoseconds(release)));
         continue;
       }
       line_.pop(&out_);
@@ -155,11 +155,11 @@ class InjectionStage {
     }
   }
 
-  impair::Impairment impairment_;      // under mutex_
-  impair::DelayLine<Held> line_;       // under mutex_
+  impair::Impairment impairment_;  // under mutex_
+  impair::DelayLine<Held> line_;   // under mutex_
   const std::string name_;
   const Deliver deliver_;
-  Held out_;                           // release thread
+  Held out_;  // release thread
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;

@@ -77,8 +77,9 @@ class InjectionTest : public ::testing::Test {
   }
   void start(ChildProcess* p, const char* bin, const std::string& tag,
              const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {bin,      "--config",   config_, "--domain",
-                                     std::to_string(domain_), "--profiles", QUAD_PROFILES_FILE};
+    std::vector<std::string> argv = {
+        bin,          "--config",        config_, "--domain", std::to_string(domain_),
+        "--profiles", QUAD_PROFILES_FILE};
     for (const auto& a : extra) argv.push_back(a);
     p->start(argv, {}, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
   }
@@ -164,15 +165,16 @@ TEST_F(InjectionTest, LossRatesFollowTheConfiguredModels) {
       "plant { duration_s: 4 failsafe_after_periods: 1000 }\n"
       "injection { seed: 7\n"
       "  state_to_controller { loss { independent { probability: 0.1 } } }\n"
-      "  control_to_plant { loss { gilbert_elliott { p_good_to_bad: 0.01 p_bad_to_good: 0.25 } } }\n"
+      "  control_to_plant { loss { gilbert_elliott { p_good_to_bad: 0.01 p_bad_to_good: 0.25 } } "
+      "}\n"
       "}\n",
       /*with_monitor=*/false);
   if (HasFatalFailure()) return;
   EXPECT_NEAR(number(ctl_, "injected_loss_rate"), 0.1, 0.03) << diagnostics();
   EXPECT_NEAR(number(plant_kv_, "injected_loss_rate"), 0.01 / 0.26, 0.03) << diagnostics();
-  EXPECT_EQ(number(ctl_, "states_received"),
-            number(ctl_, "injected_samples") - number(ctl_, "injected_losses") -
-                number(ctl_, "injected_pending"));
+  EXPECT_EQ(number(ctl_, "states_received"), number(ctl_, "injected_samples") -
+                                                 number(ctl_, "injected_losses") -
+                                                 number(ctl_, "injected_pending"));
   EXPECT_GE(number(plant_kv_, "controls_missing") + 2, number(plant_kv_, "injected_losses"));
   EXPECT_GE(number(plant_kv_, "injected_samples"), 3000);
 }

@@ -2,6 +2,8 @@
 // sample quantiles of each delay distribution against their theory, loss rate and burst length
 // of the Gilbert-Elliott chain against theory, ordering, and the bounded delay line.
 
+#include "common/impair/impairment.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "common/impair/delay_line.h"
-#include "common/impair/impairment.h"
 
 namespace quad::impair {
 namespace {
@@ -121,8 +122,8 @@ TEST(Impairment, SpikeQuantilesMatchTheTruncatedPareto) {
   c.jitter.spike_alpha = 1.5;
   expectQuantiles(c, {0.5, 0.89, 0.92, 0.95, 0.99, 0.995});
   const std::vector<double> v = drawDelays(c);
-  const double spikes = static_cast<double>(std::count_if(v.begin(), v.end(),
-                                                          [](double d) { return d > 1.0; }));
+  const double spikes =
+      static_cast<double>(std::count_if(v.begin(), v.end(), [](double d) { return d > 1.0; }));
   EXPECT_NEAR(spikes / kDraws, 0.1, 0.004);  // 0.1 +- 6 sigma
   EXPECT_LE(v.back(), 51.0);
   // Heavy tail: the 99.9 % quantile is far beyond the 99 % one (a normal's would be 1.4x).

@@ -77,7 +77,8 @@ TEST(InjectionStage, CountsLossesAndOverflowsAndDeliversNothingAfterStop) {
 }
 
 TEST(InjectionStage, JitteredSamplesAreReorderedOnlyWhenOrderedByReleaseTime) {
-  for (const impair::Ordering ordering : {impair::Ordering::kReleaseTime, impair::Ordering::kFifo}) {
+  for (const impair::Ordering ordering :
+       {impair::Ordering::kReleaseTime, impair::Ordering::kFifo}) {
     impair::ImpairmentConfig c;
     c.jitter.kind = impair::JitterKind::kUniform;
     c.jitter.uniform_width_ms = 20.0;
