@@ -157,9 +157,10 @@ TEST_F(InjectionTest, UniformJitterQuantilesShowInTheLoopLatency) {
 
 // GIVEN independent loss 0.1 on the states and Gilbert-Elliott loss (G->B 0.01, B->G 0.25: rate
 // 0.0385, bursts of 4) on the controls at 1 kHz WHEN the system flies 4 s THEN each injecting
-// service's loss rate is within 0.03 of the configured one (> 5 sigma of the binomial / burst
-// sampling error of ~4000 samples), the controller answered exactly the states that were not
-// lost, and the plant counts every lost control as a cycle without an on-time control.
+// service's loss rate is within 0.03 of the configured one (6 and 3.6 sigma of the sampling
+// error of ~4000 samples; the draws are seeded, so the pattern is fixed and only the number of
+// samples varies from run to run), every state not lost reached the control path, and the plant
+// counts every lost control as a cycle without an on-time control.
 TEST_F(InjectionTest, LossRatesFollowTheConfiguredModels) {
   run(162,
       "plant { duration_s: 4 failsafe_after_periods: 1000 }\n"
@@ -172,10 +173,14 @@ TEST_F(InjectionTest, LossRatesFollowTheConfiguredModels) {
   if (HasFatalFailure()) return;
   EXPECT_NEAR(number(ctl_, "injected_loss_rate"), 0.1, 0.03) << diagnostics();
   EXPECT_NEAR(number(plant_kv_, "injected_loss_rate"), 0.01 / 0.26, 0.03) << diagnostics();
-  EXPECT_EQ(number(ctl_, "states_received"), number(ctl_, "injected_samples") -
-                                                 number(ctl_, "injected_losses") -
-                                                 number(ctl_, "injected_pending"));
-  EXPECT_GE(number(plant_kv_, "controls_missing") + 2, number(plant_kv_, "injected_losses"));
+  // Every state the stage delivered reached the control path (stepped, rejected, or dropped by
+  // the admission of a writer beyond its rate after a stall).
+  EXPECT_EQ(number(ctl_, "states_received") + number(ctl_, "states_flood_dropped"),
+            number(ctl_, "injected_samples") - number(ctl_, "injected_losses") -
+                number(ctl_, "injected_overflows") - number(ctl_, "injected_pending"));
+  // A lost control is a cycle without its on-time answer, except the answers to state 0 while
+  // the plant waits for its first control (resent every 10 ms; a burst of a few lost there).
+  EXPECT_GE(number(plant_kv_, "controls_missing") + 20, number(plant_kv_, "injected_losses"));
   EXPECT_GE(number(plant_kv_, "injected_samples"), 3000);
 }
 
