@@ -11,3 +11,8 @@ target_link_libraries(wakeup_latency PRIVATE quad_service_runtime)
 add_executable(fake_vehicles fake_vehicles.cc)
 quad_warnings(fake_vehicles)
 target_link_libraries(fake_vehicles PRIVATE quad_service_dds)
+
+# The offline delay sweep of issue 11: 3 weight sets x 2 laws x 50 delays x 5 s (docs/benchmarks.md).
+add_executable(delay_sweep_bench delay_sweep_bench.cc)
+quad_warnings(delay_sweep_bench)
+target_link_libraries(delay_sweep_bench PRIVATE quad_sim quad_control benchmark::benchmark)

@@ -5,6 +5,7 @@
 
 #include "common/config/experiment.pb.h"
 #include "common/config/validation.h"
+#include "common/sim/delay_line.h"
 
 namespace quad::config {
 namespace {
@@ -69,6 +70,11 @@ SimulationConfig convertSimulation(const pb::Simulation& s, Validator& v) {
     }
   }
   out.x0 = detail::convertInitialState(s.initial_state(), "simulation.initial_state", v);
+  out.delay_periods = 0;
+  if (v.closed("simulation.delay_periods", s.delay_periods(), 0.0,
+               static_cast<double>(quad::sim::kMaxDelayPeriods))) {
+    out.delay_periods = static_cast<long>(s.delay_periods());
+  }
   return out;
 }
 

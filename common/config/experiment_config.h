@@ -24,6 +24,7 @@ struct SimulationConfig {
   /// Initial state [x xdot y ydot z zdot phi phidot theta thetadot psi psidot]
   /// ([m], [m/s], [rad], [rad/s]); eq. (82) unless configured.
   Eigen::Matrix<double, 12, 1> x0;
+  long delay_periods;  ///< control delay [steps], in [0, 10000] (sim::SimulateOptions)
 };
 
 /// The validated configuration of the offline experiment (section 5 of the paper). Every value

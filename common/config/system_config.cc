@@ -6,6 +6,7 @@
 
 #include "common/config/system.pb.h"
 #include "common/config/validation.h"
+#include "common/sim/delay_line.h"
 
 namespace quad::config {
 namespace {
@@ -72,6 +73,16 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   v.closed("plant.lockstep_resend_ms", p.lockstep_resend_ms(), 1.0, 10000.0);
   out.lockstep_resend_s = p.lockstep_resend_ms() * kMsToS;
   out.lockstep_paced = p.lockstep_paced();
+  out.lockstep_delay_periods = 0;
+  if (v.closed("plant.lockstep_delay_periods", p.lockstep_delay_periods(), 0.0,
+               static_cast<double>(quad::sim::kMaxDelayPeriods))) {
+    if (p.lockstep_delay_periods() > 0 && p.mode() != pb::PLANT_LOCKSTEP) {
+      v.fail("plant.lockstep_delay_periods = " + std::to_string(p.lockstep_delay_periods()) +
+             ": a delay needs plant.mode PLANT_LOCKSTEP (the real-time mode delays nothing)");
+    } else {
+      out.lockstep_delay_periods = static_cast<long>(p.lockstep_delay_periods());
+    }
+  }
   // A PlantReport holds at most 512 loop samples (idl/plant_report.idl); at most 400 per period
   // keeps a margin for late answers, so that no sample is dropped at the configured rate. Left
   // unset, the period is the default 100 ms, shortened as needed above 4 kHz.

@@ -45,6 +45,9 @@ struct PlantConfig {
   double lockstep_timeout_s;        ///< lockstep: give up after this long unanswered [s]
   double lockstep_resend_s;         ///< lockstep: resend the state after this long [s]
   bool lockstep_paced;              ///< lockstep: never step faster than rate_hz
+  /// Lockstep: apply the control answering state n - d (n < d: state 0's) [periods], in
+  /// [0, 10000]; 0 in real-time mode.
+  long lockstep_delay_periods;
   double report_period_s;           ///< PlantReport period [s]
   int loop_thread_priority;         ///< real-time loop thread SCHED_FIFO priority, 0 = normal
   /// Bounds on every state the plant publishes (x0 inside them); see StateEnvelope.

@@ -6,10 +6,19 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/sim/delay_line.h"
+
 namespace quad::sim {
 
 Trajectory simulate(const model::Quadrotor& plant, control::Controller& controller,
                     const model::State& x0, double dt, long steps) {
+  return simulate(plant, controller, x0, dt, steps, SimulateOptions{});
+}
+
+Trajectory simulate(const model::Quadrotor& plant, control::Controller& controller,
+                    const model::State& x0, double dt, long steps, const SimulateOptions& options) {
+  if (options.envelope != nullptr) model::validate(*options.envelope);
+  DelayLine<model::Input> delay(options.delay_periods);  // validates the delay
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("simulate: dt must be > 0");
   if (steps < 0) throw std::invalid_argument("simulate: steps must be >= 0");
   if (!x0.allFinite()) throw std::invalid_argument("simulate: x0 must be finite");
@@ -18,6 +27,7 @@ Trajectory simulate(const model::Quadrotor& plant, control::Controller& controll
   traj.t.reserve(rows);
   traj.x.reserve(rows);
   traj.u.reserve(rows);
+  traj.answered.reserve(rows);
   traj.u_applied.reserve(rows);
   traj.solve_time_s.reserve(rows);
 
@@ -25,10 +35,12 @@ Trajectory simulate(const model::Quadrotor& plant, control::Controller& controll
   model::State x = x0;
   for (long k = 0; k <= steps; ++k) {
     const control::ControlOutput out = controller.compute(x);
-    const model::Actuation act = plant.actuate(out.u);
+    const model::Input u = delay.push(out.u);
+    const model::Actuation act = plant.actuate(u);
     traj.t.push_back(static_cast<double>(k) * dt);
     traj.x.push_back(x);
-    traj.u.push_back(out.u);
+    traj.u.push_back(u);
+    traj.answered.push_back(static_cast<long>(delay.lastOutputIndex()));
     traj.u_applied.push_back(act.u);
     traj.solve_time_s.push_back(out.diagnostics.solve_time_s);
     if (out.diagnostics.sign_iterations > 0) ++traj.cold_solves;
@@ -39,7 +51,12 @@ Trajectory simulate(const model::Quadrotor& plant, control::Controller& controll
     }
     if (k == steps) break;
     if (act.saturated) ++traj.saturated_steps;
-    x = plant.step(x, act, dt);
+    const model::State next = plant.step(x, act, dt);
+    if (options.envelope != nullptr && model::checkEnvelope(next, *options.envelope)) {
+      traj.left_envelope = true;
+      break;
+    }
+    x = next;
   }
   traj.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

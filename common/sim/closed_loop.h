@@ -6,16 +6,19 @@
 #include "common/control/controller.h"
 #include "common/control/weights.h"
 #include "common/model/quadrotor.h"
+#include "common/model/state_envelope.h"
 
 namespace quad::sim {
 
-/// A sampled closed-loop run. Row k (k = 0..steps) holds t_k = k dt, the state x_k and the
-/// control commanded from x_k (held over [t_k, t_k+1); the last row's control is computed but
-/// not applied), the applied input after the actuator model, and the controller's solve time.
+/// A sampled closed-loop run. Row k (k = 0..steps) holds t_k = k dt, the state x_k, the input
+/// commanded over [t_k, t_k+1) (the control computed from x_{a_k}, a_k = max(0, k - d) with d
+/// the delay in periods, a_k = k without delay; the last row's is computed but not applied), the
+/// applied input after the actuator model, and the time of the controller's compute(x_k).
 struct Trajectory {
   std::vector<double> t;                ///< [s]
   std::vector<model::State> x;          ///< eq. (75) state
-  std::vector<model::Input> u;          ///< commanded input
+  std::vector<model::Input> u;          ///< commanded input over [t_k, t_k+1)
+  std::vector<long> answered;           ///< a_k: the state whose control u[k] is
   std::vector<model::Input> u_applied;  ///< input after the actuator model
   std::vector<double> solve_time_s;     ///< controller compute() time per row [s]
   double wall_time_s = 0.0;             ///< wall time of the whole run (controller + plant) [s]
@@ -24,6 +27,20 @@ struct Trajectory {
   /// max over the run of ||(I - P_B) A2(x)||_F (modified law; 0 for classic).
   double max_cancellation_residual = 0.0;
   int saturated_steps = 0;  ///< steps where the actuator model clamped a rotor
+  /// The run stopped early: the state integrated from the last row left SimulateOptions'
+  /// envelope (not finite or beyond a bound); that state is not in the trajectory.
+  bool left_envelope = false;
+};
+
+struct SimulateOptions {
+  /// Control delay d [whole periods], in [0, kMaxDelayPeriods] (delay_line.h): the input over
+  /// [t_k, t_k+1) is the control computed from x_{k-d}, and for k < d the one computed from x_0
+  /// (the first control, held until the delayed stream starts). The plant in lockstep mode with
+  /// plant.lockstep_delay_periods = d applies exactly the same inputs (services/plant).
+  long delay_periods = 0;
+  /// If set, the run stops at the first integrated state outside it (Trajectory::left_envelope);
+  /// the plant's terminal safe state does the same. Must outlive the call; validated.
+  const model::StateEnvelope* envelope = nullptr;
 };
 
 /// Runs `steps` fixed steps of length dt [s] from x0: x_{k+1} = RK4(x_k, actuate(u_k), dt).
@@ -31,6 +48,13 @@ struct Trajectory {
 ///         controller throws.
 Trajectory simulate(const model::Quadrotor& plant, control::Controller& controller,
                     const model::State& x0, double dt, long steps);
+
+/// simulate() with a control delay and an envelope (SimulateOptions). The controller computes
+/// from every state x_0, x_1, ... in order, as the controller service does in lockstep.
+/// @throws std::invalid_argument as simulate(), for a delay outside [0, kMaxDelayPeriods] or an
+///         invalid envelope; whatever the controller throws.
+Trajectory simulate(const model::Quadrotor& plant, control::Controller& controller,
+                    const model::State& x0, double dt, long steps, const SimulateOptions& options);
 
 /// Summary figures of a run, the analogue of the paper's Table 2 plus quality measures.
 struct RunMetrics {

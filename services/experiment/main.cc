@@ -37,8 +37,9 @@ writes one CSV trajectory per run and prints a summary table.
   -h, --help      this text
 
 CSV columns: t [s], x1..x12 (state of eq. (75): m, m/s, rad, rad/s), u1..u4 (commanded input of
-eq. (71): N, N, N, N m). Row k is t_k = k*dt with the state at t_k and the control computed from
-it; the last row is the final state.
+eq. (71): N, N, N, N m). Row k is t_k = k*dt with the state at t_k and the control applied over
+[t_k, t_k+1): the one computed from the state of row k - d with simulation.delay_periods = d
+(rows k < d: from row 0; d = 0: from row k); the last row is the final state.
 
 Exit status: 0 on success, 2 on bad arguments or config, 1 on a runtime failure.
 )";
@@ -77,9 +78,9 @@ int run(int argc, char** argv) {
     const auto& sim = cfg.simulation;
     std::printf(
         "SDRE experiment: %zu weight sets x 2 methods, %.3f s at dt = %g s (%ld steps), "
-        "%s actuator\n\n",
+        "%s actuator, control delay %ld steps\n\n",
         cfg.weights.size(), sim.duration_s, sim.dt_s, sim.steps,
-        cfg.actuator == quad::model::ActuatorModel::kIdeal ? "ideal" : "rotor");
+        cfg.actuator == quad::model::ActuatorModel::kIdeal ? "ideal" : "rotor", sim.delay_periods);
     std::printf("%-10s %-9s %10s %9s %11s %10s %9s %11s %8s %8s %8s %9s\n", "weights", "method",
                 "|x_I(T)|", "t_s[s]", "J", "peak|u_I|", "peak u1", "max|dx_I|", "med[us]",
                 "p99[us]", "NK/step", "total[s]");
@@ -90,7 +91,9 @@ int run(int argc, char** argv) {
       quad::sim::RunMetrics metrics[2];
       for (int i = 0; i < 2; ++i) {
         quad::control::Controller& controller = *controllers[w][i];
-        runs[i] = quad::sim::simulate(plant, controller, sim.x0, sim.dt_s, sim.steps);
+        quad::sim::SimulateOptions options;
+        options.delay_periods = sim.delay_periods;
+        runs[i] = quad::sim::simulate(plant, controller, sim.x0, sim.dt_s, sim.steps, options);
         metrics[i] = quad::sim::computeMetrics(runs[i], named.weights);
         quad::experiment::writeCsv(
             out + "/" + named.name + "_" + quad::control::toString(kinds[i]) + ".csv", runs[i]);

@@ -22,6 +22,9 @@ model::Quadrotor makeModel(const PlantCoreOptions& o) {
     throw std::invalid_argument("PlantCore: failsafe_after_periods must be >= 1");
   }
   if (o.steps < 0) throw std::invalid_argument("PlantCore: steps must be >= 0");
+  if (o.delay_periods != 0 && !o.lockstep) {
+    throw std::invalid_argument("PlantCore: delay_periods needs lockstep");
+  }
   if (o.state_deadline_ns < 0) {
     throw std::invalid_argument("PlantCore: state_deadline_ns must be >= 0");
   }
@@ -33,6 +36,7 @@ model::Quadrotor makeModel(const PlantCoreOptions& o) {
 PlantCore::PlantCore(const PlantCoreOptions& options)
     : options_(options),
       model_(makeModel(options)),
+      delay_(options.delay_periods),
       classifier_(options.vehicle_id),
       hold_(model::Input(options.params.m * options.params.g, 0.0, 0.0, 0.0),
             options.failsafe_after_periods, options.lockstep),
@@ -101,6 +105,7 @@ StepEvents PlantCore::step() {
     // start-up resends of state 0 are further apart than the deadline).
     if (n == 0 && !stopped_) deadline_.setCounting(true);
     if (slot_.valid && slot_.seq == n) taken = slot_;
+    if (options_.delay_periods > 0) taken = delay_.push(taken);
     ev = hold_.close(n, taken);
     slot_.valid = false;
     open_seq_ = n + 1;
@@ -149,7 +154,7 @@ bool PlantCore::finish() {
     finished_ = true;
     deadline_.setCounting(false);
     if (options_.lockstep && slot_.valid && slot_.seq == open_seq_) {
-      taken = slot_;
+      taken = options_.delay_periods > 0 ? delay_.push(slot_) : slot_;
       hold_.acceptFinal();
       slot_.valid = false;
     }

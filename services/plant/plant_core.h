@@ -27,6 +27,7 @@
 #include "common/model/quadrotor_params.h"
 #include "common/model/state_envelope.h"
 #include "common/stats/histogram.h"
+#include "common/sim/delay_line.h"
 #include "services/plant/control_classifier.h"
 #include "services/plant/deadline_watch.h"
 #include "services/plant/input_hold.h"
@@ -83,6 +84,10 @@ struct PlantCoreOptions {
   long steps = 0;
   /// Every state the core holds (x0 and each integrated one) lies inside it; see step().
   model::StateEnvelope envelope;
+  /// Lockstep only: cycle n takes the answer to state n - d (n < d: state 0's) instead of its
+  /// own, d = delay_periods in [0, sim::kMaxDelayPeriods] (sim::DelayLine, the offline loop's
+  /// delay). The answered_seq of rows and states names the answer applied.
+  long delay_periods = 0;
 };
 
 /// Why the run ended in the terminal safe state: the state integrated from `from_seq` left the
@@ -153,7 +158,8 @@ class PlantCore {
   bool hasAnswer() const;
   /// Waits until the open cycle is answered or `deadline` passes; returns hasAnswer().
   bool waitForAnswer(std::chrono::steady_clock::time_point deadline);
-  /// Closes cycle n with its input (the on-time control, else the held one, else the failsafe),
+  /// Closes cycle n with its input (the on-time control, else the held one, else the failsafe;
+  /// with delay_periods d, the on-time control of cycle n - d, else the held one),
   /// opens cycle n+1, appends row n to the sink, integrates x_{n+1} = step(x_n, actuate(u), dt)
   /// and updates state(). Exactly sim::simulate's actuate/step calls for the same inputs.
   /// If x_{n+1} is not finite or leaves options.envelope, the core enters its terminal safe
@@ -213,6 +219,7 @@ class PlantCore {
   bool stopped_ = false;
   bool finished_ = false;
   Answer slot_;  ///< the open cycle's on-time answer, once it has come
+  sim::DelayLine<Answer> delay_;  ///< the on-time answers of the last d + 1 cycles (lockstep)
   ControlClassifier classifier_;
   InputHold hold_;
   LoopReportBuffer report_;

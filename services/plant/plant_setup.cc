@@ -20,6 +20,7 @@ PlantCoreOptions coreOptions(const config::SystemConfig& cfg) {
   o.lockstep = cfg.plant.mode == config::PlantMode::kLockstep;
   o.steps = cfg.plant.steps;
   o.envelope = cfg.plant.state_envelope;
+  o.delay_periods = cfg.plant.lockstep_delay_periods;
   if (!o.lockstep) o.state_deadline_ns = services::secondsToNs(cfg.loop.deadline_s);
   return o;
 }
@@ -29,6 +30,7 @@ void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Co
   const stats::Summary lat = core.latency();
   const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   out->text("mode", cfg.plant.mode == config::PlantMode::kLockstep ? "lockstep" : "realtime")
+      .count("lockstep_delay_periods", static_cast<uint64_t>(cfg.plant.lockstep_delay_periods))
       .count("cycles", c.cycles)
       .count("controls_on_time", c.controls_on_time)
       .count("controls_late", c.controls_late)

@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -267,6 +268,69 @@ TEST_F(PlantCli, LockstepReproducesTheOfflineRunExactly) {
   EXPECT_EQ(std::stod(kv.at("final_attitude_norm")), expected.x.back().segment<6>(6).norm());
   EXPECT_GT(std::stod(kv.at("loop_latency_max_us")), 0.0);
   EXPECT_TRUE(finalArrives(controller));
+}
+
+TEST_F(PlantCli, DelayedLockstepReproducesTheDelayedOfflineRunExactly) {
+  // GIVEN a controller answering every state with the classic law, and a delay of 7 periods
+  TestController controller(170, [](uint64_t) { return true; });
+  const long delay = 7, steps = 200;
+  const std::string cfg = writeConfig(
+      dir_, "delay.pb.txt", "plant { mode: PLANT_LOCKSTEP lockstep_delay_periods: 7 }\n");
+  const std::string csv = dir_ + "/delayed.csv";
+  // WHEN the plant flies 0.2 s in lockstep over DDS
+  const auto r = runToCompletion(
+      {kPlant, "--config", cfg, "--duration", "0.2", "--trajectory", csv, "--domain", "170"}, {},
+      std::chrono::seconds(60));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // THEN the trajectory is the delayed simulate()'s, bit for bit: row n applies the answer to
+  // state max(0, n - 7)
+  const quad::model::Quadrotor plant(quad::model::QuadrotorParams{},
+                                     quad::model::ActuatorModel::kIdeal);
+  quad::control::ClassicSdre law(quad::model::QuadrotorParams{}, quad::control::SdreWeights{},
+                                 quad::control::AltitudeConfig{});
+  quad::sim::SimulateOptions options;
+  options.delay_periods = delay;
+  const quad::sim::Trajectory expected = quad::sim::simulate(
+      plant, law, quad::model::paperInitialState(), 1.0 / 1000.0, steps, options);
+  std::string header;
+  const auto rows = readTrajectory(csv, &header);
+  ASSERT_EQ(rows.size(), expected.x.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    SCOPED_TRACE("row " + std::to_string(k));
+    ASSERT_EQ(rows[k].numbers[1], expected.t[k]);
+    for (int i = 0; i < 12; ++i) ASSERT_EQ(rows[k].numbers[2 + i], expected.x[k](i));
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(rows[k].numbers[14 + i], expected.u[k](i));
+    ASSERT_EQ(rows[k].numbers[18], static_cast<double>(std::max<long>(0, static_cast<long>(k) - delay)));
+    ASSERT_EQ(rows[k].failsafe, 0);
+  }
+  // The delay changes the flight: the undelayed run differs.
+  quad::control::ClassicSdre undelayed_law(quad::model::QuadrotorParams{},
+                                           quad::control::SdreWeights{},
+                                           quad::control::AltitudeConfig{});
+  const quad::sim::Trajectory undelayed = quad::sim::simulate(
+      plant, undelayed_law, quad::model::paperInitialState(), 1.0 / 1000.0, steps);
+  EXPECT_NE(undelayed.x.back(), expected.x.back());
+  const auto kv = quad::testing::parseKeyValues(r.out);
+  EXPECT_EQ(kv.at("lockstep_delay_periods"), "7");
+  EXPECT_EQ(kv.at("cycles"), "200");
+  EXPECT_EQ(kv.at("controls_missing"), "0");
+  EXPECT_EQ(std::stod(kv.at("final_attitude_norm")), expected.x.back().segment<6>(6).norm());
+  EXPECT_TRUE(finalArrives(controller));
+}
+
+TEST_F(PlantCli, ADelayOutsideLockstepOrItsRangeIsAConfigError) {
+  const std::string realtime =
+      writeConfig(dir_, "rt_delay.pb.txt", "plant { lockstep_delay_periods: 3 }\n");
+  auto r = runToCompletion({kPlant, "--config", realtime, "--domain", "171"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("plant.lockstep_delay_periods = 3"));
+  EXPECT_THAT(r.err, HasSubstr("PLANT_LOCKSTEP"));
+  const std::string huge = writeConfig(
+      dir_, "huge_delay.pb.txt", "plant { mode: PLANT_LOCKSTEP lockstep_delay_periods: 10001 }\n");
+  r = runToCompletion({kPlant, "--config", huge, "--domain", "171"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("plant.lockstep_delay_periods"));
+  EXPECT_THAT(r.err, HasSubstr("10000"));
 }
 
 TEST_F(PlantCli, LockstepGivesUpWhenAStateStaysUnanswered) {

@@ -1,6 +1,7 @@
 quad_add_gtest(math_test SRC care_test.cc carex_test.cc lyapunov_test.cc pinv_test.cc LIBS quad_math)
 quad_add_gtest(model_test SRC quadrotor_test.cc LIBS quad_model)
 quad_add_gtest(control_test SRC sdre_test.cc altitude_test.cc closed_loop_test.cc sampled_loop_test.cc
+               delay_margin_test.cc
                LIBS quad_control quad_sim)
 quad_add_gtest(histogram_test SRC histogram_test.cc LIBS quad_stats)
 # Its own binary: it interposes malloc to count allocations, which sanitizers also do.

@@ -78,6 +78,13 @@ TEST(ExperimentConfig, ShippedPaperConfigGivesEquation81And82Values) {
   EXPECT_EQ(cfg.simulation.steps, 5000);
   // Eq. (82), bit for bit.
   EXPECT_EQ(cfg.simulation.x0, paperInitialState());
+  EXPECT_EQ(cfg.simulation.delay_periods, 0);
+}
+
+TEST(ExperimentConfig, ReadsTheControlDelay) {
+  const ExperimentConfig cfg =
+      parseExperimentConfig(kOneWeight + "simulation { delay_periods: 25 }", kSource);
+  EXPECT_EQ(cfg.simulation.delay_periods, 25);
 }
 
 TEST(ExperimentConfig, DefaultsApplyWhenBlocksAbsent) {
@@ -289,6 +296,8 @@ TEST(ExperimentConfig, RejectsOutOfRangeSimulationWithFieldName) {
        "test.pb.txt: simulation.initial_state has 5 values: expected exactly 12"},
       {"simulation { initial_state: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0] }",
        "simulation.initial_state has 13 values: expected exactly 12"},
+      {"simulation { delay_periods: 10001 }",
+       "simulation.delay_periods = 10001: must be in [0, 10000]"},
   });
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -540,6 +541,71 @@ TEST(PlantCoreLockstep, ReproducesSimulateBitForBit) {
     EXPECT_EQ(c.controls_missing, 0u);
     EXPECT_EQ(c.failsafe_entries, 0u);
   }
+}
+
+// With a delay of d periods the core applies the answer to state n - d (state 0's for n < d):
+// exactly simulate() with SimulateOptions::delay_periods = d, the final row included.
+TEST(PlantCoreLockstep, DelayedRunReproducesTheDelayedSimulateBitForBit) {
+  const model::QuadrotorParams params;
+  for (const long d : {1L, 7L}) {
+    SCOPED_TRACE("delay " + std::to_string(d));
+    const long steps = 120;
+    const double dt = 1e-3;
+    const model::State x0 = model::paperInitialState();
+    control::ClassicSdre offline_law(params, control::SdreWeights{}, control::AltitudeConfig{});
+    const model::Quadrotor plant(params, model::ActuatorModel::kIdeal);
+    sim::SimulateOptions so;
+    so.delay_periods = d;
+    const sim::Trajectory expected = sim::simulate(plant, offline_law, x0, dt, steps, so);
+
+    PlantCoreOptions o;
+    o.params = params;
+    o.dt_s = dt;
+    o.x0 = x0;
+    o.lockstep = true;
+    o.steps = steps;
+    o.delay_periods = d;
+    PlantCore core(o);
+    RowCollector rows;
+    core.setTrajectorySink(&rows);
+    control::ClassicSdre law(params, control::SdreWeights{}, control::AltitudeConfig{});
+    auto answer = [&] {
+      const control::ControlOutput out = law.compute(core.state().x);
+      ControlSample c;
+      c.vehicle_id = 1;
+      c.state_seq = core.state().seq;
+      c.u = {out.u(0), out.u(1), out.u(2), out.u(3)};
+      c.controller = contract::kLawClassic;
+      ASSERT_EQ(core.onControl(c, 0, 0).verdict, Verdict::kOnTime);
+    };
+    answer();
+    while (core.state().seq < static_cast<uint64_t>(steps)) {
+      core.step();
+      EXPECT_EQ(core.state().answered_seq,
+                static_cast<uint64_t>(std::max<long>(0, static_cast<long>(core.state().seq) - 1 - d)));
+      answer();
+    }
+    EXPECT_TRUE(core.finish());
+    ASSERT_EQ(rows.rows.size(), expected.x.size());
+    for (std::size_t k = 0; k < rows.rows.size(); ++k) {
+      ASSERT_EQ(rows.rows[k].x, expected.x[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].u, expected.u[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].answered_seq, expected.answered[k]) << "row " << k;
+      ASSERT_EQ(rows.rows[k].answered_seq, std::max<long>(0, static_cast<long>(k) - d));
+    }
+    EXPECT_EQ(core.counters().controls_missing, 0u);
+  }
+}
+
+TEST(PlantCoreLockstep, RefusesADelayInRealTimeOrBeyondTheBound) {
+  PlantCoreOptions o;
+  o.delay_periods = 3;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);  // real time
+  o.lockstep = true;
+  o.delay_periods = sim::kMaxDelayPeriods + 1;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);
+  o.delay_periods = -1;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);
 }
 
 TEST(TrajectoryWriter, WritesTheHeaderAndRoundTrippableRows) {
