@@ -78,3 +78,8 @@ target_compile_definitions(contract_skew_test PRIVATE
   QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
+
+quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process)
+target_compile_definitions(delay_margin_cli_test PRIVATE
+  QUAD_DELAY_MARGIN_BIN="$<TARGET_FILE:sdre_delay_margin>")
+add_dependencies(delay_margin_cli_test sdre_delay_margin)
