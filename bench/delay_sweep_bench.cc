@@ -28,7 +28,8 @@ void BM_DelaySweep300Runs(benchmark::State& state) {
   const model::Quadrotor plant(p, model::ActuatorModel::kIdeal);
   std::vector<std::unique_ptr<control::Controller>> laws;
   for (const auto& [q, r] : {std::pair{1.0, 100.0}, {1.0, 1.0}, {100.0, 1.0}}) {
-    laws.push_back(std::make_unique<control::ClassicSdre>(p, weights(q, r), control::AltitudeConfig{}));
+    laws.push_back(
+        std::make_unique<control::ClassicSdre>(p, weights(q, r), control::AltitudeConfig{}));
     laws.push_back(
         std::make_unique<control::ModifiedSdre>(p, weights(q, r), control::AltitudeConfig{}));
   }

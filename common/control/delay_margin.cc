@@ -69,8 +69,7 @@ std::vector<ChannelMargin> discreteLoopMargins(const Eigen::MatrixXd& phi,
                                                const Eigen::MatrixXd& k, double period_s,
                                                int grid_points) {
   const long n = phi.rows(), m = gamma.cols();
-  if (phi.cols() != n || gamma.rows() != n || k.rows() != m || k.cols() != n || n == 0 ||
-      m == 0) {
+  if (phi.cols() != n || gamma.rows() != n || k.rows() != m || k.cols() != n || n == 0 || m == 0) {
     throw std::invalid_argument("discreteLoopMargins: phi must be n x n, gamma n x m, k m x n");
   }
   if (!phi.allFinite() || !gamma.allFinite() || !k.allFinite()) {
@@ -125,10 +124,9 @@ std::vector<ChannelMargin> discreteLoopMargins(const Eigen::MatrixXd& phi,
       prev_theta = theta;
     }
     if (c.crosses) {
-      c.critical_delay_periods =
-          c.delay_margin_periods <= 0.0
-              ? 0
-              : static_cast<long>(std::floor(c.delay_margin_periods)) + 1;
+      c.critical_delay_periods = c.delay_margin_periods <= 0.0
+                                     ? 0
+                                     : static_cast<long>(std::floor(c.delay_margin_periods)) + 1;
     }
   }
   return out;

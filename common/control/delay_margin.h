@@ -9,7 +9,8 @@
 // lockstep plant with no added delay applies the control computed from x_k over [t_k, t_k+1):
 //   x_k+1 = Phi x_k + Gamma u_k,  u_k = -K x_k.
 // The ZOH's own lag (about T/2) is inside Phi and Gamma. A delay of d whole periods makes
-// u_k = -K x_k-d; the "one period of delay" of a late answer in real time (sampled_loop.h) is d = 1.
+// u_k = -K x_k-d; the "one period of delay" of a late answer in real time (sampled_loop.h) is d
+// = 1.
 //
 // Broken at input channel i, every other channel closed: A_i = Phi - Gamma K + Gamma_i K_i and the
 // return ratio (negative-feedback convention, closed loop det(1 + L_i) = 0)

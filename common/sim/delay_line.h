@@ -33,9 +33,8 @@ class DelayLine {
   const T& push(const T& value) {
     const std::size_t size = ring_.size();
     ring_[static_cast<std::size_t>(count_ % size)] = value;
-    const uint64_t out = count_ >= static_cast<uint64_t>(periods_)
-                             ? count_ - static_cast<uint64_t>(periods_)
-                             : 0;
+    const uint64_t out =
+        count_ >= static_cast<uint64_t>(periods_) ? count_ - static_cast<uint64_t>(periods_) : 0;
     ++count_;
     // Entry 0 stays in slot 0 until push d + 1 overwrites it, after every use of it.
     return ring_[static_cast<std::size_t>(out % size)];

@@ -59,9 +59,8 @@ Convergence runDelayed(const model::Quadrotor& plant, control::Controller& law,
 MeasuredMargin measureDelayMargin(const model::Quadrotor& plant, control::Controller& law,
                                   const DelayScenario& scenario, long max_periods) {
   if (max_periods < 1 || max_periods > kMaxDelayPeriods) {
-    throw std::invalid_argument("measureDelayMargin: max_periods = " +
-                                std::to_string(max_periods) + ": must be in [1, " +
-                                std::to_string(kMaxDelayPeriods) + "]");
+    throw std::invalid_argument("measureDelayMargin: max_periods = " + std::to_string(max_periods) +
+                                ": must be in [1, " + std::to_string(kMaxDelayPeriods) + "]");
   }
   MeasuredMargin m;
   const auto converges = [&](long d) {

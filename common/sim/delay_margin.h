@@ -37,10 +37,10 @@ struct DelayScenario {
 struct Convergence {
   bool converging = false;
   bool left_envelope = false;
-  std::string controller_error;        ///< what compute() threw (empty: nothing)
-  double final_attitude_norm = 0.0;    ///< ||x_I|| of the last row
-  double peak_third_quarter = 0.0;     ///< max ||x_I|| over t in [T/2, 3T/4)
-  double peak_last_quarter = 0.0;      ///< max ||x_I|| over t in [3T/4, T]
+  std::string controller_error;      ///< what compute() threw (empty: nothing)
+  double final_attitude_norm = 0.0;  ///< ||x_I|| of the last row
+  double peak_third_quarter = 0.0;   ///< max ||x_I|| over t in [T/2, 3T/4)
+  double peak_last_quarter = 0.0;    ///< max ||x_I|| over t in [3T/4, T]
 };
 
 /// (b) of the file comment on a complete run of `steps` steps (left_envelope false).

@@ -63,9 +63,9 @@ int run(int argc, char** argv) {
   if (startup.configPath().empty()) throw quad::services::UsageError("--config FILE is required");
   long max_delay = 2000;
   if (!max_delay_text.empty()) {
-    const double v = quad::services::parseNumber(
-        "--max-delay", max_delay_text, 1.0, static_cast<double>(quad::sim::kMaxDelayPeriods),
-        "a whole number of periods in [1, 10000]");
+    const double v = quad::services::parseNumber("--max-delay", max_delay_text, 1.0,
+                                                 static_cast<double>(quad::sim::kMaxDelayPeriods),
+                                                 "a whole number of periods in [1, 10000]");
     if (v != std::floor(v)) {
       throw quad::services::UsageError("--max-delay '" + max_delay_text +
                                        "': must be a whole number of periods in [1, 10000]");
@@ -93,8 +93,7 @@ int run(int argc, char** argv) {
       cfg.weights.size(), theory_options.rate_hz, sim.dt_s, sim.duration_s, sim.steps,
       cfg.actuator == quad::model::ActuatorModel::kIdeal ? "ideal" : "rotor");
   std::printf("%-10s %-9s | %8s %8s %8s %8s | %10s %7s %8s %5s | %7s %5s %8s\n", "weights", "law",
-              "u2", "u3", "u4", "u1", "w_c", "PM", "tau[ms]", "d_th", "d_meas", "runs",
-              "time[s]");
+              "u2", "u3", "u4", "u1", "w_c", "PM", "tau[ms]", "d_th", "d_meas", "runs", "time[s]");
   const quad::control::ControllerKind kinds[2] = {quad::control::ControllerKind::kClassic,
                                                   quad::control::ControllerKind::kModified};
   for (std::size_t w = 0; w < cfg.weights.size(); ++w) {
@@ -106,8 +105,7 @@ int run(int argc, char** argv) {
       } catch (const std::exception& e) {
         throw quad::config::ConfigError(startup.configPath() + ": weights[" + std::to_string(w) +
                                         "] (\"" + named.name + "\"): cannot build the " +
-                                        quad::control::toString(kind) + " controller: " +
-                                        e.what());
+                                        quad::control::toString(kind) + " controller: " + e.what());
       }
       const quad::control::LawDelayMargin theory =
           quad::control::lawDelayMargin(*law, cfg.params, theory_options);
@@ -119,7 +117,8 @@ int run(int argc, char** argv) {
       const auto& worst = theory.channels[static_cast<std::size_t>(theory.attitude_channel)];
       std::string d_meas = std::to_string(measured.first_diverging);
       if (!measured.undelayed_converges) d_meas = "none";  // d = 0 does not converge
-      if (measured.undelayed_converges && !measured.found) d_meas = "> " + std::to_string(max_delay);
+      if (measured.undelayed_converges && !measured.found)
+        d_meas = "> " + std::to_string(max_delay);
       const std::string d_th =
           worst.crosses ? std::to_string(worst.critical_delay_periods) : std::string("inf");
       std::printf("%-10s %-9s | %8s %8s %8s %8s | %10.3f %7.2f %8.3f %5s | %7s %5d %8.3f\n",
@@ -129,8 +128,7 @@ int run(int argc, char** argv) {
                   periods(theory.channels[3].delay_margin_periods).c_str(),
                   periods(theory.channels[0].delay_margin_periods).c_str(), worst.crossover_rad_s,
                   worst.phase_margin_rad * 180.0 / 3.14159265358979323846,
-                  worst.delay_margin_s * 1e3, d_th.c_str(), d_meas.c_str(), measured.runs,
-                  seconds);
+                  worst.delay_margin_s * 1e3, d_th.c_str(), d_meas.c_str(), measured.runs, seconds);
     }
   }
   std::printf(

@@ -55,9 +55,9 @@ TEST_F(DelayMarginCli, BadArgumentsExitTwoNamingTheOffender) {
 
 TEST_F(DelayMarginCli, TheFastestWeightSetGoesUnstableAtFourPeriodsInTheoryAndMeasured) {
   // GIVEN Q = 100 I, R = I over 3 s at 1 kHz from eq. (82)
-  const std::string cfg = write(
-      "fast.pb.txt",
-      "weights { name: \"q100_r1\" q_diag: 100 r_diag: 1 }\nsimulation { duration_s: 3 }\n");
+  const std::string cfg =
+      write("fast.pb.txt",
+            "weights { name: \"q100_r1\" q_diag: 100 r_diag: 1 }\nsimulation { duration_s: 3 }\n");
   const auto r = run({"--config", cfg, "--max-delay", "100"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // THEN both laws' rows give d_th = 4 and d_meas = 4 (theory tau = 3.70 periods on u2)

@@ -274,8 +274,8 @@ TEST_F(PlantCli, DelayedLockstepReproducesTheDelayedOfflineRunExactly) {
   // GIVEN a controller answering every state with the classic law, and a delay of 7 periods
   TestController controller(170, [](uint64_t) { return true; });
   const long delay = 7, steps = 200;
-  const std::string cfg = writeConfig(
-      dir_, "delay.pb.txt", "plant { mode: PLANT_LOCKSTEP lockstep_delay_periods: 7 }\n");
+  const std::string cfg = writeConfig(dir_, "delay.pb.txt",
+                                      "plant { mode: PLANT_LOCKSTEP lockstep_delay_periods: 7 }\n");
   const std::string csv = dir_ + "/delayed.csv";
   // WHEN the plant flies 0.2 s in lockstep over DDS
   const auto r = runToCompletion(
@@ -300,7 +300,8 @@ TEST_F(PlantCli, DelayedLockstepReproducesTheDelayedOfflineRunExactly) {
     ASSERT_EQ(rows[k].numbers[1], expected.t[k]);
     for (int i = 0; i < 12; ++i) ASSERT_EQ(rows[k].numbers[2 + i], expected.x[k](i));
     for (int i = 0; i < 4; ++i) ASSERT_EQ(rows[k].numbers[14 + i], expected.u[k](i));
-    ASSERT_EQ(rows[k].numbers[18], static_cast<double>(std::max<long>(0, static_cast<long>(k) - delay)));
+    ASSERT_EQ(rows[k].numbers[18],
+              static_cast<double>(std::max<long>(0, static_cast<long>(k) - delay)));
     ASSERT_EQ(rows[k].failsafe, 0);
   }
   // The delay changes the flight: the undelayed run differs.

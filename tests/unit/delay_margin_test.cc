@@ -1,6 +1,8 @@
 // The deterministic control delay (common/sim/delay_line.h, SimulateOptions::delay_periods), the
 // theoretical delay margin of the sampled loop (common/control/delay_margin.h) and the measured
 // one (common/sim/delay_margin.h).
+#include "common/control/delay_margin.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -8,7 +10,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/control/delay_margin.h"
 #include "common/control/sdre.h"
 #include "common/sim/closed_loop.h"
 #include "common/sim/delay_line.h"
@@ -39,8 +40,8 @@ Eigen::MatrixXd channelDelayed(const Eigen::MatrixXd& phi, const Eigen::MatrixXd
   if (d == 0) return a - gamma.col(i) * k.row(i);
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + d, n + d);
   m.topLeftCorner(n, n) = a;
-  m.block(0, n + d - 1, n, 1) = gamma.col(i);  // w_k-d drives x_k+1
-  m.block(n, 0, 1, n) = -k.row(i);             // w_k = -k_i x_k
+  m.block(0, n + d - 1, n, 1) = gamma.col(i);              // w_k-d drives x_k+1
+  m.block(n, 0, 1, n) = -k.row(i);                         // w_k = -k_i x_k
   for (long j = 1; j < d; ++j) m(n + j, n + j - 1) = 1.0;  // shift the older w
   return m;
 }
@@ -128,8 +129,8 @@ TEST(DelayMarginTheory, ScalarIntegratorMatchesTheAnalyticMargin) {
     a << 0.0;
     b << 1.0;
     control::zeroOrderHold(a, b, period, &phi, &gamma);
-    const auto m = control::discreteLoopMargins(phi, gamma, Eigen::MatrixXd::Constant(1, 1, k),
-                                                period);
+    const auto m =
+        control::discreteLoopMargins(phi, gamma, Eigen::MatrixXd::Constant(1, 1, k), period);
     // THEN |L| = kT / (2 sin(theta/2)) = 1 at theta_c = 2 asin(kT/2), arg L = -(pi + theta)/2
     const double theta_c = 2.0 * std::asin(k * period / 2.0);
     const double pm = kPi / 2.0 - theta_c / 2.0;

@@ -581,8 +581,8 @@ TEST(PlantCoreLockstep, DelayedRunReproducesTheDelayedSimulateBitForBit) {
     answer();
     while (core.state().seq < static_cast<uint64_t>(steps)) {
       core.step();
-      EXPECT_EQ(core.state().answered_seq,
-                static_cast<uint64_t>(std::max<long>(0, static_cast<long>(core.state().seq) - 1 - d)));
+      EXPECT_EQ(core.state().answered_seq, static_cast<uint64_t>(std::max<long>(
+                                               0, static_cast<long>(core.state().seq) - 1 - d)));
       answer();
     }
     EXPECT_TRUE(core.finish());
