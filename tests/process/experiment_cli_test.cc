@@ -114,6 +114,26 @@ TEST(ExperimentCli, ReproducesThePaperRunsAsCsvAndSummary) {
   EXPECT_EQ(rows, 6);
 }
 
+TEST(ExperimentCli, AppliesTheConfiguredControlDelay) {
+  // GIVEN the modified law (its control depends on the state alone) with a delay of 5 steps
+  const std::string out = tempDir();
+  const std::string cfg = out + "/delay.pb.txt";
+  std::ofstream(cfg) << "weights { name: \"w\" q_diag: 1 r_diag: 1 }\n"
+                        "simulation { duration_s: 0.1 delay_periods: 5 }\n";
+  const RunResult r = run("--config " + cfg + " --out " + out + "/runs");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("control delay 5 steps"));
+  std::string header;
+  const auto rows = readCsv(out + "/runs/w_modified.csv", &header);
+  ASSERT_EQ(rows.size(), 101u);
+  // THEN rows 0..5 hold the first control, and the state moves under it
+  for (std::size_t k = 1; k <= 5; ++k) {
+    for (int i = 13; i < 17; ++i) EXPECT_EQ(rows[k][i], rows[0][i]) << "row " << k;
+  }
+  EXPECT_NE(rows[6][14], rows[0][14]);
+  EXPECT_NE(rows[5][7], rows[0][7]);
+}
+
 TEST(ExperimentCli, HelpExitsZeroAndDescribesTheFlags) {
   const RunResult r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
