@@ -241,6 +241,38 @@ TEST_F(SystemTest, LockstepModifiedOverDdsMatchesOfflineRunTo1e9) {
                                dir_);
 }
 
+// GIVEN the real controller and plant in lockstep with a delay of 30 periods (q1_r1, whose margin
+// is 41) WHEN 2 s are flown over DDS THEN the trajectory is the delayed offline run, bit for bit.
+TEST_F(SystemTest, DelayedLockstepOverDdsEqualsTheDelayedOfflineRunBitForBit) {
+  setUpRun(172,
+           "plant { mode: PLANT_LOCKSTEP duration_s: 2 lockstep_delay_periods: 30 }\n"
+           "controller { initial_controller: CONTROLLER_CLASSIC }\n");
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  ASSERT_EQ(plant.waitFor(120s), std::optional<int>(0)) << diagnostics();
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  const auto cfg = quad::config::loadSystemConfig(dir_ + "/system.pb.txt");
+  ASSERT_EQ(cfg.plant.lockstep_delay_periods, 30);
+  const quad::model::Quadrotor model(cfg.params, cfg.actuator);
+  quad::control::ClassicSdre law(cfg.params, cfg.controller.weights, cfg.controller.altitude);
+  quad::sim::SimulateOptions options;
+  options.delay_periods = 30;
+  const auto offline =
+      quad::sim::simulate(model, law, cfg.plant.x0, cfg.loop.dt_s, cfg.plant.steps, options);
+  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  ASSERT_EQ(rows.size(), offline.x.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    ASSERT_EQ(rows[k].seq, static_cast<long>(k));
+    ASSERT_EQ(rows[k].x, offline.x[k]) << "row " << k;
+    ASSERT_EQ(rows[k].answered_seq, offline.answered[k]) << "row " << k;
+  }
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_EQ(number(kv, "lockstep_delay_periods"), 30);
+  EXPECT_EQ(number(kv, "controls_missing"), 0) << diagnostics();
+}
+
 // GIVEN the three services in real time at 1 kHz WHEN the vehicle flies 10 s THEN the loop runs
 // under control: the controller answers in real time, the attitude converges, any failsafe is
 // left again, and the monitor sees the sampled loop. The bounds are what a loaded 2-core VM under
