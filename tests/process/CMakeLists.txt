@@ -87,3 +87,8 @@ target_compile_definitions(injection_test PRIVATE
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(injection_test quad_plant quad_controller quad_monitor)
+
+quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process)
+target_compile_definitions(delay_margin_cli_test PRIVATE
+  QUAD_DELAY_MARGIN_BIN="$<TARGET_FILE:sdre_delay_margin>")
+add_dependencies(delay_margin_cli_test sdre_delay_margin)
