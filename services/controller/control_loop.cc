@@ -110,12 +110,13 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out,
     *out = last_result_;
     out->switched = false;
     out->repeated = true;
+    out->seq_anomaly = false;
     bump(repeats_);
     bump(controls_);
     return true;
   }
   have_answer_ = false;
-  noteSeq(seq, writer);
+  out->seq_anomaly = noteSeq(seq, writer);
 
   // The one read of the handover pointer this cycle. acq_rel: acquire the LawSet the supervisor
   // built; release so that the supervisor, seeing nullptr in its own exchange, knows every use of
@@ -163,8 +164,9 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out,
   return true;
 }
 
-void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
+bool ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
   WriterSeq& w = writer_seqs_[writer];
+  bool anomaly = false;
   // States of another writer interleaved with the plant's keep the warm start: it is only the
   // first guess of the Newton-Kleinman iteration, which falls back to the cold solve when it
   // does not converge; a restart on every change of writer would make every step cold.
@@ -172,11 +174,13 @@ void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
     const uint64_t step = seq - w.last;
     if (step > contract::kMaxSeqGap) {
       bump(seq_jumps_);
+      anomaly = true;
     } else if (step > 1) {
       bump(seq_gaps_, step - 1);
     }
   } else if (w.have && seq < w.last) {
     bump(seq_regressions_);
+    anomaly = true;
     // The writer whose flight the warm start follows starts a new run: the warm start belongs
     // to the old flight. Another writer going back (a replay, a hostile participant) leaves it.
     if (writer == last_writer_) active_->law->reset();
@@ -188,15 +192,15 @@ void ControlLoop::noteSeq(uint64_t seq, std::size_t writer) {
   w.last = seq;
   last_writer_ = writer;
   last_seq_ = seq;
+  return anomaly;
 }
 
-void ControlLoop::countRejectedState(std::optional<uint64_t> seq, std::size_t writer) {
+bool ControlLoop::countRejectedState(std::optional<uint64_t> seq, std::size_t writer) {
   bump(states_);
   bump(rejected_);
-  if (seq) {
-    have_answer_ = false;  // whatever comes next is answered afresh
-    noteSeq(*seq, std::min(writer, kStateWriterSlots - 1));
-  }
+  if (!seq) return false;
+  have_answer_ = false;  // whatever comes next is answered afresh
+  return noteSeq(*seq, std::min(writer, kStateWriterSlots - 1));
 }
 
 void ControlLoop::forgetWriter(std::size_t writer) {

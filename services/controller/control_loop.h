@@ -56,6 +56,9 @@ struct StepResult {
   /// The state repeated the last one stepped (same seq, bit-identical x: the plant resent it);
   /// u, kind, generation, solve_time_ns and diagnostics are that step's, nothing was solved.
   bool repeated = false;
+  /// This state's seq jumped more than contract::kMaxSeqGap ahead of its writer's previous one,
+  /// or went back (the controller demotes that writer's admission, state_writers.h).
+  bool seq_anomaly = false;
   control::ControlDiagnostics diagnostics;
   /// Why step() returned false (the law's exception message, truncated); empty otherwise.
   char error[192] = {};
@@ -137,7 +140,8 @@ class ControlLoop {
   /// Counts a state that was received but not stepped. `seq` is given for a state of this
   /// controller's vehicle (rejected for non-finite values): it did arrive, so the seqs around it
   /// are no gap. Without it (another vehicle's state) the seq tracking is untouched.
-  void countRejectedState(std::optional<uint64_t> seq = std::nullopt, std::size_t writer = 0);
+  /// @return whether `seq` was a seq anomaly of its writer (a jump or a regression)
+  bool countRejectedState(std::optional<uint64_t> seq = std::nullopt, std::size_t writer = 0);
   /// Writer slot `writer` was given to a new writer: its seq history starts afresh.
   void forgetWriter(std::size_t writer);
 
@@ -162,9 +166,10 @@ class ControlLoop {
   struct Selection;
 
   std::unique_ptr<LawSet> buildLawSet(uint32_t generation, const WeightDiagonals& weights) const;
-  /// Control path: a state of seq arrived. Counts a forward jump as a gap and resets the classic
-  /// warm start on a lower seq (a new plant run).
-  void noteSeq(uint64_t seq, std::size_t writer);
+  /// Control path: a state of seq arrived. Counts a forward step as gaps (or a jump) and a
+  /// lower seq as a regression, resetting the classic warm start on a new run.
+  /// @return whether it was a jump or a regression
+  bool noteSeq(uint64_t seq, std::size_t writer);
   /// Frees the LawSets nobody can reach any more (supervisor mutex held).
   void collectLawSets(uint32_t recorded_generation);
 

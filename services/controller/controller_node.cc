@@ -60,7 +60,8 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
             control::LawAcceptance{config.loop.rate_hz, config.plant.x0,
                                    control::LawAcceptance{}.min_decay_fraction}),
       writers_(kStateRateFactor * config.loop.rate_hz,
-               std::max(1.0, kStateRateFactor * config.loop.rate_hz * kStateBurstS)),
+               std::max(1.0, kStateRateFactor * config.loop.rate_hz * kStateBurstS),
+               kDemotedRateFactor * config.loop.rate_hz),
       answer_watches_(services::secondsToNs(config.loop.deadline_s)),
       swap_tokens_(static_cast<double>(config.controller.swap_request_burst)) {
   if (config_.injection.state_to_controller) {
@@ -258,7 +259,9 @@ void ControllerNode::handleState(int64_t reception_ns) {
   const auto& xs = state_.x();
   for (int i = 0; i < 12; ++i) {
     if (!std::isfinite(xs[i])) {
-      loop_.countRejectedState(state_.seq(), admission.slot);
+      if (loop_.countRejectedState(state_.seq(), admission.slot)) {
+        demoteWriter(admission.slot, writer, steady_now);
+      }
       uint64_t suppressed = 0;
       if (finite_warning_.allow(services::steadyNowNs(), &suppressed)) {
         spdlog::warn("state seq {} rejected: x[{}] ({}) = {} is not finite ({} more rejected)",
@@ -268,7 +271,9 @@ void ControllerNode::handleState(int64_t reception_ns) {
     }
   }
   const model::State x = Eigen::Map<const model::State>(xs.data());
-  if (!loop_.step(state_.seq(), x, &result_, admission.slot)) {
+  const bool stepped = loop_.step(state_.seq(), x, &result_, admission.slot);
+  if (result_.seq_anomaly) demoteWriter(admission.slot, writer, steady_now);
+  if (!stepped) {
     uint64_t suppressed = 0;
     if (failure_warning_.allow(services::steadyNowNs(), &suppressed)) {
       spdlog::warn("no control for state seq {} ({} law): {} ({} more failures)", state_.seq(),
@@ -295,6 +300,20 @@ void ControllerNode::handleState(int64_t reception_ns) {
     return;
   }
   watchDeadline(admission.slot);
+}
+
+void ControllerNode::demoteWriter(std::size_t slot, const WriterKey& writer, int64_t now_ns) {
+  const uint64_t before = writers_.demotions();
+  writers_.demote(slot, now_ns);
+  uint64_t suppressed = 0;
+  if (writers_.demotions() != before && demotion_log_.allow(now_ns, &suppressed)) {
+    spdlog::warn("state writer {} of vehicle {} demoted for {} s: its seq jumped or went back "
+                 "(state seq {}); its states are admitted at {:.0f}/s meanwhile ({} demotions in "
+                 "all; {} more not logged)",
+                 writerName(writer), config_.vehicle_id, static_cast<double>(kDemotionNs) * 1e-9,
+                 state_.seq(), kDemotedRateFactor * config_.loop.rate_hz, writers_.demotions(),
+                 suppressed);
+  }
 }
 
 void ControllerNode::watchDeadline(std::size_t slot) {

@@ -130,6 +130,8 @@ class ControllerNode {
   void handleState(int64_t reception_ns);
   /// After a control for state_ (of writer slot `slot`) was written: feeds answer_watches_.
   void watchDeadline(std::size_t slot);
+  /// state_ was a seq anomaly of `writer`: demotes its admission (state_writers.h), logs it.
+  void demoteWriter(std::size_t slot, const WriterKey& writer, int64_t now_ns);
 
   // Supervisor thread.
   void supervise();
@@ -155,7 +157,7 @@ class ControllerNode {
   StepResult result_;
   uint64_t cycle_ = 0;
   services::RateLimiter vehicle_warning_, finite_warning_, failure_warning_, write_warning_,
-      deadline_warning_, flood_warning_, writer_log_;
+      deadline_warning_, flood_warning_, writer_log_, demotion_log_;
   StateWriters writers_;  ///< control path: the state writers, their slots and admission
   std::atomic<uint64_t> dds_deadline_misses_{0};
   AnswerWatches answer_watches_;  ///< per writer slot; written by the control path only

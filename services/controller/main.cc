@@ -106,6 +106,7 @@ int run(int argc, char** argv) {
       .count("state_writers_seen", writers.writersSeen())
       .count("state_writer_overflows", writers.overflows())
       .count("states_flood_dropped", writers.dropped())
+      .count("state_writers_demoted", writers.demotions())
       .count("swap_requests_received", sc.received)
       .count("swap_requests_resent", sc.resent)
       .count("swaps_applied", s.swaps_applied)

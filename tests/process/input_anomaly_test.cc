@@ -249,6 +249,47 @@ TEST_F(InputAnomalyTest, ForeignStateFloodKeepsTheLoopFlying) {
   expectLoopSurvivedAnomalies(plant, ctl, mon, 1.0, written, diagnostics());
 }
 
+// GIVEN plant, controller and monitor flying at 1 kHz WHEN a foreign writer floods states of the
+// same vehicle at a paced 20 kHz (50 us period; what the sleeps of this VM achieve is printed)
+// for 3 s, its seq jumping ahead and back THEN the controller drops the excess before any
+// solve and the loop keeps flying: failsafe entries only from the host stalls the 1 kHz test
+// allows (at most twice in the flight), the plant's states are answered.
+TEST_F(InputAnomalyTest, ForeignStateFloodAt20kHzKeepsTheLoopOutOfTheFailsafe) {
+  QUAD_SKIP_UNDER_SANITIZERS();
+  setUpRun(144, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
+  auto foreign = node();
+  dds::DataWriter* writer =
+      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
+  startAll();
+  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  std::this_thread::sleep_for(1s);
+  const auto t0 = std::chrono::steady_clock::now();
+  const uint64_t written = publishForeignStates(writer, 50us, 3000ms);
+  const double rate =
+      static_cast<double>(written) /
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  finish();
+  foreign->shutdown();
+  const auto plant = parseKeyValues(file("plant.out"));
+  const auto ctl = parseKeyValues(file("controller.out"));
+  const auto mon = parseKeyValues(file("monitor.out"));
+  std::printf("foreign states: %llu (%.0f per s); plant failsafe_entries=%s failsafe_cycles=%s "
+              "controls_missing=%s; controller states_received=%s states_flood_dropped=%s "
+              "state_writers_demoted=%s\n",
+              static_cast<unsigned long long>(written), rate,
+              plant.count("failsafe_entries") ? plant.at("failsafe_entries").c_str() : "?",
+              plant.count("failsafe_cycles") ? plant.at("failsafe_cycles").c_str() : "?",
+              plant.count("controls_missing") ? plant.at("controls_missing").c_str() : "?",
+              ctl.count("states_received") ? ctl.at("states_received").c_str() : "?",
+              ctl.count("states_flood_dropped") ? ctl.at("states_flood_dropped").c_str() : "?",
+              ctl.count("state_writers_demoted") ? ctl.at("state_writers_demoted").c_str() : "?");
+  EXPECT_GE(rate, 8000.0) << "the flood must be well above the admitted 4 kHz";
+  EXPECT_LE(number(plant, "failsafe_entries"), 2) << diagnostics();
+  EXPECT_LE(number(plant, "failsafe_cycles"), 100) << diagnostics();
+  EXPECT_GE(number(ctl, "states_flood_dropped"), 1) << diagnostics();
+  expectLoopSurvivedAnomalies(plant, ctl, mon, 0.05, written, diagnostics());
+}
+
 // GIVEN a flying vehicle WHEN 1000 swap requests (every other one with weights) are written as
 // fast as the reliable writer takes them THEN every request gets a final outcome (applied,
 // rejected or superseded) observed in the status samples, the law switches no faster than the
