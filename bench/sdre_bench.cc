@@ -1,11 +1,20 @@
-// Google Benchmark for the core: one CARE solve (6 states, 3 inputs), one classic SDRE step, one
-// modified SDRE step and one plant RK4 step. Run: build/bench/sdre_bench (Release build).
-// Targets on the 2-core CI machine: classic <= 10 us median, modified <= 0.5 us median, ratio
-// >= 20.
+// Google Benchmark for the core, one binary and one run: the CARE solver against SLICOT SB02MD
+// (the reference Fortran solver, Schur method; linked into this benchmark only) on the
+// quadrotor's 6 x 3 problem and on random stabilizable systems, CAREX example 20 (n = 421), one
+// classic and one modified SDRE step and one plant RK4 step.
+// Run: build/bench/sdre_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// (Release build). Targets (issue 12): 6x3 cold solve no slower than SB02MD; n = 100 at most
+// 3 x SB02MD; classic step <= 3 us, modified <= 0.1 us, ratio >= 30. The large solves report
+// their relative residual as the counter "residual".
 
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "common/control/sdre.h"
@@ -13,9 +22,82 @@
 #include "common/model/attitude_sdc.h"
 #include "common/model/quadrotor.h"
 
+// SLICOT SB02MD (Fortran 77): Riccati equation by the Schur vectors method. The trailing
+// arguments are the lengths of the five CHARACTER*1 arguments (gfortran convention).
+extern "C" void sb02md_(const char* dico, const char* hinv, const char* uplo, const char* scal,
+                        const char* sort, const int* n, double* a, const int* lda, double* g,
+                        const int* ldg, double* q, const int* ldq, double* rcond, double* wr,
+                        double* wi, double* s, const int* lds, double* u, const int* ldu,
+                        int* iwork, double* dwork, const int* ldwork, int* bwork, int* info,
+                        std::size_t, std::size_t, std::size_t, std::size_t, std::size_t);
+
 namespace {
 
 using quad::model::State;
+
+/// One SB02MD solve of A'X + XA - X B R^-1 B' X + Q = 0, including G = B R^-1 B' (formed by
+/// Cholesky, as solveCare does). Workspace allocated by the caller once.
+struct Sb02md {
+  explicit Sb02md(int n)
+      : n(n), a(n, n), g(n, n), x(n, n), s(2 * n, 2 * n), u(2 * n, 2 * n), wr(2 * n), wi(2 * n),
+        iwork(2 * n), bwork(2 * n), dwork(static_cast<std::size_t>(std::max(2, 6 * n) * 8)) {}
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& a_in, const Eigen::MatrixXd& b,
+                        const Eigen::MatrixXd& q, const Eigen::MatrixXd& r) {
+    a = a_in;
+    g = b * r.llt().solve(b.transpose());
+    x = q;
+    const int ld = n, ld2 = 2 * n, ldwork = static_cast<int>(dwork.size());
+    double rcond = 0.0;
+    int info = 0;
+    sb02md_("C", "D", "U", "G", "S", &n, a.data(), &ld, g.data(), &ld, x.data(), &ld, &rcond,
+            wr.data(), wi.data(), s.data(), &ld2, u.data(), &ld2, iwork.data(), dwork.data(),
+            &ldwork, bwork.data(), &info, 1, 1, 1, 1, 1);
+    if (info != 0) std::fprintf(stderr, "SB02MD info = %d\n", info);
+    return x;
+  }
+  int n;
+  Eigen::MatrixXd a, g, x, s, u;
+  Eigen::VectorXd wr, wi;
+  std::vector<int> iwork, bwork;
+  std::vector<double> dwork;
+};
+
+double relativeResidual(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                        const Eigen::MatrixXd& q, const Eigen::MatrixXd& r,
+                        const Eigen::MatrixXd& x) {
+  const Eigen::MatrixXd lin = a.transpose() * x + x * a;
+  const Eigen::MatrixXd quad = x * b * r.llt().solve(b.transpose()) * x;
+  return (lin - quad + q).norm() / (q.norm() + lin.norm() + quad.norm());
+}
+
+/// The quadrotor's 6 x 3 problem at a mid-flight state; weights 0: Q = 100 I, R = I;
+/// 1: Q = I, R = 100 I.
+struct QuadProblem {
+  Eigen::Matrix<double, 6, 6> a, q;
+  Eigen::Matrix<double, 6, 3> b;
+  Eigen::Matrix3d r;
+};
+QuadProblem quadProblem(int weights);
+
+/// A random system: A, B with N(0, 1) entries (A has unstable modes; (A, B) is controllable
+/// with probability one), m = n / 4 inputs, Q = C'C with C n/2 x n random, R = I.
+struct RandomProblem {
+  Eigen::MatrixXd a, b, q, r;
+};
+RandomProblem randomProblem(int n) {
+  std::mt19937 rng(static_cast<unsigned>(n));
+  std::normal_distribution<double> gauss;
+  auto rnd = [&](Eigen::Index r, Eigen::Index c) {
+    return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(r, c, [&] { return gauss(rng); }));
+  };
+  RandomProblem p;
+  p.a = rnd(n, n);
+  p.b = rnd(n, std::max(1, n / 4));
+  const Eigen::MatrixXd c = rnd(std::max(1, n / 2), n);
+  p.q = c.transpose() * c;
+  p.r = Eigen::MatrixXd::Identity(p.b.cols(), p.b.cols());
+  return p;
+}
 
 /// A mid-flight state of the paper's run (large rates) so that A2(x) is far from zero.
 State midFlight() {
@@ -32,31 +114,107 @@ quad::control::SdreWeights weights() {
   return w;
 }
 
-void BM_CareSolve6x3(benchmark::State& state) {
+QuadProblem quadProblem(int weights) {
   const quad::model::QuadrotorParams p;
   const quad::model::AttitudeSdc sdc(p);
-  const auto w = weights();
-  const auto a = sdc.a(quad::model::AttitudeSdc::attitude(midFlight()));
+  QuadProblem prob;
+  prob.a = sdc.a(quad::model::AttitudeSdc::attitude(midFlight()));
+  prob.b = sdc.b();
+  prob.q = (weights == 0 ? 100.0 : 1.0) * Eigen::Matrix<double, 6, 6>::Identity();
+  prob.r = (weights == 0 ? 1.0 : 100.0) * Eigen::Matrix3d::Identity();
+  return prob;
+}
+
+// Cold solves of the 6 x 3 problem, Arg = weights (0: Q = 100 I, R = I; 1: Q = I, R = 100 I).
+void BM_CareSolve6x3(benchmark::State& state) {
+  const QuadProblem pr = quadProblem(static_cast<int>(state.range(0)));
   const quad::math::CareSolver<6, 3> solver;
   for (auto _ : state) {
-    auto r = solver.solve(a, sdc.b(), w.q, w.r);
+    auto r = solver.solve(pr.a, pr.b, pr.q, pr.r);
     benchmark::DoNotOptimize(r.x);
   }
 }
-BENCHMARK(BM_CareSolve6x3);
+BENCHMARK(BM_CareSolve6x3)->Arg(0)->Arg(1);
 
 void BM_CareSolveDynamic6x3(benchmark::State& state) {
-  const quad::model::QuadrotorParams p;
-  const quad::model::AttitudeSdc sdc(p);
-  const auto w = weights();
-  const Eigen::MatrixXd a = sdc.a(quad::model::AttitudeSdc::attitude(midFlight()));
-  const Eigen::MatrixXd b = sdc.b(), q = w.q, r = w.r;
+  const QuadProblem pr = quadProblem(static_cast<int>(state.range(0)));
+  const Eigen::MatrixXd a = pr.a, b = pr.b, q = pr.q, r = pr.r;
   for (auto _ : state) {
     auto res = quad::math::solveCare(a, b, q, r);
     benchmark::DoNotOptimize(res.x);
   }
 }
-BENCHMARK(BM_CareSolveDynamic6x3);
+BENCHMARK(BM_CareSolveDynamic6x3)->Arg(0)->Arg(1);
+
+void BM_Sb02md6x3(benchmark::State& state) {
+  const QuadProblem pr = quadProblem(static_cast<int>(state.range(0)));
+  const Eigen::MatrixXd a = pr.a, b = pr.b, q = pr.q, r = pr.r;
+  Sb02md slicot(6);
+  Eigen::MatrixXd x;
+  for (auto _ : state) {
+    x = slicot.solve(a, b, q, r);
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.counters["residual"] = relativeResidual(a, b, q, r, x);
+}
+BENCHMARK(BM_Sb02md6x3)->Arg(0)->Arg(1);
+
+// Random stabilizable systems, Arg = n.
+void BM_CareSolveRandom(benchmark::State& state) {
+  const RandomProblem pr = randomProblem(static_cast<int>(state.range(0)));
+  Eigen::MatrixXd x;
+  for (auto _ : state) {
+    x = quad::math::solveCare(pr.a, pr.b, pr.q, pr.r).x;
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.counters["residual"] = relativeResidual(pr.a, pr.b, pr.q, pr.r, x);
+}
+BENCHMARK(BM_CareSolveRandom)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CareSolveRandom)->Arg(200)->Arg(400)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+void BM_Sb02mdRandom(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const RandomProblem pr = randomProblem(n);
+  Sb02md slicot(n);
+  Eigen::MatrixXd x;
+  for (auto _ : state) {
+    x = slicot.solve(pr.a, pr.b, pr.q, pr.r);
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.counters["residual"] = relativeResidual(pr.a, pr.b, pr.q, pr.r, x);
+}
+BENCHMARK(BM_Sb02mdRandom)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sb02mdRandom)->Arg(200)->Arg(400)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+Eigen::MatrixXd readCarex(const std::string& name) {
+  std::ifstream in(std::string(QUAD_SOURCE_DIR) + "/tests/data/carex/" + name + ".txt");
+  Eigen::Index rows = 0, cols = 0, nnz = 0;
+  in >> rows >> cols >> nnz;
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(rows, cols);
+  for (Eigen::Index k = 0; k < nnz; ++k) {
+    Eigen::Index i = 0, j = 0;
+    double v = 0.0;
+    in >> i >> j >> v;
+    m(i, j) = v;
+  }
+  return m;
+}
+
+// CAREX example 20 (n = 421, m = 211; SciPy marks it as a known failure, so it is ungraded):
+// the solve time and the normalised residual of both solvers.
+void BM_CarexExample20(benchmark::State& state) {
+  const Eigen::MatrixXd a = readCarex("carex20_A"), b = readCarex("carex20_B"),
+                        q = readCarex("carex20_Q"), r = readCarex("carex20_R");
+  const bool slicot = state.range(0) == 1;
+  Sb02md sb(static_cast<int>(a.rows()));
+  Eigen::MatrixXd x;
+  for (auto _ : state) {
+    x = slicot ? sb.solve(a, b, q, r) : quad::math::solveCare(a, b, q, r).x;
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.counters["residual"] = relativeResidual(a, b, q, r, x);
+}
+BENCHMARK(BM_CarexExample20)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 /// One step as it runs in a loop: the states come from a recorded closed-loop flight of the
 /// same law (1 ms apart), so the classic warm start sees realistic changes. Each pass over the

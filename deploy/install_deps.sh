@@ -10,6 +10,7 @@ packages=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  libslicot-dev  # SLICOT SB02MD, the reference CARE solver of bench/sdre_bench.cc (bench only)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   iproute2  # ip netns + veth: the two-host system test
   clang-14 libclang-rt-14-dev  # libFuzzer targets (deploy/fuzz.sh)

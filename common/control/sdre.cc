@@ -43,6 +43,7 @@ ClassicSdre::ClassicSdre(const model::QuadrotorParams& params, const SdreWeights
                          const AltitudeConfig& altitude, math::CareOptions options)
     : sdc_(params), weights_(weights), altitude_(params, altitude), solver_(options) {
   validate(weights_);
+  prepared_ = solver_.prepare(sdc_.b(), weights_.q, weights_.r);
 }
 
 ControllabilityReport ClassicSdre::controllabilityAt(const model::State& x) const {
@@ -54,11 +55,11 @@ void ClassicSdre::computeLaw(const model::State& x, ControlOutput* out) {
   const model::AttitudeMatrix a = sdc_.a(xi);
   math::CareResult<6, 3> sol;
   if (history_ == 0) {
-    sol = solver_.solve(a, sdc_.b(), weights_.q, weights_.r);
+    sol = solver_.solve(a, prepared_);
   } else {
     const model::AttitudeMatrix guess =
         history_ == 2 ? model::AttitudeMatrix(2.0 * previous_ - before_previous_) : previous_;
-    sol = solver_.solveFrom(a, sdc_.b(), weights_.q, weights_.r, guess);
+    sol = solver_.solveFrom(a, prepared_, guess);
   }
   before_previous_ = previous_;
   previous_ = sol.x;

@@ -38,6 +38,7 @@ class ClassicSdre final : public Controller {
   SdreWeights weights_;
   AltitudeChannel altitude_;
   math::CareSolver<6, 3> solver_;
+  math::CareSolver<6, 3>::Prepared prepared_;  ///< B, Q, R checked and factorized once
   model::AttitudeMatrix previous_;         ///< K at the last step
   model::AttitudeMatrix before_previous_;  ///< K at the step before
   int history_ = 0;                        ///< how many of the two are valid (0, 1, 2)

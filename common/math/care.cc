@@ -7,7 +7,7 @@ const char* toString(RiccatiErrorKind kind) {
     case RiccatiErrorKind::kShape: return "shape mismatch";
     case RiccatiErrorKind::kNonFinite: return "non-finite input";
     case RiccatiErrorKind::kRNotPositiveDefinite: return "R not positive definite";
-    case RiccatiErrorKind::kQNotPositiveSemidefinite: return "Q not positive semidefinite";
+    case RiccatiErrorKind::kQNotSymmetric: return "Q not symmetric";
     case RiccatiErrorKind::kNotStabilizable: return "not stabilizable";
     case RiccatiErrorKind::kNotDetectable: return "not detectable";
     case RiccatiErrorKind::kImaginaryAxisEigenvalues: return "imaginary-axis eigenvalues";

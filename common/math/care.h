@@ -4,7 +4,7 @@
 //
 //     A' X + X A - X B R^-1 B' X + Q = 0,
 //
-// its stabilizing solution X = X' >= 0 and the optimal gain K = R^-1 B' X (u = -K x).
+// its stabilizing solution X = X' (PSD when Q >= 0) and the optimal gain K = R^-1 B' X (u = -K x).
 //
 // Two entry points share one set of checks:
 //  * CareSolver::solve      cold solve: the equation scaled by X = beta Y, the matrix-sign
@@ -58,7 +58,7 @@ struct CareResult {
   Eigen::Matrix<double, N, N> x;  ///< stabilizing solution, symmetric PSD
   Eigen::Matrix<double, M, N> k;  ///< optimal gain R^-1 B' X
   double relative_residual = 0.0;
-  /// Largest real part of eig(A - B K); negative on every returned solution.
+  /// Largest real part of eig(A - B K); below -n eps ||A - B K||_F on every returned solution.
   double closed_loop_abscissa = std::numeric_limits<double>::quiet_NaN();
   int sign_iterations = 0;    ///< 0 on a warm solve that did not fall back
   int newton_iterations = 0;  ///< Lyapunov solves performed
@@ -87,12 +87,18 @@ class CareSolver {
   }
   const CareOptions& options() const { return options_; }
 
-  /// Cold solve.
-  /// @pre  A n x n, B n x m, Q n x n symmetric PSD, R m x m symmetric PD, all finite;
-  ///       (A, B) stabilizable and (Q, A) detectable.
-  /// @throws RiccatiError with the kind naming the violated precondition; kImaginaryAxisEigenvalues
-  ///         when the Hamiltonian has (numerically) imaginary eigenvalues; kInaccurate when the
-  ///         solution fails the residual or stability check.
+  /// Cold solve: returns the stabilizing solution whenever it exists and can be computed to
+  /// residual_tolerance. Q may be indefinite (then X may be indefinite too); with Q >= 0 and
+  /// (Q, A) detectable X is the unique PSD solution.
+  /// @pre  A n x n, B n x m, Q n x n symmetric, R m x m symmetric PD, all finite.
+  ///       The stabilizing solution exists iff (A, B) is stabilizable and the Hamiltonian
+  ///       [A, -S; -Q, -A'] has no eigenvalue on the imaginary axis.
+  /// @throws RiccatiError: kShape, kNonFinite, kRNotPositiveDefinite, kQNotSymmetric for bad
+  ///         input; when the solve fails, the diagnosed cause: kNotStabilizable,
+  ///         kNotDetectable (Q >= 0, unobservable mode on the imaginary axis),
+  ///         kImaginaryAxisEigenvalues (a Hamiltonian eigenvalue with |Re| <= sqrt(eps) ||H||),
+  ///         else kInaccurate (solution exists, problem too ill-conditioned for this method).
+  ///         Stabilizability and the Hamiltonian spectrum are examined only after a failure.
   Result solve(const MatN& a, const MatNM& b, const MatN& q, const MatM& r) const;
 
   /// Warm solve from an approximate solution x0 (n x n, e.g. the previous step's X).
@@ -105,19 +111,31 @@ class CareSolver {
   Result solveFrom(const MatN& a, const MatNM& b, const MatN& q, const MatM& r,
                    const MatN& x0) const;
 
- private:
-  static constexpr int k2N = N == Eigen::Dynamic ? Eigen::Dynamic : 2 * N;
-  using Mat2N = Eigen::Matrix<double, k2N, k2N>;
-  using Mat2NN = Eigen::Matrix<double, k2N, N>;
-
+  /// B, Q and R checked and factorized once, for a sequence of equations that differ only in A
+  /// (the SDRE loop): prepare(b, q, r) once, then solve(a, p) or solveFrom(a, p, x0) per step.
   struct Prepared {
+    MatNM b;        ///< B
     MatMN rinv_bt;  ///< R^-1 B'
     MatN s;         ///< B R^-1 B'
     MatN q;         ///< symmetrized Q
     MatM r;         ///< symmetrized R
   };
 
-  Prepared prepare(const MatN& a, const MatNM& b, const MatN& q, const MatM& r) const;
+  /// Checks and factorizes B (n x m), Q (n x n, symmetric) and R (m x m, symmetric PD).
+  /// @throws RiccatiError kShape, kNonFinite, kQNotSymmetric, kRNotPositiveDefinite.
+  Prepared prepare(const MatNM& b, const MatN& q, const MatM& r) const;
+  /// solve(a, b, q, r) with B, Q, R from prepare(); A n x n finite (kShape, kNonFinite).
+  Result solve(const MatN& a, const Prepared& p) const;
+  /// solveFrom(a, b, q, r, x0) with B, Q, R from prepare().
+  Result solveFrom(const MatN& a, const Prepared& p, const MatN& x0) const;
+
+ private:
+  static constexpr int k2N = N == Eigen::Dynamic ? Eigen::Dynamic : 2 * N;
+  using Mat2N = Eigen::Matrix<double, k2N, k2N>;
+  using Mat2NN = Eigen::Matrix<double, k2N, N>;
+
+
+  void checkA(const MatN& a, const Prepared& p) const;
   double relativeResidual(const MatN& a, const Prepared& p, const MatN& x, MatN* res) const;
   /// One Newton-Kleinman step: X+ solves (A - S X)' X+ + X+ (A - S X) + Q + X S X = 0.
   MatN newtonStep(const MatN& a, const Prepared& p, const MatN& x) const;
@@ -126,6 +144,12 @@ class CareSolver {
   /// eigenvalue of A - B K has a negative real part.
   bool accept(const MatN& a, const MatNM& b, const Prepared& p, Result* res) const;
   Result coldSolve(const MatN& a, const MatNM& b, const Prepared& p) const;
+  /// Called when the cold solve fails: throws the RiccatiError naming the true cause
+  /// ((A, B) not stabilizable; Q >= 0 with an unobservable mode on the imaginary axis; a
+  /// Hamiltonian eigenvalue numerically on the axis; otherwise an ill-conditioned problem,
+  /// kInaccurate), with `failure` (what went wrong) in the message.
+  [[noreturn]] void diagnose(const MatN& a, const MatNM& b, const Prepared& p,
+                             const std::string& failure) const;
 
   CareOptions options_;
 };
@@ -161,15 +185,13 @@ inline std::string complexToString(std::complex<double> z) {
 }  // namespace detail
 
 template <int N, int M>
-typename CareSolver<N, M>::Prepared CareSolver<N, M>::prepare(const MatN& a, const MatNM& b,
-                                                              const MatN& q, const MatM& r) const {
-  const Eigen::Index n = a.rows();
+typename CareSolver<N, M>::Prepared CareSolver<N, M>::prepare(const MatNM& b, const MatN& q,
+                                                              const MatM& r) const {
+  const Eigen::Index n = b.rows();
   const Eigen::Index m = b.cols();
-  if (a.cols() != n || b.rows() != n || q.rows() != n || q.cols() != n || r.rows() != m ||
-      r.cols() != m) {
+  if (q.rows() != n || q.cols() != n || r.rows() != m || r.cols() != m) {
     throw RiccatiError(RiccatiErrorKind::kShape,
-                       "CARE needs A n x n, B n x m, Q n x n, R m x m; got A " +
-                           detail::shapeOf(a.rows(), a.cols()) + ", B " +
+                       "CARE needs B n x m, Q n x n, R m x m; got B " +
                            detail::shapeOf(b.rows(), b.cols()) + ", Q " +
                            detail::shapeOf(q.rows(), q.cols()) + ", R " +
                            detail::shapeOf(r.rows(), r.cols()));
@@ -177,9 +199,9 @@ typename CareSolver<N, M>::Prepared CareSolver<N, M>::prepare(const MatN& a, con
   if (n == 0 || m == 0) {
     throw RiccatiError(RiccatiErrorKind::kShape, "CARE needs n >= 1 states and m >= 1 inputs");
   }
-  if (!a.allFinite() || !b.allFinite() || !q.allFinite() || !r.allFinite()) {
+  if (!b.allFinite() || !q.allFinite() || !r.allFinite()) {
     throw RiccatiError(RiccatiErrorKind::kNonFinite,
-                       "A, B, Q and R must be finite (NaN or inf found)");
+                       "B, Q and R must be finite (NaN or inf found)");
   }
   // Relative tests: scaling Q or R by a positive factor must not change the verdict.
   constexpr double kSymTol = 1e-10;
@@ -189,9 +211,13 @@ typename CareSolver<N, M>::Prepared CareSolver<N, M>::prepare(const MatN& a, con
   }
   const double q_scale = q.cwiseAbs().maxCoeff();
   if ((q - q.transpose()).cwiseAbs().maxCoeff() > kSymTol * q_scale) {
-    throw RiccatiError(RiccatiErrorKind::kQNotPositiveSemidefinite, "Q is not symmetric");
+    throw RiccatiError(RiccatiErrorKind::kQNotSymmetric,
+                       "Q is not symmetric (max |Q - Q'| = " +
+                           detail::formatNumber((q - q.transpose()).cwiseAbs().maxCoeff()) +
+                           ", allowed 1e-10 max |Q|)");
   }
   Prepared p;
+  p.b = b;
   p.r = 0.5 * (r + r.transpose());
   p.q = 0.5 * (q + q.transpose());
   const Eigen::LLT<MatM> llt(p.r);
@@ -204,17 +230,26 @@ typename CareSolver<N, M>::Prepared CareSolver<N, M>::prepare(const MatN& a, con
                        "R is not positive definite (Cholesky factorization failed or R is "
                        "singular to working precision)");
   }
-  const Eigen::LDLT<MatN> ldlt(p.q);
-  if (ldlt.info() != Eigen::Success ||
-      ldlt.vectorD().minCoeff() < -1e-12 * static_cast<double>(n) * q_scale) {
-    throw RiccatiError(RiccatiErrorKind::kQNotPositiveSemidefinite,
-                       "Q is not positive semidefinite (negative pivot " +
-                           detail::formatNumber(ldlt.vectorD().minCoeff()) + ")");
-  }
   p.rinv_bt = llt.solve(b.transpose());
   p.s = b * p.rinv_bt;
   p.s = 0.5 * (p.s + p.s.transpose()).eval();
   return p;
+}
+
+template <int N, int M>
+void CareSolver<N, M>::checkA(const MatN& a, const Prepared& p) const {
+  const Eigen::Index n = p.q.rows();
+  if (a.rows() != n || a.cols() != n) {
+    throw RiccatiError(RiccatiErrorKind::kShape,
+                       "CARE needs A n x n, B n x m, Q n x n, R m x m; got A " +
+                           detail::shapeOf(a.rows(), a.cols()) + ", B " +
+                           detail::shapeOf(p.b.rows(), p.b.cols()) + ", Q " +
+                           detail::shapeOf(p.q.rows(), p.q.cols()) + ", R " +
+                           detail::shapeOf(p.r.rows(), p.r.cols()));
+  }
+  if (!a.allFinite()) {
+    throw RiccatiError(RiccatiErrorKind::kNonFinite, "A must be finite (NaN or inf found)");
+  }
 }
 
 template <int N, int M>
@@ -244,28 +279,65 @@ bool CareSolver<N, M>::accept(const MatN& a, const MatNM& b, const Prepared& p, 
   const Eigen::EigenSolver<MatN> eig(ac, /*computeEigenvectors=*/false);
   if (eig.info() != Eigen::Success) return false;
   res->closed_loop_abscissa = eig.eigenvalues().real().maxCoeff();
-  return res->relative_residual <= options_.residual_tolerance && res->closed_loop_abscissa < 0.0;
+  // Stable by more than the rounding error of the computed eigenvalues (about n eps ||Ac||
+  // for a well-conditioned spectrum): an abscissa of -1e-20 on a matrix of norm 1 is noise.
+  const double margin =
+      static_cast<double>(a.rows()) * std::numeric_limits<double>::epsilon() * ac.norm();
+  return res->relative_residual <= options_.residual_tolerance &&
+         res->closed_loop_abscissa < -margin;
 }
 
 template <int N, int M>
-typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, const MatNM& b,
-                                                              const Prepared& p) const {
+[[noreturn]] void CareSolver<N, M>::diagnose(const MatN& a, const MatNM& b, const Prepared& p,
+                                            const std::string& failure) const {
   const Eigen::Index n = a.rows();
   std::complex<double> mode;
   if (!isStabilizable(a, b, &mode)) {
     throw RiccatiError(
         RiccatiErrorKind::kNotStabilizable,
         "(A, B) is not stabilizable: mode lambda = " + detail::complexToString(mode) +
-            " is uncontrollable and not asymptotically stable");
+            " is uncontrollable and not asymptotically stable (" + failure + ")");
   }
-  std::complex<double> unobservable;
-  if (!isDetectable(p.q, a, &unobservable)) {
-    throw RiccatiError(
-        RiccatiErrorKind::kNotDetectable,
-        "(Q, A) is not detectable: mode lambda = " + detail::complexToString(unobservable) +
-            " is unobservable and not asymptotically stable");
+  Mat2N h(2 * n, 2 * n);
+  h << a, -p.s, -p.q, -a.transpose();
+  const double h_norm = h.norm();
+  const Eigen::EigenSolver<Eigen::MatrixXd> heig(Eigen::MatrixXd(h), false);
+  if (heig.info() == Eigen::Success) {
+    Eigen::Index closest = 0;
+    const double min_re = heig.eigenvalues().real().cwiseAbs().minCoeff(&closest);
+    if (min_re <= std::sqrt(std::numeric_limits<double>::epsilon()) * h_norm) {
+      // With Q >= 0 an eigenvalue on the axis is an unobservable mode of (Q, A) on the axis.
+      const Eigen::SelfAdjointEigenSolver<MatN> qe(p.q, Eigen::EigenvaluesOnly);
+      const double q_scale = std::max(p.q.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+      std::complex<double> unobservable;
+      if (qe.eigenvalues().minCoeff() >= -1e-12 * static_cast<double>(n) * q_scale &&
+          !isDetectable(p.q, a, &unobservable) &&
+          std::abs(unobservable.real()) <= 1e-9 * std::max(1.0, a.norm())) {
+        throw RiccatiError(RiccatiErrorKind::kNotDetectable,
+                           "(Q, A) is not detectable: mode lambda = " +
+                               detail::complexToString(unobservable) +
+                               " is unobservable and on the imaginary axis, so it is an "
+                               "eigenvalue of the Hamiltonian and no stabilizing solution exists");
+      }
+      throw RiccatiError(RiccatiErrorKind::kImaginaryAxisEigenvalues,
+                         "the Hamiltonian has the eigenvalue " +
+                             detail::complexToString(heig.eigenvalues()(closest)) +
+                             ", numerically on the imaginary axis (|Re| <= sqrt(eps) ||H||, "
+                             "||H|| = " + detail::formatNumber(h_norm) +
+                             "): no stabilizing solution exists or it cannot be computed "
+                             "reliably (" + failure + ")");
+    }
   }
+  throw RiccatiError(RiccatiErrorKind::kInaccurate,
+                     "the stabilizing solution exists ((A, B) stabilizable, Hamiltonian "
+                     "eigenvalues off the imaginary axis) but the problem is too ill-conditioned "
+                     "for this method: " + failure);
+}
 
+template <int N, int M>
+typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, const MatNM& b,
+                                                              const Prepared& p) const {
+  const Eigen::Index n = a.rows();
   // Scaling X = beta Y turns the equation into A'Y + YA - Y (beta S) Y + Q / beta = 0.
   double beta = 1.0;
   if (options_.scale) {
@@ -281,7 +353,9 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
 
   // Matrix sign function by the Newton iteration Z <- (Z / c + c Z^-1) / 2 with determinantal
   // scaling c = |det Z|^(1/2n) while far from convergence (Byers 1987; Higham, Functions of
-  // Matrices, ch. 5). Eigenvalues on the imaginary axis keep it from converging.
+  // Matrices, ch. 5). Eigenvalues on the imaginary axis keep it from converging. An
+  // ill-conditioned Z is not refused here: the residual and stability checks at the end judge
+  // the result, and only a failure there leads to diagnose().
   const double two_n = static_cast<double>(2 * n);
   bool scaling = true;
   bool converged = false;
@@ -289,23 +363,25 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
   int it = 0;
   for (it = 1; it <= options_.max_sign_iterations; ++it) {
     const Eigen::PartialPivLU<Mat2N> lu(z);
-    const double rcond = lu.rcond();
-    if (!(rcond > 1e3 * std::numeric_limits<double>::epsilon())) {
-      throw RiccatiError(RiccatiErrorKind::kImaginaryAxisEigenvalues,
-                         "the Hamiltonian matrix is numerically singular: it has an eigenvalue on "
-                         "or too close to the imaginary axis for this method (no stabilizing "
-                         "solution, or an ill-conditioned problem: rescale A, B, Q, R)");
+    const auto pivots = lu.matrixLU().diagonal().cwiseAbs();
+    const double pivot_ratio = pivots.minCoeff() / pivots.maxCoeff();
+    if (!(pivot_ratio > std::numeric_limits<double>::epsilon())) {
+      diagnose(a, b, p,
+               "sign iteration " + std::to_string(it) +
+                   ": the iterate is singular to working precision (LU pivot ratio " +
+                   detail::formatNumber(pivot_ratio) + ")");
     }
     const Mat2N zinv = lu.inverse();
     double c = 1.0;
     if (scaling) {
-      const double log_det = lu.matrixLU().diagonal().cwiseAbs().array().log().sum();
+      const double log_det = pivots.array().log().sum();
       c = std::exp(log_det / two_n);
     }
     const Mat2N znew = 0.5 * (z / c + c * zinv);
     const double delta = (znew - z).cwiseAbs().colwise().sum().maxCoeff() /
                          znew.cwiseAbs().colwise().sum().maxCoeff();
     z = znew;
+    if (!std::isfinite(delta)) break;
     if (delta < 1e-2) scaling = false;
     if (delta <= 1e-13 || (delta < 1e-8 && delta > 0.5 * prev_delta)) {
       converged = true;  // converged, or stagnating at rounding level
@@ -314,17 +390,9 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
     prev_delta = delta;
   }
   if (!converged) {
-    throw RiccatiError(RiccatiErrorKind::kImaginaryAxisEigenvalues,
-                       "the matrix-sign iteration on the Hamiltonian did not converge in " +
-                           std::to_string(options_.max_sign_iterations) +
-                           " iterations: the Hamiltonian has eigenvalues on or near the "
-                           "imaginary axis");
-  }
-  const double involution_error = (z * z - Mat2N::Identity(2 * n, 2 * n)).cwiseAbs().maxCoeff();
-  if (!(involution_error < 1e-6)) {
-    throw RiccatiError(RiccatiErrorKind::kImaginaryAxisEigenvalues,
-                       "sign(H)^2 differs from I by " + detail::formatNumber(involution_error) +
-                           ": the Hamiltonian has eigenvalues too close to the imaginary axis");
+    diagnose(a, b, p,
+             "the matrix-sign iteration on the Hamiltonian did not converge in " +
+                 std::to_string(options_.max_sign_iterations) + " iterations");
   }
 
   // The stable invariant subspace is the null space of sign(H) + I and is spanned by [I; Y]:
@@ -337,8 +405,7 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
   rhs.bottomRows(n) = z.bottomLeftCorner(n, n);
   const Eigen::ColPivHouseholderQR<Mat2NN> qr(lhs);
   if (qr.rank() < n) {
-    throw RiccatiError(RiccatiErrorKind::kInaccurate,
-                       "the stable invariant subspace of the Hamiltonian is not a graph [I; X]");
+    diagnose(a, b, p, "the stable invariant subspace of the Hamiltonian is not a graph [I; X]");
   }
   MatN y = -qr.solve(rhs);
   Result res;
@@ -358,33 +425,20 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
     ++res.newton_iterations;
     const double refined_residual = relativeResidual(a, p, refined, &scratch);
     if (!(refined_residual < residual)) break;
+    // Quadratic convergence has ended once a step gains less than a factor 2 near rounding level.
+    const bool small_gain = refined_residual > 0.5 * residual && refined_residual <= 1e-13;
     res.x = refined;
     residual = refined_residual;
+    if (small_gain) break;  // stagnating at rounding level
   }
   res.relative_residual = residual;
   if (!accept(a, b, p, &res)) {
-    // Diagnose: Hamiltonian eigenvalues numerically on the imaginary axis, or just inaccurate.
-    Mat2N h(2 * n, 2 * n);
-    h << a, -p.s, -p.q, -a.transpose();
-    const Eigen::EigenSolver<Eigen::MatrixXd> heig(Eigen::MatrixXd(h), false);
-    if (heig.info() == Eigen::Success) {
-      Eigen::Index closest = 0;
-      const double min_re = heig.eigenvalues().real().cwiseAbs().minCoeff(&closest);
-      if (min_re <= std::sqrt(std::numeric_limits<double>::epsilon()) * h.norm()) {
-        throw RiccatiError(RiccatiErrorKind::kImaginaryAxisEigenvalues,
-                           "the Hamiltonian has the eigenvalue " +
-                               detail::complexToString(heig.eigenvalues()(closest)) +
-                               ", numerically on the imaginary axis (relative to ||H|| = " +
-                               detail::formatNumber(h.norm()) +
-                               "): no stabilizing solution can be computed reliably");
-      }
-    }
-    throw RiccatiError(RiccatiErrorKind::kInaccurate,
-                       "solution failed its checks: relative residual " +
-                           detail::formatNumber(res.relative_residual) + " (tolerance " +
-                           detail::formatNumber(options_.residual_tolerance) +
-                           "), closed-loop spectral abscissa " +
-                           detail::formatNumber(res.closed_loop_abscissa));
+    diagnose(a, b, p,
+             "solution failed its checks: relative residual " +
+                 detail::formatNumber(res.relative_residual) + " (tolerance " +
+                 detail::formatNumber(options_.residual_tolerance) +
+                 "), closed-loop spectral abscissa " +
+                 detail::formatNumber(res.closed_loop_abscissa));
   }
   return res;
 }
@@ -392,15 +446,29 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::coldSolve(const MatN& a, con
 template <int N, int M>
 typename CareSolver<N, M>::Result CareSolver<N, M>::solve(const MatN& a, const MatNM& b,
                                                           const MatN& q, const MatM& r) const {
-  const Prepared p = prepare(a, b, q, r);
-  return coldSolve(a, b, p);
+  const Prepared p = prepare(b, q, r);
+  return solve(a, p);
+}
+
+template <int N, int M>
+typename CareSolver<N, M>::Result CareSolver<N, M>::solve(const MatN& a, const Prepared& p) const {
+  checkA(a, p);
+  return coldSolve(a, p.b, p);
 }
 
 template <int N, int M>
 typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, const MatNM& b,
                                                               const MatN& q, const MatM& r,
                                                               const MatN& x0) const {
-  const Prepared p = prepare(a, b, q, r);
+  const Prepared p = prepare(b, q, r);
+  return solveFrom(a, p, x0);
+}
+
+template <int N, int M>
+typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, const Prepared& p,
+                                                              const MatN& x0) const {
+  checkA(a, p);
+  const MatNM& b = p.b;
   if (x0.rows() != a.rows() || x0.cols() != a.cols()) {
     throw RiccatiError(RiccatiErrorKind::kShape, "solveFrom: x0 must be n x n like A; got " +
                                                      detail::shapeOf(x0.rows(), x0.cols()));

@@ -1,8 +1,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -28,20 +31,27 @@ inline Eigen::Index packedIndex(Eigen::Index i, Eigen::Index j) {
 }
 }  // namespace detail
 
-/// Solves the continuous Lyapunov equation  A' X + X A + C = 0  for symmetric X.
-///
-/// @param a  n x n. The equation has a unique solution iff lambda_i(A) + lambda_j(A) != 0 for all
-///           i, j; when A is Hurwitz and C is PSD, X is PSD.
-/// @param c  n x n, symmetric (only its upper triangle is read).
-/// @return   X, n x n, exactly symmetric.
-/// @throws RiccatiError(kShape) on mismatched shapes, (kSingularLyapunov) when the operator is
-///         numerically singular (smallest/largest LU pivot below n(n+1)/2 * eps).
-///
-/// Method: the n(n+1)/2 independent equations of the upper triangle are assembled into a dense
-/// linear system and solved by LU with partial pivoting. Cost O(n^6): meant for the small systems
-/// of this project (n <= 12 or so); with fixed sizes it allocates nothing.
+namespace detail {
+/// Largest n for which solveLyapunov() uses the packed Kronecker system: at these sizes its
+/// 21 x 21 (n = 6) LU is faster than a Schur decomposition, and with fixed sizes it allocates
+/// nothing. Above it, Bartels-Stewart (O(n^3)).
+constexpr int kKroneckerMaxN = 8;
+
+inline void throwLyapunovShape(Eigen::Index ar, Eigen::Index ac, Eigen::Index cr, Eigen::Index cc) {
+  throw RiccatiError(RiccatiErrorKind::kShape,
+                     "Lyapunov: A must be square and C the same size as A (A is " +
+                         std::to_string(ar) + "x" + std::to_string(ac) + ", C is " +
+                         std::to_string(cr) + "x" + std::to_string(cc) + ")");
+}
+}  // namespace detail
+
+/// Packed Kronecker method for A' X + X A + C = 0 (contract of solveLyapunov()): the n(n+1)/2
+/// independent equations of the upper triangle form a dense system solved by LU with partial
+/// pivoting. O(n^6) time, O(n^4) memory: for n <= detail::kKroneckerMaxN only.
+/// @throws RiccatiError(kSingularLyapunov) when the smallest/largest LU pivot is below
+///         n(n+1)/2 * eps.
 template <typename MatA, typename MatC>
-Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLyapunov(
+Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLyapunovKronecker(
     const Eigen::MatrixBase<MatA>& a, const Eigen::MatrixBase<MatC>& c) {
   constexpr int kN = MatA::RowsAtCompileTime;
   constexpr int kP = detail::symSize(kN);
@@ -51,10 +61,7 @@ Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLya
 
   const Eigen::Index n = a.rows();
   if (a.cols() != n || c.rows() != n || c.cols() != n) {
-    throw RiccatiError(RiccatiErrorKind::kShape,
-                       "Lyapunov: A must be square and C the same size as A (A is " +
-                           std::to_string(a.rows()) + "x" + std::to_string(a.cols()) + ", C is " +
-                           std::to_string(c.rows()) + "x" + std::to_string(c.cols()) + ")");
+    detail::throwLyapunovShape(a.rows(), a.cols(), c.rows(), c.cols());
   }
   const Eigen::Index p = n * (n + 1) / 2;
   MatP l = MatP::Zero(p, p);
@@ -90,6 +97,94 @@ Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLya
     }
   }
   return x;
+}
+
+/// Bartels-Stewart method for A' X + X A + C = 0 (contract of solveLyapunov()) on the complex
+/// Schur form A = U T U^H (T upper triangular): T^H Y + Y T = -U^H C U is solved column by
+/// column by forward substitution, X = Re(U Y U^H). O(n^3) time, O(n^2) memory.
+/// @throws RiccatiError(kSingularLyapunov) when min |conj(t_ii) + t_jj| <= 4 n eps max|t_kl|,
+///         (kInaccurate) if the Schur iteration fails.
+template <typename MatA, typename MatC>
+Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLyapunovSchur(
+    const Eigen::MatrixBase<MatA>& a, const Eigen::MatrixBase<MatC>& c) {
+  constexpr int kN = MatA::RowsAtCompileTime;
+  using MatN = Eigen::Matrix<double, kN, kN>;
+  using MatCN = Eigen::Matrix<std::complex<double>, kN, kN>;
+  using VecCN = Eigen::Matrix<std::complex<double>, kN, 1>;
+  const Eigen::Index n = a.rows();
+  if (a.cols() != n || c.rows() != n || c.cols() != n) {
+    detail::throwLyapunovShape(a.rows(), a.cols(), c.rows(), c.cols());
+  }
+  const Eigen::ComplexSchur<MatN> schur(MatN(a), /*computeU=*/true);
+  if (schur.info() != Eigen::Success) {
+    throw RiccatiError(RiccatiErrorKind::kInaccurate,
+                       "Lyapunov: the Schur iteration on A did not converge");
+  }
+  const MatCN& t = schur.matrixT();
+  const MatCN& u = schur.matrixU();
+  const double t_scale = std::max(t.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  const Eigen::Matrix<std::complex<double>, kN, 1> d = t.diagonal();
+  // Smallest |conj(lambda_i) + lambda_j| over all pairs.
+  double min_sep = std::numeric_limits<double>::infinity();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i <= j; ++i) {
+      min_sep = std::min(min_sep, std::abs(std::conj(d(i)) + d(j)));
+    }
+  }
+  if (!(min_sep > 4.0 * static_cast<double>(n) * std::numeric_limits<double>::epsilon() *
+                      t_scale)) {
+    throw RiccatiError(RiccatiErrorKind::kSingularLyapunov,
+                       "Lyapunov operator is singular (min |lambda_i + lambda_j| = " +
+                           detail::formatNumber(min_sep) + " against max |T| = " +
+                           detail::formatNumber(t_scale) +
+                           "): A has eigenvalues with lambda_i + lambda_j = 0");
+  }
+  // F = -U^H C U, then column j: (T^H + t_jj I) y_j = f_j - sum_{k<j} t_kj y_k.
+  const MatN c_sym = c.template triangularView<Eigen::Upper>().toDenseMatrix() +
+                     c.template triangularView<Eigen::StrictlyUpper>().toDenseMatrix().transpose();
+  MatCN y = -(u.adjoint() * c_sym.template cast<std::complex<double>>() * u);
+  VecCN rhs(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    rhs = y.col(j);
+    if (j > 0) rhs.noalias() -= y.leftCols(j) * t.col(j).head(j);
+    // Lower-triangular forward substitution with L = T^H + t_jj I.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      std::complex<double> s = rhs(i);
+      if (i > 0) s -= (t.col(i).head(i).adjoint() * y.col(j).head(i)).value();
+      y(i, j) = s / (std::conj(t(i, i)) + t(j, j));
+    }
+  }
+  const MatCN xc = u * y * u.adjoint();
+  MatN x = xc.real();
+  x = 0.5 * (x + x.transpose()).eval();
+  return x;
+}
+
+/// Solves the continuous Lyapunov equation  A' X + X A + C = 0  for symmetric X.
+///
+/// @param a  n x n. The equation has a unique solution iff lambda_i(A) + lambda_j(A) != 0 for all
+///           i, j; when A is Hurwitz and C is PSD, X is PSD.
+/// @param c  n x n, symmetric (only its upper triangle is read).
+/// @return   X, n x n, exactly symmetric.
+/// @throws RiccatiError(kShape) on mismatched shapes, (kSingularLyapunov) when the operator is
+///         numerically singular.
+///
+/// Method: n <= detail::kKroneckerMaxN: solveLyapunovKronecker() (no heap allocation with fixed
+/// sizes); larger n: solveLyapunovSchur(), O(n^3).
+template <typename MatA, typename MatC>
+Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLyapunov(
+    const Eigen::MatrixBase<MatA>& a, const Eigen::MatrixBase<MatC>& c) {
+  constexpr int kN = MatA::RowsAtCompileTime;
+  if constexpr (kN != Eigen::Dynamic && kN <= detail::kKroneckerMaxN) {
+    return solveLyapunovKronecker(a, c);
+  } else if constexpr (kN != Eigen::Dynamic) {
+    return solveLyapunovSchur(a, c);
+  } else {
+    if (a.rows() <= detail::kKroneckerMaxN && a.rows() == a.cols()) {
+      return solveLyapunovKronecker(a, c);
+    }
+    return solveLyapunovSchur(a, c);
+  }
 }
 
 }  // namespace quad::math

@@ -11,9 +11,9 @@ enum class RiccatiErrorKind {
   kShape,                     ///< matrix dimensions disagree
   kNonFinite,                 ///< an input holds NaN or infinity
   kRNotPositiveDefinite,      ///< R is not symmetric positive definite
-  kQNotPositiveSemidefinite,  ///< Q is not symmetric positive semidefinite
+  kQNotSymmetric,             ///< Q is not symmetric (Q may be indefinite)
   kNotStabilizable,           ///< (A, B) has an uncontrollable mode with Re >= 0
-  kNotDetectable,             ///< (Q, A) has an unobservable mode with Re >= 0
+  kNotDetectable,             ///< Q >= 0 and (Q, A) has an unobservable mode on Re = 0
   kImaginaryAxisEigenvalues,  ///< the Hamiltonian has eigenvalues on (or numerically at) Re = 0
   kSingularLyapunov,          ///< Lyapunov operator singular: lambda_i + lambda_j = 0 for some i, j
   kInaccurate,                ///< residual or closed-loop check failed on the final solution

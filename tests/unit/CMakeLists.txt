@@ -1,4 +1,6 @@
 quad_add_gtest(math_test SRC care_test.cc carex_test.cc lyapunov_test.cc pinv_test.cc LIBS quad_math)
+quad_add_gtest(carex_suite_test SRC carex_suite_test.cc LIBS quad_math)
+target_compile_definitions(carex_suite_test PRIVATE QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 quad_add_gtest(model_test SRC quadrotor_test.cc LIBS quad_model)
 quad_add_gtest(control_test SRC sdre_test.cc altitude_test.cc closed_loop_test.cc sampled_loop_test.cc
                LIBS quad_control quad_sim)

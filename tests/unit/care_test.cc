@@ -225,12 +225,52 @@ TEST(Care, ThrowsWhenRIsNotPositiveDefinite) {
   EXPECT_EQ(errorKindOf(a, MatrixXd::Ones(1, 2), q, r), RiccatiErrorKind::kRNotPositiveDefinite);
 }
 
-TEST(Care, ThrowsWhenQIsNotPositiveSemidefinite) {
+TEST(Care, ThrowsWhenQIsNotSymmetric) {
   MatrixXd q(2, 2);
+  q << 1, 1e-3, 0, 1;
+  std::string msg;
+  EXPECT_EQ(errorKindOf(MatrixXd::Zero(2, 2), MatrixXd::Identity(2, 2), q,
+                        MatrixXd::Identity(2, 2), &msg),
+            RiccatiErrorKind::kQNotSymmetric);
+  EXPECT_THAT(msg, HasSubstr("Q is not symmetric"));
+}
+
+TEST(Care, SolvesAnIndefiniteQWhenTheStabilizingSolutionExists) {
+  // A = -2 I, B = R = I, Q = diag(1, -1): two scalar equations -4x - x^2 + q = 0 with the
+  // stabilizing roots x = -2 + sqrt(4 + q): -2 + sqrt(5) for q = 1, -2 + sqrt(3) (negative) for
+  // q = -1.
+  MatrixXd a = -2.0 * MatrixXd::Identity(2, 2), q(2, 2);
   q << 1, 0, 0, -1;
-  EXPECT_EQ(
-      errorKindOf(MatrixXd::Zero(2, 2), MatrixXd::Identity(2, 2), q, MatrixXd::Identity(2, 2)),
-      RiccatiErrorKind::kQNotPositiveSemidefinite);
+  const auto s = solveCare(a, MatrixXd::Identity(2, 2), q, MatrixXd::Identity(2, 2));
+  EXPECT_NEAR(s.x(0, 0), -2.0 + std::sqrt(5.0), 1e-14);
+  EXPECT_NEAR(s.x(1, 1), -2.0 + std::sqrt(3.0), 1e-14);
+  EXPECT_NEAR(s.x(0, 1), 0.0, 1e-14);
+  EXPECT_LT(s.closed_loop_abscissa, 0.0);
+}
+
+TEST(Care, ThrowsImaginaryAxisForAnIndefiniteQWithoutStabilizingSolution) {
+  // A = 0, B = 1, Q = -1, R = 1: x^2 = -1 has no real solution; the Hamiltonian
+  // [0 -1; 1 0] has the eigenvalues +-i.
+  std::string msg;
+  EXPECT_EQ(errorKindOf(MatrixXd::Zero(1, 1), MatrixXd::Ones(1, 1), -MatrixXd::Ones(1, 1),
+                        MatrixXd::Ones(1, 1), &msg),
+            RiccatiErrorKind::kImaginaryAxisEigenvalues);
+  EXPECT_THAT(msg, HasSubstr("imaginary axis"));
+}
+
+TEST(Care, SolvesRankDeficientQThatIsSemidefiniteOnlyToRounding) {
+  // Q = c c' / 3 with c = (1, 0.1, 3): rank one and PSD, but in floating point its smallest
+  // eigenvalue is negative at rounding level; Q is accepted and solved.
+  Eigen::Vector3d c(1.0, 0.1, 3.0);
+  const MatrixXd q = c * c.transpose() * (1.0 / 3.0);
+  const double q_min = Eigen::SelfAdjointEigenSolver<MatrixXd>(q).eigenvalues().minCoeff();
+  EXPECT_LT(q_min, 0.0);
+  EXPECT_GT(q_min, -1e-14);
+  MatrixXd a(3, 3);
+  a << 0, 1, 0, 0, 0, 1, 1, -2, 0.5;
+  const MatrixXd b = Eigen::Vector3d(0, 0, 1);
+  const auto s = solveCare(a, b, q, MatrixXd::Identity(1, 1));
+  expectValidSolution(a, b, q, MatrixXd::Identity(1, 1), s);
 }
 
 TEST(Care, ThrowsWhenPairIsNotStabilizable) {
@@ -243,11 +283,14 @@ TEST(Care, ThrowsWhenPairIsNotStabilizable) {
   EXPECT_THAT(msg, HasSubstr("mode lambda = 1 + 0i"));
 }
 
-TEST(Care, ThrowsWhenPairIsNotDetectable) {
-  // The unstable mode is not seen by Q = 0: the minimal solution leaves it unstabilized.
-  EXPECT_EQ(errorKindOf(MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1), MatrixXd::Zero(1, 1),
-                        MatrixXd::Ones(1, 1)),
-            RiccatiErrorKind::kNotDetectable);
+TEST(Care, SolvesWhenAnUnobservableModeIsUnstable) {
+  // A = 1, B = 1, Q = 0, R = 1: (Q, A) is not detectable, but the Hamiltonian's eigenvalues are
+  // +-1, so the stabilizing solution exists: 2x - x^2 = 0, x = 2 (closed loop -1). (x = 0, the
+  // PSD minimal solution, is not stabilizing.)
+  const auto s = solveCare(MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1), MatrixXd::Zero(1, 1),
+                           MatrixXd::Ones(1, 1));
+  EXPECT_NEAR(s.x(0, 0), 2.0, 1e-14);
+  EXPECT_NEAR(s.closed_loop_abscissa, -1.0, 1e-14);
 }
 
 TEST(Care, ThrowsNotDetectableForAnUnobservableModeOnTheImaginaryAxis) {
@@ -284,13 +327,21 @@ TEST(Care, ThrowsWhenHamiltonianEigenvaluesAreNumericallyOnTheImaginaryAxis) {
   EXPECT_EQ(errorKindOf(a, b, 1e-40 * MatrixXd::Identity(2, 2), MatrixXd::Identity(1, 1), &msg),
             RiccatiErrorKind::kImaginaryAxisEigenvalues);
   EXPECT_THAT(msg, HasSubstr("imaginary axis"));
-  // A stiff problem (Hamiltonian eigenvalues +-1.4e-6 and +-1e7) is refused the same way
-  // rather than answered with a wrong X.
+}
+
+TEST(Care, SolvesAStiffProblemWithHamiltonianEigenvaluesSevenOrdersApart) {
+  // A = diag(-1e-6, -1e7), B = Q = I, R = 1e12 I: Hamiltonian eigenvalues +-1.4e-6 and +-1e7.
+  // Two scalar equations 2 a x - x^2 / 1e12 + 1 = 0 with x = 1 / (sqrt(a^2 + 1e-12) - a).
   MatrixXd stiff(2, 2);
   stiff << -1e-6, 0, 0, -1e7;
-  EXPECT_EQ(errorKindOf(stiff, MatrixXd::Identity(2, 2), MatrixXd::Identity(2, 2),
-                        1e12 * MatrixXd::Identity(2, 2)),
-            RiccatiErrorKind::kImaginaryAxisEigenvalues);
+  const MatrixXd r = 1e12 * MatrixXd::Identity(2, 2);
+  const auto s = solveCare(stiff, MatrixXd::Identity(2, 2), MatrixXd::Identity(2, 2), r);
+  for (int i = 0; i < 2; ++i) {
+    const double a = stiff(i, i);
+    const double exact = 1.0 / (std::sqrt(a * a + 1e-12) - a);
+    EXPECT_NEAR(s.x(i, i), exact, 1e-12 * exact);
+  }
+  EXPECT_LT(s.closed_loop_abscissa, 0.0);
 }
 
 TEST(Care, SmallWeightsAreJudgedRelativeToTheirScale) {

@@ -74,25 +74,26 @@ void expectMatchesClosedForm(const MatrixXd& a, const MatrixXd& b, const MatrixX
   expectCareSolutionProperties(a, b, q, r, s);
 }
 
-RiccatiErrorKind refusalKindOf(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q,
-                               const MatrixXd& r) {
-  try {
-    solveCare(a, b, q, r);
-  } catch (const RiccatiError& e) {
-    return e.kind();
-  }
-  ADD_FAILURE() << "expected a RiccatiError";
-  return RiccatiErrorKind::kInaccurate;
-}
-
 // ------------------------------------------------------------------------------------------
 // Section 1: parameter-free examples.
 
-TEST(Carex, Example1_3AircraftWeightIsIndefiniteAndIsRefused) {
+/// Indefinite Q: X need not be PSD; the stabilizing solution is judged by its residual,
+/// symmetry and the closed loop.
+void expectStabilizingSolution(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q,
+                               const MatrixXd& r) {
+  const auto s = solveCare(a, b, q, r);
+  EXPECT_EQ((s.x - s.x.transpose()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LE(scaledResidual(a, b, q, r, s.x), 1e-13);
+  const Eigen::EigenSolver<MatrixXd> ce(a - b * s.k, false);
+  EXPECT_LT(ce.eigenvalues().real().maxCoeff(), 0.0);
+  EXPECT_LE((s.k - r.inverse() * b.transpose() * s.x).norm(), 1e-12 * std::max(1.0, s.k.norm()));
+}
+
+TEST(Carex, Example1_3AircraftWithIndefiniteWeightIsSolved) {
   // CAREX 1.3: Beale & Shafai (1989), model of an L-1011 aircraft; n = 4, m = 2, R = I.
   // (A and B are also used with Q = I in care_test.cc, FourStateTwoInputAircraftModel.)
-  // The published Q (3 decimals) is slightly indefinite, eigenvalue about -5.1e-4, so it
-  // violates solveCare's precondition Q >= 0 and must be refused rather than solved.
+  // The published Q (3 decimals) is slightly indefinite, eigenvalue about -5.1e-4; the
+  // stabilizing solution exists and is returned.
   MatrixXd a(4, 4), b(4, 2), q(4, 4);
   a << 0.0, 1.0, 0.0, 0.0, 0.0, -1.89, 0.39, -5.53, 0.0, -0.034, -2.98, 2.43, 0.034, -0.0011, -0.99,
       -0.21;
@@ -102,13 +103,14 @@ TEST(Carex, Example1_3AircraftWeightIsIndefiniteAndIsRefused) {
   const MatrixXd r = MatrixXd::Identity(2, 2);
   const Eigen::SelfAdjointEigenSolver<MatrixXd> qe(q);
   EXPECT_LT(qe.eigenvalues().minCoeff(), -1e-4);
-  EXPECT_EQ(refusalKindOf(a, b, q, r), RiccatiErrorKind::kQNotPositiveSemidefinite);
+  expectStabilizingSolution(a, b, q, r);
 }
 
-TEST(Carex, Example1_4DistillationColumnWeightIsIndefiniteAndIsRefused) {
+TEST(Carex, Example1_4DistillationColumnWithIndefiniteWeightIsSolved) {
   // CAREX 1.4: Bhattacharyya et al. (1983), binary distillation column; n = 8, m = 2, R = I,
   // Q = [I, Q12; Q12', 0.1 I]. Its principal submatrix on states 1 and 5 is [1 0.5; 0.5 0.1]
-  // (determinant -0.15), so Q is indefinite (eigenvalue about -0.137) and must be refused.
+  // (determinant -0.15), so Q is indefinite (eigenvalue about -0.137); the stabilizing
+  // solution exists and is returned.
   MatrixXd a(8, 8), b(8, 2), q(8, 8);
   a << -0.991, 0.529, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.522, -1.051, 0.596, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.522, -1.118, 0.596, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.522, -1.548, 0.718, 0.0, 0.0, 0.0,
@@ -124,7 +126,7 @@ TEST(Carex, Example1_4DistillationColumnWeightIsIndefiniteAndIsRefused) {
   const MatrixXd r = MatrixXd::Identity(2, 2);
   const Eigen::SelfAdjointEigenSolver<MatrixXd> qe(q);
   EXPECT_LT(qe.eigenvalues().minCoeff(), -0.1);
-  EXPECT_EQ(refusalKindOf(a, b, q, r), RiccatiErrorKind::kQNotPositiveSemidefinite);
+  expectStabilizingSolution(a, b, q, r);
 }
 
 TEST(Carex, Example1_5AmmoniaReactorSatisfiesSolutionProperties) {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "common/control/sdre.h"
+#include "common/math/care.h"
 #include "services/controller/control_loop.h"
 #include "services/plant/plant_core.h"
 #include "tests/unit/count_allocations.h"
@@ -38,13 +39,22 @@ TEST(HotPath, ModifiedStepsDoNotAllocate) {
 }
 
 TEST(HotPath, TheCounterSeesAllocations) {
-  // Guards the test itself: a cold solve does allocate (the PBH tests use dynamic Eigen
-  // matrices, which go through Eigen's aligned_malloc).
-  SdreWeights w;
-  ClassicSdre law(model::QuadrotorParams{}, w, {});
+  // Guards the test itself: a dynamic-size solve allocates (Eigen's aligned_malloc).
+  const Eigen::MatrixXd a = Eigen::MatrixXd::Identity(2, 2), b = Eigen::MatrixXd::Ones(2, 1);
+  const long before = quad::test::allocations();
+  const auto s = math::solveCare(a, b, Eigen::MatrixXd::Identity(2, 2),
+                                 Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_GT(quad::test::allocations() - before, 0);
+  EXPECT_LT(s.closed_loop_abscissa, 0.0);
+}
+
+TEST(HotPath, ClassicColdSolveDoesNotAllocate) {
+  // The fixed-size cold solve (sign iteration, refinement, checks) runs on the stack; only a
+  // failed solve's diagnosis uses dynamic matrices.
+  ClassicSdre law(model::QuadrotorParams{}, SdreWeights{}, {});
   const long before = quad::test::allocations();
   law.compute(model::paperInitialState());
-  EXPECT_GT(quad::test::allocations() - before, 0);
+  EXPECT_EQ(quad::test::allocations() - before, 0);
 }
 
 TEST(HotPath, ControlLoopStepsAndSwapPickUpsDoNotAllocate) {
