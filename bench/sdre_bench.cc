@@ -38,9 +38,11 @@ using quad::model::State;
 /// One SB02MD solve of A'X + XA - X B R^-1 B' X + Q = 0, including G = B R^-1 B' (formed by
 /// Cholesky, as solveCare does). Workspace allocated by the caller once.
 struct Sb02md {
-  explicit Sb02md(int n)
-      : n(n), a(n, n), g(n, n), x(n, n), s(2 * n, 2 * n), u(2 * n, 2 * n), wr(2 * n), wi(2 * n),
-        iwork(2 * n), bwork(2 * n), dwork(static_cast<std::size_t>(std::max(2, 6 * n) * 8)) {}
+  explicit Sb02md(int size)
+      : n(size), a(size, size), g(size, size), x(size, size), s(2 * size, 2 * size),
+        u(2 * size, 2 * size), wr(2 * size), wi(2 * size),
+        iwork(2 * size), bwork(2 * size),
+        dwork(static_cast<std::size_t>(std::max(2, 6 * size) * 8)) {}
   Eigen::MatrixXd solve(const Eigen::MatrixXd& a_in, const Eigen::MatrixXd& b,
                         const Eigen::MatrixXd& q, const Eigen::MatrixXd& r) {
     a = a_in;

@@ -58,7 +58,9 @@ struct CareResult {
   Eigen::Matrix<double, N, N> x;  ///< stabilizing solution, symmetric PSD
   Eigen::Matrix<double, M, N> k;  ///< optimal gain R^-1 B' X
   double relative_residual = 0.0;
-  /// Largest real part of eig(A - B K); below -n eps ||A - B K||_F on every returned solution.
+  /// Upper bound on the largest real part of eig(A - B K), negative on every returned solution:
+  /// from the Lyapunov certificate when X > 0 (see accept()), else the computed eigenvalues'
+  /// abscissa, which must be below -n eps ||A - B K||_F.
   double closed_loop_abscissa = std::numeric_limits<double>::quiet_NaN();
   int sign_iterations = 0;    ///< 0 on a warm solve that did not fall back
   int newton_iterations = 0;  ///< Lyapunov solves performed
@@ -275,7 +277,26 @@ template <int N, int M>
 bool CareSolver<N, M>::accept(const MatN& a, const MatNM& b, const Prepared& p, Result* res) const {
   if (!res->x.allFinite()) return false;
   res->k = p.rinv_bt * res->x;
+  if (!(res->relative_residual <= options_.residual_tolerance)) return false;
   const MatN ac = a - b * res->k;
+  // Lyapunov certificate (cheap, no eigenvalues): if X > 0 and M = -(Ac'X + X Ac) > 0, Ac is
+  // Hurwitz, and max Re eig(Ac) <= -lambda_min(M) / (2 lambda_max(X)) <= -1 / (2 trace(X)
+  // ||L^-1||_F^2) with M = L L'. Both factorizations must have every pivot above sqrt(eps) times
+  // the largest (PD with margin). Otherwise (e.g. X indefinite) the eigenvalues decide.
+  const double pivot_floor = std::sqrt(std::numeric_limits<double>::epsilon());
+  const Eigen::LLT<MatN> x_llt(res->x);
+  if (x_llt.info() == Eigen::Success &&
+      x_llt.matrixLLT().diagonal().minCoeff() > pivot_floor * x_llt.matrixLLT().diagonal().maxCoeff()) {
+    const MatN xac = res->x * ac;
+    const MatN m = -(xac + xac.transpose());
+    const Eigen::LLT<MatN> m_llt(m);
+    if (m_llt.info() == Eigen::Success &&
+        m_llt.matrixLLT().diagonal().minCoeff() > pivot_floor * m_llt.matrixLLT().diagonal().maxCoeff()) {
+      const MatN l_inv = m_llt.matrixL().solve(MatN::Identity(a.rows(), a.cols()));
+      res->closed_loop_abscissa = -1.0 / (2.0 * res->x.trace() * l_inv.squaredNorm());
+      return true;
+    }
+  }
   const Eigen::EigenSolver<MatN> eig(ac, /*computeEigenvectors=*/false);
   if (eig.info() != Eigen::Success) return false;
   res->closed_loop_abscissa = eig.eigenvalues().real().maxCoeff();
@@ -283,8 +304,7 @@ bool CareSolver<N, M>::accept(const MatN& a, const MatNM& b, const Prepared& p, 
   // for a well-conditioned spectrum): an abscissa of -1e-20 on a matrix of norm 1 is noise.
   const double margin =
       static_cast<double>(a.rows()) * std::numeric_limits<double>::epsilon() * ac.norm();
-  return res->relative_residual <= options_.residual_tolerance &&
-         res->closed_loop_abscissa < -margin;
+  return res->closed_loop_abscissa < -margin;
 }
 
 template <int N, int M>

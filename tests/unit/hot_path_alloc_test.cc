@@ -40,7 +40,9 @@ TEST(HotPath, ModifiedStepsDoNotAllocate) {
 
 TEST(HotPath, TheCounterSeesAllocations) {
   // Guards the test itself: a dynamic-size solve allocates (Eigen's aligned_malloc).
-  const Eigen::MatrixXd a = Eigen::MatrixXd::Identity(2, 2), b = Eigen::MatrixXd::Ones(2, 1);
+  Eigen::MatrixXd a(2, 2), b(2, 1);  // double integrator
+  a << 0, 1, 0, 0;
+  b << 0, 1;
   const long before = quad::test::allocations();
   const auto s = math::solveCare(a, b, Eigen::MatrixXd::Identity(2, 2),
                                  Eigen::MatrixXd::Identity(1, 1));
