@@ -36,5 +36,9 @@ enable_testing()
 add_subdirectory(common)
 add_subdirectory(idl)
 add_subdirectory(services)
-add_subdirectory(bench)
+# Benchmarks only mean something optimised: the sanitizer builds (Asan, Tsan, Fuzz) leave them
+# out, which also shortens their builds in deploy/test.sh.
+if(NOT CMAKE_BUILD_TYPE MATCHES "^(Asan|Tsan|Fuzz)$")
+  add_subdirectory(bench)
+endif()
 add_subdirectory(tests)
