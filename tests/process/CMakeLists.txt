@@ -1,4 +1,11 @@
 # Process-level tests: real executables started as child processes.
+# The whole-system real-time tests (label dds) are not run under ThreadSanitizer (deploy/test.sh
+# runs -L "unit|process" there), so the Tsan build does not build them.
+if(CMAKE_BUILD_TYPE STREQUAL "Tsan")
+  set(QUAD_BUILD_DDS_TESTS OFF)
+else()
+  set(QUAD_BUILD_DDS_TESTS ON)
+endif()
 quad_add_gtest(experiment_cli_test SRC experiment_cli_test.cc LABELS process)
 target_compile_definitions(experiment_cli_test PRIVATE
   QUAD_EXPERIMENT_BIN="$<TARGET_FILE:sdre_experiment>" QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -11,6 +18,7 @@ add_dependencies(plant_cli_test quad_plant)
 
 # The whole system over real Fast DDS (label dds). RUN_SERIAL: the real-time tests measure a
 # 1 kHz loop and must not share the two cores with the rest of the suite.
+if(QUAD_BUILD_DDS_TESTS)
 quad_add_gtest(system_test SRC system_test.cc
                LIBS quad_sim quad_control quad_config LABELS dds RUN_SERIAL)
 target_compile_definitions(system_test PRIVATE
@@ -21,6 +29,7 @@ target_compile_definitions(system_test PRIVATE
   QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(system_test quad_plant quad_controller quadctl quad_monitor quad_runlog_cli)
+endif()
 quad_add_gtest(monitor_cli_test SRC monitor_cli_test.cc LIBS quad_runlog LABELS process)
 target_compile_definitions(monitor_cli_test PRIVATE QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
                                                     QUAD_RUNLOG_BIN="$<TARGET_FILE:quad_runlog_cli>")
@@ -32,6 +41,7 @@ target_compile_definitions(controller_cli_test PRIVATE
 add_dependencies(controller_cli_test quad_controller quadctl)
 # Foreign states with seq anomalies, a swap request flood, and everything of a hostile
 # participant at once, against the flying system (label dds, serial: real time).
+if(QUAD_BUILD_DDS_TESTS)
 quad_add_gtest(input_anomaly_test SRC input_anomaly_test.cc
                LIBS quad_service_dds quad_model LABELS dds RUN_SERIAL)
 target_compile_definitions(input_anomaly_test PRIVATE
@@ -41,6 +51,7 @@ target_compile_definitions(input_anomaly_test PRIVATE
   QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(input_anomaly_test quad_plant quad_controller quad_monitor quad_hostile)
+endif()
 quad_add_gtest(bad_files_test SRC bad_files_test.cc LABELS process)
 target_compile_definitions(bad_files_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
@@ -80,6 +91,7 @@ target_compile_definitions(contract_skew_test PRIVATE
 add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
 
 # Injected latency, jitter and loss over real processes (domains 160-169; serial: real time).
+if(QUAD_BUILD_DDS_TESTS)
 quad_add_gtest(injection_test SRC injection_test.cc LABELS dds RUN_SERIAL)
 target_compile_definitions(injection_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
@@ -87,6 +99,7 @@ target_compile_definitions(injection_test PRIVATE
   QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(injection_test quad_plant quad_controller quad_monitor)
+endif()
 
 quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process)
 target_compile_definitions(delay_margin_cli_test PRIVATE
