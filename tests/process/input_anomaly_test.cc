@@ -75,6 +75,18 @@ class InputAnomalyTest : public ::testing::Test {
     start(&plant_, QUAD_PLANT_BIN, "plant");
   }
   // Ends the flight: waits for the plant, then stops controller and monitor; all exit 0.
+  /// What flood() measured: states written, their rate [1/s] and the three summaries.
+  struct FloodRun {
+    uint64_t written = 0;
+    double rate = 0.0;
+    KeyValues plant, ctl, mon;
+  };
+  /// A real-time 8 s flight on `domain` with a foreign writer publishing states of the vehicle
+  /// (publishForeignStates, every `period`, 0: as fast as it can) for `duration`, 1 s after the
+  /// loop started; prints what it wrote and the counters that matter.
+  FloodRun flood(int domain, std::chrono::microseconds period,
+                 std::chrono::milliseconds duration);
+
   void finish() {
     ASSERT_EQ(plant_.waitFor(120s), std::optional<int>(0)) << diagnostics();
     std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
@@ -202,38 +214,50 @@ TEST_F(InputAnomalyTest, ForeignStatesWithSeqJumpsAt1kHzKeepTheLoopFlying) {
   expectLoopSurvivedAnomalies(plant, ctl, mon, 0.1, 0, diagnostics());
 }
 
+InputAnomalyTest::FloodRun InputAnomalyTest::flood(int domain, std::chrono::microseconds period,
+                                                  std::chrono::milliseconds duration) {
+  FloodRun r;
+  setUpRun(domain, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
+  auto foreign = node();
+  dds::DataWriter* writer =
+      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
+  startAll();
+  EXPECT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
+  if (HasFailure()) return r;
+  std::this_thread::sleep_for(1s);
+  const auto t0 = std::chrono::steady_clock::now();
+  r.written = publishForeignStates(writer, period, duration);
+  r.rate = static_cast<double>(r.written) /
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  finish();
+  foreign->shutdown();
+  r.plant = parseKeyValues(file("plant.out"));
+  r.ctl = parseKeyValues(file("controller.out"));
+  r.mon = parseKeyValues(file("monitor.out"));
+  auto key = [](const KeyValues& kv, const char* k) {
+    return kv.count(k) ? kv.at(k).c_str() : "?";
+  };
+  std::printf("foreign states: %llu (%.0f per s); plant failsafe_entries=%s failsafe_cycles=%s "
+              "controls_missing=%s; controller states_received=%s seq_gaps=%s "
+              "states_flood_dropped=%s state_writers_demoted=%s; monitor lost_samples=%s\n",
+              static_cast<unsigned long long>(r.written), r.rate,
+              key(r.plant, "failsafe_entries"), key(r.plant, "failsafe_cycles"),
+              key(r.plant, "controls_missing"), key(r.ctl, "states_received"),
+              key(r.ctl, "seq_gaps"), key(r.ctl, "states_flood_dropped"),
+              key(r.ctl, "state_writers_demoted"), key(r.mon, "lost_samples"));
+  return r;
+}
+
 // GIVEN the same flight WHEN the foreign writer floods states as fast as it can for 1.5 s THEN
 // the loop keeps flying: the foreign writer's states beyond its admitted rate are dropped and
 // counted before any solve, the failsafe is left again, and the counters stay sane.
 TEST_F(InputAnomalyTest, ForeignStateFloodKeepsTheLoopFlying) {
   QUAD_SKIP_UNDER_SANITIZERS();
-  setUpRun(141, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
-  auto foreign = node();
-  dds::DataWriter* writer =
-      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
-  startAll();
-  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
-  std::this_thread::sleep_for(1s);
-  const auto t0 = std::chrono::steady_clock::now();
-  const uint64_t written = publishForeignStates(writer, 0us, 1500ms);
-  const double rate =
-      static_cast<double>(written) /
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("foreign states flooded: %llu (%.0f per s)\n",
-              static_cast<unsigned long long>(written), rate);
-  finish();
-  foreign->shutdown();
-  const auto plant = parseKeyValues(file("plant.out"));
-  const auto ctl = parseKeyValues(file("controller.out"));
-  const auto mon = parseKeyValues(file("monitor.out"));
-  std::printf("plant failsafe_entries=%s failsafe_cycles=%s controls_missing=%s; controller "
-              "seq_gaps=%s states_flood_dropped=%s; monitor lost_samples=%s\n",
-              plant.count("failsafe_entries") ? plant.at("failsafe_entries").c_str() : "?",
-              plant.count("failsafe_cycles") ? plant.at("failsafe_cycles").c_str() : "?",
-              plant.count("controls_missing") ? plant.at("controls_missing").c_str() : "?",
-              ctl.count("seq_gaps") ? ctl.at("seq_gaps").c_str() : "?",
-              ctl.count("states_flood_dropped") ? ctl.at("states_flood_dropped").c_str() : "?",
-              mon.count("lost_samples") ? mon.at("lost_samples").c_str() : "?");
+  const FloodRun f = flood(141, 0us, 1500ms);
+  if (HasFatalFailure()) return;
+  const KeyValues &plant = f.plant, &ctl = f.ctl, &mon = f.mon;
+  const double rate = f.rate;
+  const uint64_t written = f.written;
   EXPECT_GE(rate, 3000.0) << "the flood must be well above the loop rate";
   // The bound of docs/testing.md: the flood saturates this 2-core machine (the flooding
   // process takes one core, receiving the flood most of the other), so the plant's own states
@@ -256,33 +280,11 @@ TEST_F(InputAnomalyTest, ForeignStateFloodKeepsTheLoopFlying) {
 // allows (at most twice in the flight), the plant's states are answered.
 TEST_F(InputAnomalyTest, ForeignStateFloodAt20kHzKeepsTheLoopOutOfTheFailsafe) {
   QUAD_SKIP_UNDER_SANITIZERS();
-  setUpRun(144, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
-  auto foreign = node();
-  dds::DataWriter* writer =
-      foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
-  startAll();
-  ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
-  std::this_thread::sleep_for(1s);
-  const auto t0 = std::chrono::steady_clock::now();
-  const uint64_t written = publishForeignStates(writer, 50us, 3000ms);
-  const double rate =
-      static_cast<double>(written) /
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  finish();
-  foreign->shutdown();
-  const auto plant = parseKeyValues(file("plant.out"));
-  const auto ctl = parseKeyValues(file("controller.out"));
-  const auto mon = parseKeyValues(file("monitor.out"));
-  std::printf("foreign states: %llu (%.0f per s); plant failsafe_entries=%s failsafe_cycles=%s "
-              "controls_missing=%s; controller states_received=%s states_flood_dropped=%s "
-              "state_writers_demoted=%s\n",
-              static_cast<unsigned long long>(written), rate,
-              plant.count("failsafe_entries") ? plant.at("failsafe_entries").c_str() : "?",
-              plant.count("failsafe_cycles") ? plant.at("failsafe_cycles").c_str() : "?",
-              plant.count("controls_missing") ? plant.at("controls_missing").c_str() : "?",
-              ctl.count("states_received") ? ctl.at("states_received").c_str() : "?",
-              ctl.count("states_flood_dropped") ? ctl.at("states_flood_dropped").c_str() : "?",
-              ctl.count("state_writers_demoted") ? ctl.at("state_writers_demoted").c_str() : "?");
+  const FloodRun f = flood(144, 50us, 3000ms);
+  if (HasFatalFailure()) return;
+  const KeyValues &plant = f.plant, &ctl = f.ctl, &mon = f.mon;
+  const double rate = f.rate;
+  const uint64_t written = f.written;
   EXPECT_GE(rate, 8000.0) << "the flood must be well above the admitted 4 kHz";
   EXPECT_LE(number(plant, "failsafe_entries"), 2) << diagnostics();
   EXPECT_LE(number(plant, "failsafe_cycles"), 100) << diagnostics();
