@@ -19,6 +19,7 @@ constexpr double kMaxRate = 10000.0;      // [Hz]
 constexpr double kMaxDuration = 86400.0;  // [s]; 86400 s * 1e4 Hz = 8.64e8 steps fits a long
 constexpr double kStepTolerance = 1e-9;
 constexpr double kMsToS = 1e-3;
+constexpr uint32_t kMaxControlAgePeriods = 10000;  // plant.max_control_age_periods [periods]
 // system.proto: vehicle_id in [0, 2^31), although its wire type is uint32.
 constexpr uint32_t kMaxVehicleId = 2147483647u;
 // system.proto: monitor.max_vehicles in [1, 64] (each tracked vehicle costs a few MB).
@@ -81,6 +82,17 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
              ": a delay needs plant.mode PLANT_LOCKSTEP (the real-time mode delays nothing)");
     } else {
       out.lockstep_delay_periods = static_cast<long>(p.lockstep_delay_periods());
+    }
+  }
+  out.max_control_age_periods = 0;
+  if (v.closed("plant.max_control_age_periods", p.max_control_age_periods(), 0.0,
+               static_cast<double>(kMaxControlAgePeriods))) {
+    if (p.max_control_age_periods() > 0 && p.mode() != pb::PLANT_REALTIME) {
+      v.fail("plant.max_control_age_periods = " + std::to_string(p.max_control_age_periods()) +
+             ": late controls are applied only with plant.mode PLANT_REALTIME (lockstep waits "
+             "for every answer; its delay is plant.lockstep_delay_periods)");
+    } else {
+      out.max_control_age_periods = static_cast<long>(p.max_control_age_periods());
     }
   }
   // A PlantReport holds at most 512 loop samples (idl/plant_report.idl); at most 400 per period

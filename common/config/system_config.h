@@ -50,6 +50,10 @@ struct PlantConfig {
   /// Lockstep: apply the control answering state n - d (n < d: state 0's) [periods], in
   /// [0, 10000]; 0 in real-time mode.
   long lockstep_delay_periods;
+  /// Real time: a late control answering a state at most this many periods old, and newer than
+  /// the held one, is applied (0 = on-time controls only) [periods], in [0, 10000]; 0 in
+  /// lockstep.
+  long max_control_age_periods;
   double report_period_s;           ///< PlantReport period [s]
   int loop_thread_priority;         ///< real-time loop thread SCHED_FIFO priority, 0 = normal
   /// Bounds on every state the plant publishes (x0 inside them); see StateEnvelope.

@@ -49,7 +49,8 @@ const char* rejectRule(RejectReason reason) {
   return "";
 }
 
-ControlResult ControlClassifier::classify(const ControlSample& c, uint64_t open_seq) {
+ControlResult ControlClassifier::classify(const ControlSample& c, uint64_t open_seq,
+                                          int64_t newest_taken) {
   ControlResult r = checkControlValues(c);
   r.open_seq = open_seq;
   if (c.vehicle_id != vehicle_id_) {
@@ -75,6 +76,10 @@ ControlResult ControlClassifier::classify(const ControlSample& c, uint64_t open_
   markAnswered(s);
   if (s == open_seq) {
     r.verdict = Verdict::kOnTime;
+  } else if (max_age_ > 0 && open_seq - s <= max_age_ &&
+             (newest_taken < 0 || s > static_cast<uint64_t>(newest_taken))) {
+    r.verdict = Verdict::kLateTaken;
+    ++counts_.late_taken;
   } else {
     r.verdict = Verdict::kLate;
     ++counts_.late;

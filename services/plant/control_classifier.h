@@ -7,7 +7,11 @@
 //                   no law, or s > n (it answers a state never published);
 //   * a duplicate   if state s was already answered (on time or late);
 //   * on time       if s == n (the first answer; it becomes the input for stepping n -> n+1);
-//   * late          if s < n (the plant has stepped past s; discarded).
+//   * late, taken   if s < n, max_age_periods N > 0, n - s <= N and s is newer than the newest
+//                   answer the plant holds or has taken (the caller's `newest_taken`): it becomes
+//                   the input for stepping n -> n+1 unless a newer answer comes in that cycle;
+//   * late          otherwise if s < n (the plant has stepped past s; discarded). With N = 0
+//                   every control with s < n is late.
 // "Already answered" is exact for the last kAnsweredWindow states (a bitmap) and, further back,
 // means s <= the highest answered seq, so the memory is fixed however long the run.
 //
@@ -40,6 +44,7 @@ struct ControlSample {
 enum class Verdict {
   kOnTime,          ///< answers the open cycle; will be applied
   kLate,            ///< answers a state already stepped past; discarded
+  kLateTaken,       ///< late, within max_age_periods and fresh; taken as the open cycle's input
   kDuplicate,       ///< answers a state already answered; discarded
   kRejectedFuture,  ///< answers a state not yet published; discarded
   kRejectedValue,   ///< non-finite or out-of-range u, unknown controller; discarded
@@ -68,18 +73,22 @@ class ControlClassifier {
  public:
   /// Controls discarded so far, by verdict (on-time ones are counted when applied).
   struct Counts {
-    uint64_t late = 0;
+    uint64_t late = 0;        ///< late controls discarded at classification
+    uint64_t late_taken = 0;  ///< kLateTaken verdicts (applied, or superseded in their cycle)
     uint64_t duplicate = 0;
     uint64_t rejected = 0;  ///< bad values or future seqs
     uint64_t wrong_vehicle = 0;
   };
 
-  explicit ControlClassifier(uint32_t vehicle_id) : vehicle_id_(vehicle_id) {}
+  /// `max_age_periods`: N above (0: on-time controls only; PlantCore bounds it).
+  explicit ControlClassifier(uint32_t vehicle_id, uint64_t max_age_periods = 0)
+      : vehicle_id_(vehicle_id), max_age_(max_age_periods) {}
 
   /// The verdict on `c` while cycle `open_seq` is open (never kIgnored: whether the run is over
-  /// is the caller's business). Marks on-time and late answers as answered and counts the
-  /// discarded ones.
-  ControlResult classify(const ControlSample& c, uint64_t open_seq);
+  /// is the caller's business). `newest_taken`: seq of the newest answer the caller holds or has
+  /// taken for the open cycle, -1 for none (only read when max_age_periods > 0). Marks on-time
+  /// and late answers as answered and counts the discarded ones.
+  ControlResult classify(const ControlSample& c, uint64_t open_seq, int64_t newest_taken = -1);
   /// Whether state `s` has been answered (on time or late).
   bool answered(uint64_t s) const;
   const Counts& counts() const { return counts_; }
@@ -88,6 +97,7 @@ class ControlClassifier {
   void markAnswered(uint64_t s);
 
   const uint32_t vehicle_id_;
+  const uint64_t max_age_;
   bool any_answered_ = false;
   uint64_t max_answered_ = 0;
   uint64_t answered_bits_ = 0;  // bit i: state max_answered_ - i answered

@@ -2,12 +2,17 @@
 
 namespace quad::plant {
 
-StepEvents InputHold::close(uint64_t seq, const Answer& answer) {
+StepEvents InputHold::close(uint64_t seq, const Answer& answer, bool late) {
   StepEvents ev;
   ev.seq = seq;
   if (answer.valid) {
-    ev.on_time = true;
-    ++counts_.on_time;
+    if (late) {
+      ev.applied_late = true;
+      ++counts_.applied_late;
+    } else {
+      ev.on_time = true;
+      ++counts_.on_time;
+    }
     missing_run_ = 0;
     held_ = answer;
     if (failsafe_) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "services/contract/codes.h"
 
@@ -25,6 +26,13 @@ model::Quadrotor makeModel(const PlantCoreOptions& o) {
   if (o.delay_periods != 0 && !o.lockstep) {
     throw std::invalid_argument("PlantCore: delay_periods needs lockstep");
   }
+  if (o.max_control_age_periods < 0 || o.max_control_age_periods > kMaxControlAgePeriods) {
+    throw std::invalid_argument("PlantCore: max_control_age_periods must be in [0, " +
+                                std::to_string(kMaxControlAgePeriods) + "]");
+  }
+  if (o.max_control_age_periods != 0 && o.lockstep) {
+    throw std::invalid_argument("PlantCore: max_control_age_periods needs real time");
+  }
   if (o.state_deadline_ns < 0) {
     throw std::invalid_argument("PlantCore: state_deadline_ns must be >= 0");
   }
@@ -37,7 +45,7 @@ PlantCore::PlantCore(const PlantCoreOptions& options)
     : options_(options),
       model_(makeModel(options)),
       delay_(options.delay_periods),
-      classifier_(options.vehicle_id),
+      classifier_(options.vehicle_id, static_cast<uint64_t>(options.max_control_age_periods)),
       hold_(model::Input(options.params.m * options.params.g, 0.0, 0.0, 0.0),
             options.failsafe_after_periods, options.lockstep),
       deadline_(options.state_deadline_ns) {
@@ -62,10 +70,17 @@ ControlResult PlantCore::onControl(const ControlSample& c, int64_t steady_now_ns
       r.verdict = Verdict::kIgnored;
       return r;
     }
-    r = classifier_.classify(c, open_seq_);
-    if (r.verdict != Verdict::kOnTime && r.verdict != Verdict::kLate) return r;
+    if (options_.max_control_age_periods == 0) {
+      r = classifier_.classify(c, open_seq_);
+    } else {
+      r = classifier_.classify(c, open_seq_, newestTakenLocked());
+    }
     const bool on_time = r.verdict == Verdict::kOnTime;
-    if (on_time) {
+    const bool late_taken = r.verdict == Verdict::kLateTaken;
+    if (!on_time && !late_taken && r.verdict != Verdict::kLate) return r;
+    if (on_time || late_taken) {
+      // Only a taken late answer can be replaced (by a newer one; an on-time slot is newest).
+      if (slot_.valid) ++late_dropped_;
       slot_.valid = true;
       slot_.seq = c.state_seq;
       slot_.u = model::Input(c.u[0], c.u[1], c.u[2], c.u[3]);
@@ -105,8 +120,11 @@ StepEvents PlantCore::step() {
     // start-up resends of state 0 are further apart than the deadline).
     if (n == 0 && !stopped_) deadline_.setCounting(true);
     if (slot_.valid && slot_.seq == n) taken = slot_;
+    // A late answer taken in this cycle (max_control_age_periods > 0): the newest fresh one.
+    const bool late = slot_.valid && slot_.seq < n;
+    if (late) taken = slot_;
     if (options_.delay_periods > 0) taken = delay_.push(taken);
-    ev = hold_.close(n, taken);
+    ev = hold_.close(n, taken, late);
     slot_.valid = false;
     open_seq_ = n + 1;
     // Real time: nobody answers the final state; the run is over once it is published.
@@ -157,6 +175,9 @@ bool PlantCore::finish() {
       taken = options_.delay_periods > 0 ? delay_.push(slot_) : slot_;
       hold_.acceptFinal();
       slot_.valid = false;
+    } else if (slot_.valid && slot_.seq < open_seq_) {
+      ++late_dropped_;  // a late answer taken for a cycle that is never stepped
+      slot_.valid = false;
     }
   }
   if (sink_ != nullptr) sink_->append(openRow(taken));
@@ -183,12 +204,13 @@ Counters PlantCore::countersLocked() const {
   c.cycles = open_seq_;
   c.sim_time_s = static_cast<double>(open_seq_) * options_.dt_s;
   const ControlClassifier::Counts& verdicts = classifier_.counts();
-  c.controls_late = verdicts.late;
+  c.controls_late = verdicts.late + late_dropped_;
   c.controls_duplicate = verdicts.duplicate;
   c.controls_rejected = verdicts.rejected;
   c.wrong_vehicle = verdicts.wrong_vehicle;
   const InputHold::Counts& hold = hold_.counts();
   c.controls_on_time = hold.on_time;
+  c.controls_applied_late = hold.applied_late;
   c.controls_missing = hold.missing;
   c.failsafe_entries = hold.failsafe_entries;
   c.failsafe_exits = hold.failsafe_exits;
@@ -205,6 +227,11 @@ Counters PlantCore::countersLocked() const {
   c.state_gap_max_ns = deadline.gap_max_ns;
   c.state_envelope_exceeded = envelope_exceeded_;
   return c;
+}
+
+int64_t PlantCore::newestTakenLocked() const {
+  if (slot_.valid) return static_cast<int64_t>(slot_.seq);
+  return hold_.held().valid ? static_cast<int64_t>(hold_.held().seq) : -1;
 }
 
 Counters PlantCore::counters() const {

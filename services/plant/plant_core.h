@@ -7,7 +7,10 @@
 // DDS shell (plant_node.h, plant_runner.h) only moves data in and out.
 //
 // Cycle n: state x_n has been (or is about to be) published and not yet stepped; it is "open".
-// Its on-time answer (ControlClassifier) is the input for stepping n -> n+1. A control for
+// Its on-time answer (ControlClassifier) is the input for stepping n -> n+1. In real time with
+// max_control_age_periods N > 0, a late answer (to s < n, n - s <= N) newer than the held one is
+// taken instead when no newer answer comes in the cycle (zero-order hold of the newest answer;
+// a taken one that a newer one replaces in the same cycle is counted late). A control for
 // another vehicle is ignored (counted in Counters::wrong_vehicle only).
 //
 // Threads: onControl() and addDdsDeadlineMisses() may be called from any thread (the DDS
@@ -39,11 +42,14 @@ namespace quad::plant {
 struct Counters {
   uint64_t cycles = 0;            ///< steps taken n -> n+1 (= seq of the newest state)
   uint64_t controls_on_time = 0;  ///< applied (plus, in lockstep, the final state's answer)
+  /// Late controls discarded: beyond max_control_age_periods (all of them when it is 0), older
+  /// than the held input, or taken and then replaced by a newer one before their step.
   uint64_t controls_late = 0;
-  uint64_t controls_missing = 0;    ///< steps without an on-time control (held or failsafe input)
-  uint64_t controls_duplicate = 0;  ///< answers to a state already answered (see states_resent)
-  uint64_t states_resent = 0;       ///< states published again while waiting for their answer
-  uint64_t controls_rejected = 0;   ///< bad values or future seqs
+  uint64_t controls_applied_late = 0;  ///< late controls that closed a cycle (became held)
+  uint64_t controls_missing = 0;       ///< steps without a fresh control (held or failsafe input)
+  uint64_t controls_duplicate = 0;     ///< answers to a state already answered (see states_resent)
+  uint64_t states_resent = 0;          ///< states published again while waiting for their answer
+  uint64_t controls_rejected = 0;      ///< bad values or future seqs
   uint64_t wrong_vehicle = 0;
   uint64_t samples_dropped = 0;  ///< loop samples beyond kMaxReportSamples per report
   uint64_t failsafe_entries = 0;
@@ -88,7 +94,13 @@ struct PlantCoreOptions {
   /// own, d = delay_periods in [0, sim::kMaxDelayPeriods] (sim::DelayLine, the offline loop's
   /// delay). The answered_seq of rows and states names the answer applied.
   long delay_periods = 0;
+  /// Real time only: N of the late controls taken (see above) [periods], in
+  /// [0, kMaxControlAgePeriods]; 0 = on-time controls only.
+  long max_control_age_periods = 0;
 };
+
+/// Bound of PlantCoreOptions::max_control_age_periods (plant.max_control_age_periods).
+inline constexpr long kMaxControlAgePeriods = 10000;
 
 /// Why the run ended in the terminal safe state: the state integrated from `from_seq` left the
 /// envelope. state() stays the last valid state (seq from_seq).
@@ -135,15 +147,16 @@ struct ReportBatch {
 class PlantCore {
  public:
   /// @throws std::invalid_argument for bad params (model::validate), dt <= 0, an invalid
-  ///         envelope, an x0 outside it (or not finite), failsafe_after_periods == 0, steps < 0 or
-  ///         state_deadline_ns < 0.
+  ///         envelope, an x0 outside it (or not finite), failsafe_after_periods == 0, steps < 0,
+  ///         state_deadline_ns < 0, or max_control_age_periods outside its range or nonzero in
+  ///         lockstep.
   explicit PlantCore(const PlantCoreOptions& options);
   PlantCore(const PlantCore&) = delete;
   PlantCore& operator=(const PlantCore&) = delete;
 
   // ---- any thread -------------------------------------------------------------------------
   /// Classifies a received control (steady_now_ns / system_now_ns: plant clocks at reception)
-  /// and, for on-time and late ones, records a loop sample. Never allocates.
+  /// and, for on-time and late ones (taken or not), records a loop sample. Never allocates.
   ControlResult onControl(const ControlSample& c, int64_t steady_now_ns, int64_t system_now_ns);
   /// Fast DDS's offered-deadline misses of the state writer (Counters::dds_deadline_misses).
   /// Counted only while the run lasts (from the first step() to finish() or the final real-time
@@ -158,8 +171,9 @@ class PlantCore {
   bool hasAnswer() const;
   /// Waits until the open cycle is answered or `deadline` passes; returns hasAnswer().
   bool waitForAnswer(std::chrono::steady_clock::time_point deadline);
-  /// Closes cycle n with its input (the on-time control, else the held one, else the failsafe;
-  /// with delay_periods d, the on-time control of cycle n - d, else the held one),
+  /// Closes cycle n with its input (the on-time control, else a late one taken in the cycle
+  /// (max_control_age_periods), else the held one, else the failsafe; with delay_periods d, the
+  /// on-time control of cycle n - d, else the held one),
   /// opens cycle n+1, appends row n to the sink, integrates x_{n+1} = step(x_n, actuate(u), dt)
   /// and updates state(). Exactly sim::simulate's actuate/step calls for the same inputs.
   /// If x_{n+1} is not finite or leaves options.envelope, the core enters its terminal safe
@@ -202,6 +216,8 @@ class PlantCore {
   /// The one place a row's input is chosen, for step() and finish().
   TrajectoryRow openRow(const Answer& answer) const;
   Counters countersLocked() const;
+  /// Seq of the newest answer held or taken for the open cycle, -1 for none.
+  int64_t newestTakenLocked() const;
 
   const PlantCoreOptions options_;
   const model::Quadrotor model_;
@@ -218,12 +234,15 @@ class PlantCore {
   uint64_t open_seq_ = 0;
   bool stopped_ = false;
   bool finished_ = false;
-  Answer slot_;  ///< the open cycle's on-time answer, once it has come
+  /// The open cycle's on-time answer once it has come, or (max_control_age_periods > 0) the
+  /// newest late answer taken in it (slot_.seq < open_seq_).
+  Answer slot_;
   sim::DelayLine<Answer> delay_;  ///< the on-time answers of the last d + 1 cycles (lockstep)
   ControlClassifier classifier_;
   InputHold hold_;
   LoopReportBuffer report_;
   uint64_t states_resent_ = 0;
+  uint64_t late_dropped_ = 0;  ///< taken late answers replaced or left unapplied (controls_late)
   uint64_t overruns_ = 0;
   bool envelope_exceeded_ = false;
 

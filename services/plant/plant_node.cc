@@ -112,6 +112,7 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
         }
         break;
       case Verdict::kOnTime:
+      case Verdict::kLateTaken:
       case Verdict::kIgnored: break;
     }
   }

@@ -191,10 +191,10 @@ class Loop {
           ev.seq, ev.missing_run, core_.failsafeInput()(0));
     }
     if (ev.failsafe_left) {
-      spdlog::info("failsafe left at seq {} (on-time control again after {} failsafe periods)",
-                   ev.seq, ev.failsafe_run);
+      spdlog::info("failsafe left at seq {} ({} control again after {} failsafe periods)", ev.seq,
+                   ev.applied_late ? "late but fresh" : "on-time", ev.failsafe_run);
     }
-    if (!ev.on_time && !ev.failsafe_entered) {
+    if (!ev.on_time && !ev.applied_late && !ev.failsafe_entered) {
       uint64_t suppressed = 0;
       if (missing_warn_.allow(steadyNowNs(), &suppressed)) {
         spdlog::warn(

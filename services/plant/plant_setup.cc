@@ -21,6 +21,7 @@ PlantCoreOptions coreOptions(const config::SystemConfig& cfg) {
   o.steps = cfg.plant.steps;
   o.envelope = cfg.plant.state_envelope;
   o.delay_periods = cfg.plant.lockstep_delay_periods;
+  o.max_control_age_periods = cfg.plant.max_control_age_periods;
   if (!o.lockstep) o.state_deadline_ns = services::secondsToNs(cfg.loop.deadline_s);
   return o;
 }
@@ -31,9 +32,11 @@ void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Co
   const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   out->text("mode", cfg.plant.mode == config::PlantMode::kLockstep ? "lockstep" : "realtime")
       .count("lockstep_delay_periods", static_cast<uint64_t>(cfg.plant.lockstep_delay_periods))
+      .count("max_control_age_periods", static_cast<uint64_t>(cfg.plant.max_control_age_periods))
       .count("cycles", c.cycles)
       .count("controls_on_time", c.controls_on_time)
       .count("controls_late", c.controls_late)
+      .count("controls_applied_late", c.controls_applied_late)
       .count("controls_missing", c.controls_missing)
       .count("controls_duplicate", c.controls_duplicate)
       .count("controls_rejected", c.controls_rejected)

@@ -101,6 +101,16 @@ target_compile_definitions(injection_test PRIVATE
 add_dependencies(injection_test quad_plant quad_controller quad_monitor)
 endif()
 
+# Late controls applied in real time over a delayed link (domains 190-191; serial: real time).
+if(QUAD_BUILD_DDS_TESTS)
+quad_add_gtest(late_control_test SRC late_control_test.cc LABELS dds RUN_SERIAL)
+target_compile_definitions(late_control_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(late_control_test quad_plant quad_controller)
+endif()
+
 quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process)
 target_compile_definitions(delay_margin_cli_test PRIVATE
   QUAD_DELAY_MARGIN_BIN="$<TARGET_FILE:sdre_delay_margin>")

@@ -61,6 +61,47 @@ TEST(ControlClassifier, FirstAnswersToStatesSteppedPastAreLateInAnyOrder) {
   EXPECT_EQ(classifier.classify(answerTo(10), 10).verdict, Verdict::kOnTime);
 }
 
+TEST(ControlClassifier, WithAMaxAgeALateAnswerWithinItAndNewerThanTheHeldOneIsTaken) {
+  // GIVEN N = 5 while cycle 10 is open and the plant holds the answer to state 4
+  ControlClassifier classifier(kVehicle, 5);
+  // WHEN states 6 (age 4) and 5 (age 5, the bound) are answered
+  // THEN each is taken, being newer than 4
+  EXPECT_EQ(classifier.classify(answerTo(6), 10, 4).verdict, Verdict::kLateTaken);
+  EXPECT_EQ(classifier.classify(answerTo(5), 10, 4).verdict, Verdict::kLateTaken);
+  EXPECT_TRUE(classifier.answered(6));
+  EXPECT_EQ(classifier.counts().late_taken, 2u);
+  EXPECT_EQ(classifier.counts().late, 0u);
+  // AND with nothing held yet (-1) a late answer within N is taken too
+  ControlClassifier fresh(kVehicle, 5);
+  EXPECT_EQ(fresh.classify(answerTo(7), 10, -1).verdict, Verdict::kLateTaken);
+}
+
+TEST(ControlClassifier, WithAMaxAgeALateAnswerBeyondItOrNotNewerThanTheHeldOneIsLate) {
+  // GIVEN N = 5 while cycle 10 is open and the plant holds (or has taken) the answer to state 7
+  ControlClassifier classifier(kVehicle, 5);
+  // WHEN state 4 (age 6, beyond N), 7's seq again from another path and 6 (older than 7) come
+  // THEN each is late and discarded; a repeated answer stays a duplicate
+  EXPECT_EQ(classifier.classify(answerTo(4), 10, 3).verdict, Verdict::kLate);  // beyond N
+  EXPECT_EQ(classifier.classify(answerTo(6), 10, 7).verdict, Verdict::kLate);  // older
+  EXPECT_EQ(classifier.classify(answerTo(7), 10, 7).verdict, Verdict::kLate);  // not newer
+  EXPECT_EQ(classifier.classify(answerTo(7), 10, 7).verdict, Verdict::kDuplicate);
+  EXPECT_EQ(classifier.counts().late, 3u);
+  EXPECT_EQ(classifier.counts().late_taken, 0u);
+  EXPECT_EQ(classifier.counts().duplicate, 1u);
+  // AND an on-time answer is on time whatever is held
+  EXPECT_EQ(classifier.classify(answerTo(10), 10, 9).verdict, Verdict::kOnTime);
+}
+
+TEST(ControlClassifier, WithoutAMaxAgeEveryLateAnswerIsLateWhateverIsHeld) {
+  // GIVEN N = 0 (the default) while cycle 10 is open, nothing held
+  ControlClassifier classifier(kVehicle);
+  // WHEN state 9 (age 1) is answered
+  // THEN it is late, as it would be with any newest_taken
+  EXPECT_EQ(classifier.classify(answerTo(9), 10, -1).verdict, Verdict::kLate);
+  EXPECT_EQ(classifier.classify(answerTo(8), 10).verdict, Verdict::kLate);
+  EXPECT_EQ(classifier.counts().late_taken, 0u);
+}
+
 TEST(ControlClassifier, AnswerToAStateNotYetPublishedIsRejectedAndLeavesItUnanswered) {
   // GIVEN cycle 4 open
   ControlClassifier classifier(kVehicle);

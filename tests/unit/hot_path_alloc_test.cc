@@ -151,5 +151,40 @@ TEST(HotPath, PlantCyclesDoNotAllocate) {
   EXPECT_GT(counters.deadline_misses, 0u);
 }
 
+TEST(HotPath, PlantCoreCyclesTakingLateControlsDoNotAllocate) {
+  // GIVEN a real-time plant core that applies late controls (max_control_age_periods = 5)
+  plant::PlantCoreOptions o;
+  o.vehicle_id = 1;
+  o.failsafe_after_periods = 3;
+  o.max_control_age_periods = 5;
+  plant::PlantCore core(o);
+  plant::ControlSample c;
+  c.vehicle_id = 1;
+  c.state_stamp_ns = 1;
+  c.u = {4.9, 0.0, 0.0, 0.0};
+  // WHEN it flies cycles answered 3 periods late, some twice, some reordered, some beyond N
+  const long before = quad::test::allocations();
+  for (uint64_t n = 0; n < 2000; ++n) {
+    if (n >= 3 && n % 50 < 45) {
+      c.state_seq = n - 3;
+      core.onControl(c, 1000, 1000);
+      if (n % 9 == 0) core.onControl(c, 1000, 1000);
+    }
+    if (n >= 8 && n % 11 == 0) {
+      c.state_seq = n - (n % 2 == 0 ? 4 : 8);
+      core.onControl(c, 1000, 1000);
+    }
+    core.step();
+    if (n % 50 == 0) core.takeReport();
+  }
+  // THEN nothing touched the heap, and every path was taken
+  EXPECT_EQ(quad::test::allocations() - before, 0);
+  const plant::Counters counters = core.counters();
+  EXPECT_GT(counters.controls_applied_late, 0u);
+  EXPECT_GT(counters.controls_late, 0u);
+  EXPECT_GT(counters.controls_duplicate, 0u);
+  EXPECT_GT(counters.failsafe_entries, 0u);
+}
+
 }  // namespace
 }  // namespace quad::control

@@ -51,6 +51,27 @@ TEST(InputHold, ACycleClosedWithItsAnswerTakesThatAnswerAndHoldsIt) {
   EXPECT_EQ(hold.counts().on_time, 1u);
 }
 
+TEST(InputHold, ALateAnswerClosesACycleAsFreshAndEndsTheFailsafe) {
+  // GIVEN failsafe after 2 missing cycles, entered at cycle 2
+  InputHold hold(kHover, 2, false);
+  hold.close(0, answer(0, 6.0));
+  hold.close(1, {});
+  ASSERT_TRUE(hold.close(2, {}).failsafe_entered);
+  // WHEN cycle 3 closes with a late answer to state 1
+  const StepEvents ev = hold.close(3, answer(1, 7.0), /*late=*/true);
+  // THEN it is applied late (not on time), held, and it ends the failsafe
+  EXPECT_TRUE(ev.applied_late);
+  EXPECT_FALSE(ev.on_time);
+  EXPECT_TRUE(ev.failsafe_left);
+  EXPECT_EQ(ev.missing_run, 0u);
+  EXPECT_EQ(hold.held().seq, 1u);
+  EXPECT_EQ(hold.input({}).answered_seq, 1);
+  EXPECT_EQ(hold.input({}).u(0), 7.0);
+  EXPECT_EQ(hold.counts().applied_late, 1u);
+  EXPECT_EQ(hold.counts().on_time, 1u);
+  EXPECT_EQ(hold.counts().missing, 2u);
+}
+
 TEST(InputHold, ACycleWithoutAnAnswerKeepsTheHeldInput) {
   // GIVEN cycle 0 closed with its answer
   InputHold hold(kHover, 3, false);

@@ -328,6 +328,188 @@ TEST(PlantCoreRealtime, IgnoresControlsOnceTheFinalStateIsPublished) {
   EXPECT_EQ(core.counters().controls_on_time, 2u);
 }
 
+// ---- plant.max_control_age_periods: late controls applied in real time ----------------------
+
+PlantCoreOptions lateOptions(long max_age, unsigned failsafe_after = 20) {
+  PlantCoreOptions o = realtimeOptions(failsafe_after);
+  o.max_control_age_periods = max_age;
+  return o;
+}
+
+/// Flies `steps` cycles answering each state `delay` periods late (state 0 on time, as the
+/// runner's start-up wait gives it); returns the rows.
+std::vector<TrajectoryRow> flyWithConstantDelay(PlantCore& core, uint64_t delay, uint64_t steps) {
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  EXPECT_EQ(deliver(core, control(0)), Verdict::kOnTime);
+  for (uint64_t n = 0; n < steps; ++n) {
+    if (n > delay) deliver(core, control(n - delay, 5.0 + 1e-3 * static_cast<double>(n)));
+    core.step();
+  }
+  core.setTrajectorySink(nullptr);
+  return rows.rows;
+}
+
+TEST(PlantCoreLateControls, ALateControlWithinTheMaxAgeIsTheNextStepsInput) {
+  // GIVEN N = 5, state 0 answered on time and states 1-3 unanswered (cycle 4 open)
+  PlantCore core(lateOptions(5));
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0, 5.0));
+  for (int k = 0; k < 4; ++k) core.step();
+  // WHEN the answer to state 2 arrives (age 2)
+  EXPECT_EQ(deliver(core, control(2, 6.0)), Verdict::kLateTaken);
+  EXPECT_FALSE(core.hasAnswer());  // the open cycle's own answer has not come
+  const StepEvents ev = core.step();
+  // THEN it is the input of step 4 -> 5, and the state and row name state 2 as answered
+  EXPECT_TRUE(ev.applied_late);
+  EXPECT_FALSE(ev.on_time);
+  EXPECT_EQ(ev.missing_run, 0u);
+  ASSERT_EQ(rows.rows.size(), 5u);
+  EXPECT_EQ(rows.rows[4].u(0), 6.0);
+  EXPECT_EQ(rows.rows[4].answered_seq, 2);
+  EXPECT_EQ(rows.rows[4].controller, contract::kLawModified);
+  EXPECT_EQ(core.state().answered_seq, 2u);
+  EXPECT_EQ(core.state().u_applied(0), 6.0);
+  // AND it stays held while nothing fresher comes
+  core.step();
+  EXPECT_EQ(rows.rows[5].answered_seq, 2);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.controls_applied_late, 1u);
+  EXPECT_EQ(c.controls_on_time, 1u);
+  EXPECT_EQ(c.controls_late, 0u);
+  EXPECT_EQ(c.controls_missing, 4u);    // cycles 1, 2, 3 and 5
+  EXPECT_EQ(core.latency().count, 2u);  // the late one's loop sample is recorded
+}
+
+TEST(PlantCoreLateControls, BeyondTheMaxAgeOrOlderThanTheHeldOneALateControlIsDiscarded) {
+  // GIVEN N = 2 and cycle 5 open, the answer to state 0 held
+  PlantCore core(lateOptions(2));
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0, 5.0));
+  for (int k = 0; k < 5; ++k) core.step();
+  // WHEN the answer to state 2 arrives (age 3)
+  // THEN it is late and discarded: step 5 holds the answer to 0
+  EXPECT_EQ(deliver(core, control(2, 6.0)), Verdict::kLate);
+  core.step();
+  EXPECT_EQ(rows.rows[5].answered_seq, 0);
+  // WHEN (cycle 6) the answer to 5 is taken, then 4 (reordered, older than the taken one) and a
+  // second answer to 5 arrive
+  EXPECT_EQ(deliver(core, control(5, 7.0)), Verdict::kLateTaken);
+  EXPECT_EQ(deliver(core, control(4, 8.0)), Verdict::kLate);
+  EXPECT_EQ(deliver(core, control(5, 9.0)), Verdict::kDuplicate);
+  core.step();
+  // THEN step 6 applies the answer to 5, and later the answer to 4 (older than held) is late
+  EXPECT_EQ(rows.rows[6].answered_seq, 5);
+  EXPECT_EQ(rows.rows[6].u(0), 7.0);
+  EXPECT_EQ(deliver(core, control(6, 8.0)), Verdict::kLateTaken);  // 6 > 5, age 1
+  core.step();
+  EXPECT_EQ(rows.rows[7].answered_seq, 6);
+  EXPECT_EQ(deliver(core, control(3)), Verdict::kLate);  // age 5 > N and older than 6
+  const Counters c = core.counters();
+  EXPECT_EQ(c.controls_applied_late, 2u);
+  EXPECT_EQ(c.controls_late, 3u);
+  EXPECT_EQ(c.controls_duplicate, 1u);
+}
+
+TEST(PlantCoreLateControls, ANewerControlInTheSameCycleReplacesATakenOneWhichCountsLate) {
+  // GIVEN N = 10, cycle 5 open, the answer to state 0 held
+  PlantCore core(lateOptions(10));
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0, 5.0));
+  for (int k = 0; k < 5; ++k) core.step();
+  // WHEN the answers to 2, then 3, then 5 (on time) arrive in the cycle
+  EXPECT_EQ(deliver(core, control(2, 6.0)), Verdict::kLateTaken);
+  EXPECT_EQ(deliver(core, control(3, 7.0)), Verdict::kLateTaken);
+  EXPECT_EQ(deliver(core, control(5, 8.0)), Verdict::kOnTime);
+  const StepEvents ev = core.step();
+  // THEN the step applies the newest, on time; the two replaced ones count as late
+  EXPECT_TRUE(ev.on_time);
+  EXPECT_EQ(rows.rows[5].answered_seq, 5);
+  EXPECT_EQ(rows.rows[5].u(0), 8.0);
+  // AND an answer taken in the open cycle when the run ends is never applied: late
+  EXPECT_EQ(deliver(core, control(4, 9.0)), Verdict::kLate);  // older than held 5
+  core.step();                                                // cycle 6 -> 7
+  EXPECT_EQ(deliver(core, control(6, 9.0)), Verdict::kLateTaken);
+  core.finish();
+  EXPECT_EQ(rows.rows.back().answered_seq, 5);
+  const Counters c = core.counters();
+  EXPECT_EQ(c.controls_on_time, 2u);
+  EXPECT_EQ(c.controls_applied_late, 0u);
+  EXPECT_EQ(c.controls_late, 4u);  // 2 and 3 replaced, 4 older, 6 unapplied
+}
+
+TEST(PlantCoreLateControls, AStreamOfLateButFreshControlsNeverEntersTheFailsafe) {
+  // GIVEN failsafe after 4 periods and every answer 3 periods late (after state 0's)
+  // WHEN N = 10: THEN no failsafe, every cycle from 4 on applies the answer to n - 3
+  PlantCore late(lateOptions(10, 4));
+  const std::vector<TrajectoryRow> rows = flyWithConstantDelay(late, 3, 200);
+  ASSERT_EQ(rows.size(), 200u);
+  for (uint64_t n = 4; n < rows.size(); ++n) {
+    ASSERT_EQ(rows[n].answered_seq, static_cast<int64_t>(n - 3)) << "row " << n;
+    ASSERT_FALSE(rows[n].failsafe) << "row " << n;
+  }
+  const Counters c = late.counters();
+  EXPECT_EQ(c.failsafe_entries, 0u);
+  EXPECT_EQ(c.controls_applied_late, 196u);
+  EXPECT_EQ(c.controls_missing, 3u);  // cycles 1-3, before the first late answer
+  EXPECT_EQ(c.controls_late, 0u);
+  // WHEN N = 0 (the default) the same stream is all late: THEN the failsafe starts at cycle 4
+  // and never ends
+  PlantCore strict(realtimeOptions(4));
+  const std::vector<TrajectoryRow> strict_rows = flyWithConstantDelay(strict, 3, 200);
+  const Counters s = strict.counters();
+  EXPECT_EQ(s.failsafe_entries, 1u);
+  EXPECT_EQ(s.failsafe_exits, 0u);
+  EXPECT_EQ(s.controls_late, 196u);
+  EXPECT_EQ(s.controls_applied_late, 0u);
+  EXPECT_TRUE(strict_rows.back().failsafe);
+  // AND N = 2 is too little for a delay of 3: the same as N = 0
+  PlantCore short_age(lateOptions(2, 4));
+  flyWithConstantDelay(short_age, 3, 200);
+  EXPECT_EQ(short_age.counters().failsafe_entries, 1u);
+  EXPECT_EQ(short_age.counters().controls_applied_late, 0u);
+}
+
+TEST(PlantCoreLateControls, TheFailsafeEndsAtTheFirstFreshLateControl) {
+  // GIVEN N = 10, failsafe after 3 periods, entered at cycle 3
+  PlantCore core(lateOptions(10, 3));
+  RowCollector rows;
+  core.setTrajectorySink(&rows);
+  deliver(core, control(0));
+  core.step();
+  core.step();
+  core.step();
+  ASSERT_TRUE(core.step().failsafe_entered);
+  core.step();  // 4: failsafe
+  // WHEN (cycle 5) the answer to state 2 arrives
+  ASSERT_EQ(deliver(core, control(2, 6.5)), Verdict::kLateTaken);
+  const StepEvents ev = core.step();
+  // THEN the failsafe ends at that step, which applies it
+  EXPECT_TRUE(ev.failsafe_left);
+  EXPECT_TRUE(ev.applied_late);
+  EXPECT_EQ(ev.failsafe_run, 2u);
+  EXPECT_FALSE(rows.rows[5].failsafe);
+  EXPECT_EQ(rows.rows[5].u(0), 6.5);
+  EXPECT_EQ(rows.rows[5].answered_seq, 2);
+  EXPECT_FALSE(core.state().flags & contract::kStateFailsafe);
+  EXPECT_EQ(core.counters().failsafe_exits, 1u);
+}
+
+TEST(PlantCoreLateControls, RefusesAMaxAgeInLockstepOrBeyondTheBound) {
+  PlantCoreOptions o = lateOptions(kMaxControlAgePeriods);
+  EXPECT_NO_THROW(PlantCore{o});
+  o.max_control_age_periods = kMaxControlAgePeriods + 1;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);
+  o.max_control_age_periods = -1;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);
+  o.max_control_age_periods = 3;
+  o.lockstep = true;
+  EXPECT_THROW(PlantCore{o}, std::invalid_argument);
+}
+
 // The state writer's deadline is kept on the plant's clock from the published states, apart
 // from Fast DDS's own count, which is passed through as it comes (services/runtime/
 // deadline_counter.h says why the two differ).

@@ -278,7 +278,22 @@ TEST(SystemConfig, RejectsOutOfRangePlantWithFieldPath) {
       {"plant { report_period_ms: 1001 }", "plant.report_period_ms = 1001: must be in [10, 1000]"},
       {"plant { initial_state: [0, 0, 0] }",
        "sys.pb.txt: plant.initial_state has 3 values: expected exactly 12"},
+      {"plant { max_control_age_periods: 10001 }",
+       "plant.max_control_age_periods = 10001: must be in [0, 10000]"},
+      {"plant { mode: PLANT_LOCKSTEP max_control_age_periods: 3 }",
+       "plant.max_control_age_periods = 3: late controls are applied only with plant.mode "
+       "PLANT_REALTIME"},
   });
+}
+
+TEST(SystemConfig, MaxControlAgeIsTakenInRealTimeAndZeroByDefault) {
+  EXPECT_EQ(parseSystemConfig("", kSource).plant.max_control_age_periods, 0);
+  EXPECT_EQ(parseSystemConfig("plant { max_control_age_periods: 10000 }", kSource)
+                .plant.max_control_age_periods,
+            10000);
+  EXPECT_EQ(parseSystemConfig("plant { mode: PLANT_LOCKSTEP max_control_age_periods: 0 }", kSource)
+                .plant.max_control_age_periods,
+            0);
 }
 
 TEST(SystemConfig, RejectsABadStateEnvelopeOrAnInitialStateOutsideIt) {
