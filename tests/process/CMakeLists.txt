@@ -111,6 +111,16 @@ target_compile_definitions(late_control_test PRIVATE
 add_dependencies(late_control_test quad_plant quad_controller)
 endif()
 
+# The latency lab's real-time run library over real processes (domains 194-195; serial).
+if(QUAD_BUILD_DDS_TESTS)
+quad_add_gtest(realtime_run_test SRC realtime_run_test.cc LIBS quad_lab_realtime
+               LABELS dds RUN_SERIAL)
+target_compile_definitions(realtime_run_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(realtime_run_test quad_plant quad_controller)
+endif()
+
 quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process)
 target_compile_definitions(delay_margin_cli_test PRIVATE
   QUAD_DELAY_MARGIN_BIN="$<TARGET_FILE:sdre_delay_margin>")
