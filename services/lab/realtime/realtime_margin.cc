@@ -48,6 +48,7 @@ RealtimeMarginRun classifyRealtimeRun(const RealtimeRunResult& run, double delay
   m.delay_ms = delay_ms;
   m.plant_exit = run.plant_exit;
   m.failsafe_entries = run.failsafe_entries;
+  m.overruns = run.overruns;
   m.answer_lag_p50_periods = run.answer_lag_p50_periods;
   m.loop_latency_p50_ms = run.loop_latency_p50_ms;
   m.final_attitude_norm = run.final_attitude_norm;
@@ -74,6 +75,14 @@ RealtimeMargin measureRealtimeDelayMargin(const RealtimeMarginSpec& spec) {
                                 std::to_string(spec.max_control_age_periods) +
                                 ": must be in [0, 10000]");
   }
+  if (!(spec.max_overrun_fraction >= 0.0 && spec.max_overrun_fraction <= 1.0)) {
+    throw std::invalid_argument("measureRealtimeDelayMargin: max_overrun_fraction = " +
+                                std::to_string(spec.max_overrun_fraction) + ": must be in [0, 1]");
+  }
+  if (spec.overrun_retries < 0 || spec.overrun_retries > 10) {
+    throw std::invalid_argument("measureRealtimeDelayMargin: overrun_retries = " +
+                                std::to_string(spec.overrun_retries) + ": must be in [0, 10]");
+  }
   const config::SystemConfig cfg = config::parseSystemConfig(
       spec.base.system_config_text, "RealtimeMarginSpec.base.system_config_text");
   RealtimeMargin m;
@@ -89,7 +98,17 @@ RealtimeMargin measureRealtimeDelayMargin(const RealtimeMarginSpec& spec) {
     RealtimeRunSpec run = spec.base;
     run.system_config_text = delayedConfigText(spec.base.system_config_text, delay_ms, max_age);
     run.work_dir = spec.base.work_dir + "/" + delayDirName(delay_ms);
-    const RealtimeMarginRun r = classifyRealtimeRun(runRealtime(run), delay_ms);
+    RealtimeMarginRun r;
+    for (int flight = 0; flight <= spec.overrun_retries; ++flight) {
+      const RealtimeRunResult result = runRealtime(run);
+      ++m.flights;
+      r = classifyRealtimeRun(result, delay_ms);
+      r.flights = flight + 1;
+      if (static_cast<double>(result.overruns) <=
+          spec.max_overrun_fraction * static_cast<double>(result.cycles)) {
+        break;
+      }
+    }
     m.flown.push_back(r);
     ++m.runs;
     return r.converging;

@@ -34,6 +34,11 @@ struct RealtimeMarginSpec {
   /// plant.failsafe_after_periods is raised to at least this + 50 (the first late answer comes
   /// only after the delay).
   long max_control_age_periods = 0;
+  /// A run whose plant overran (woke more than a period late) in more than this fraction of its
+  /// cycles did not hold the loop rate, so its delay in periods is not delay_ms / T: it is flown
+  /// again, at most overrun_retries times (the last flight counts). In [0, 1].
+  double max_overrun_fraction = 0.01;
+  int overrun_retries = 2;  ///< in [0, 10]
 };
 
 /// One run of the bisection.
@@ -42,6 +47,8 @@ struct RealtimeMarginRun {
   bool converging = false;
   int plant_exit = -1;
   uint64_t failsafe_entries = 0;
+  uint64_t overruns = 0;
+  int flights = 1;                      ///< 1 + the retries after too many overruns
   double answer_lag_p50_periods = 0.0;  ///< the delay the inputs flew with [periods]
   double loop_latency_p50_ms = 0.0;
   double final_attitude_norm = 0.0;
@@ -61,8 +68,9 @@ struct RealtimeMargin {
   /// answer_lag_p50_periods of the first diverging run: the whole-period delay it flew with.
   double first_diverging_lag_periods = 0.0;
   double rate_hz = 0.0;
-  int runs = 0;
-  std::vector<RealtimeMarginRun> flown;  ///< in the order flown
+  int runs = 0;                          ///< delays tried
+  int flights = 0;                       ///< runs flown, retries included
+  std::vector<RealtimeMarginRun> flown;  ///< one per delay tried, in order
 };
 
 /// Whether a real-time run converges (file comment) and its classifyConvergence figures.

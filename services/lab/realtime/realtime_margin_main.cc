@@ -41,11 +41,15 @@ quarter of the run than over the third (common/sim/delay_margin.h).
   --profiles FILE      QoS profiles (deploy/dds/quad_qos.xml)
   -h, --help           this text
 
-Output: one line per run (delay [ms], the delay the inputs flew with, seq - answered_seq median
-[periods], loop latency p50 [ms], failsafe entries, plant exit, the peaks of ||x_I|| over the
-third and last quarter, the final ||x_I||, the verdict, wall time [s]), then key=value lines:
-first_diverging_ms, first_diverging_periods, first_diverging_lag_periods, last_converging_ms,
-last_converging_periods, runs. SIGINT/SIGTERM stop the run in flight and its processes.
+A run whose plant overran (woke more than a period late, so that simulated time fell behind and
+the delay spans fewer periods than delay / T) in more than 1 % of its cycles is flown again, at
+most twice; the last flight counts.
+
+Output: one line per delay (delay [ms], the delay the inputs flew with, seq - answered_seq median
+[periods], loop latency p50 [ms], failsafe entries, overruns, flights, plant exit, the peaks of
+||x_I|| over the third and last quarter, the final ||x_I||, the verdict, wall time [s]), then
+key=value lines: undelayed_converges, found, first_diverging_ms, first_diverging_periods,
+first_diverging_lag_periods, last_converging_ms, last_converging_periods, runs, flights. SIGINT/SIGTERM stop the run in flight and its processes.
 
 Exit status: 0 on success, 2 on bad arguments or config, 1 on a runtime failure.
 )";
@@ -137,24 +141,26 @@ int run(int argc, char** argv) {
       "per run, domain %d\n\n",
       quad::control::toString(w.initial), w.q_diag[0], w.r_diag[0], cfg.loop.rate_hz,
       cfg.plant.duration_s, spec.base.domain_id);
-  std::printf("%10s %8s %9s %8s %4s %10s %10s %10s %-10s %7s\n", "delay[ms]", "lag[T]", "loop[ms]",
-              "failsafe", "exit", "peak_q3", "peak_q4", "|x_I(T)|", "verdict", "wall[s]");
+  std::printf("%10s %8s %9s %8s %8s %7s %4s %10s %10s %10s %-10s %7s\n", "delay[ms]", "lag[T]",
+              "loop[ms]", "failsafe", "overruns", "flights", "exit", "peak_q3", "peak_q4",
+              "|x_I(T)|", "verdict", "wall[s]");
   std::fflush(stdout);
   const quad::lab::RealtimeMargin m = quad::lab::measureRealtimeDelayMargin(spec);
   for (const auto& r : m.flown) {
-    std::printf("%10.4g %8.0f %9.3f %8llu %4d %10.4g %10.4g %10.4g %-10s %7.2f\n", r.delay_ms,
-                r.answer_lag_p50_periods, r.loop_latency_p50_ms,
-                static_cast<unsigned long long>(r.failsafe_entries), r.plant_exit,
+    std::printf("%10.4g %8.0f %9.3f %8llu %8llu %7d %4d %10.4g %10.4g %10.4g %-10s %7.2f\n",
+                r.delay_ms, r.answer_lag_p50_periods, r.loop_latency_p50_ms,
+                static_cast<unsigned long long>(r.failsafe_entries),
+                static_cast<unsigned long long>(r.overruns), r.flights, r.plant_exit,
                 r.peak_third_quarter, r.peak_last_quarter, r.final_attitude_norm,
                 r.converging ? "converges" : "diverges", r.wall_time_s);
   }
   std::printf(
       "\nundelayed_converges=%d\nfound=%d\nfirst_diverging_ms=%g\nfirst_diverging_periods=%g\n"
       "first_diverging_lag_periods=%g\nlast_converging_ms=%g\nlast_converging_periods=%g\n"
-      "runs=%d\n",
+      "runs=%d\nflights=%d\n",
       m.undelayed_converges ? 1 : 0, m.found ? 1 : 0, m.first_diverging_ms,
       m.first_diverging_periods, m.first_diverging_lag_periods, m.last_converging_ms,
-      m.last_converging_periods, m.runs);
+      m.last_converging_periods, m.runs, m.flights);
   return 0;
 }
 

@@ -251,6 +251,7 @@ RealtimeRunResult runRealtime(const RealtimeRunSpec& spec) {
   r.controls_late = summaryCount(r.plant_summary, "controls_late", ps);
   r.controls_missing = summaryCount(r.plant_summary, "controls_missing", ps);
   r.max_control_age_periods = summaryCount(r.plant_summary, "max_control_age_periods", ps);
+  r.overruns = summaryCount(r.plant_summary, "overruns", ps);
   r.loop_latency_p50_ms = summaryNumber(r.plant_summary, "loop_latency_p50_us", ps) * 1e-3;
   r.loop_latency_p99_ms = summaryNumber(r.plant_summary, "loop_latency_p99_us", ps) * 1e-3;
   r.loop_latency_max_ms = summaryNumber(r.plant_summary, "loop_latency_max_us", ps) * 1e-3;

@@ -57,6 +57,9 @@ struct RealtimeRunResult {
   uint64_t controls_on_time = 0, controls_applied_late = 0, controls_late = 0;
   uint64_t controls_missing = 0;
   uint64_t max_control_age_periods = 0;  ///< as the plant ran it
+  /// Real-time cycles that woke more than a period late (the plant then restarts its schedule,
+  /// so simulated time falls behind wall time and a delay in ms spans fewer periods).
+  uint64_t overruns = 0;
   /// Plant loop latency (state published -> its control delivered, injected delays included)
   /// [ms].
   double loop_latency_p50_ms = 0, loop_latency_p99_ms = 0, loop_latency_max_ms = 0;
