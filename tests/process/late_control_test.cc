@@ -129,9 +129,12 @@ TEST_F(LateControlTest, ADelayAboveAPeriodIsFlownWithLateControls) {
   if (HasFatalFailure()) return;
   EXPECT_EQ(number(plant_kv_, "max_control_age_periods"), 20);
   EXPECT_EQ(number(plant_kv_, "failsafe_entries"), 0) << diagnostics();
-  // 3000 cycles; host stalls and late release wake-ups leave some without a fresh control.
-  EXPECT_GE(number(plant_kv_, "controls_applied_late"), 2000) << diagnostics();
-  EXPECT_LE(number(plant_kv_, "controls_on_time"), 10);  // only state 0's, plus rare overtakes
+  // 3000 cycles. On a loaded machine the release thread delivers controls in bursts (two in one
+  // cycle: the older is replaced and counted late, and the cycle before has none), and a plant
+  // that overruns (falls behind its schedule) receives some controls on time (1960 applied late,
+  // 27 on time, 64 overruns in the worst run seen, with a sanitizer build beside it).
+  EXPECT_GE(number(plant_kv_, "controls_applied_late"), 1000) << diagnostics();
+  EXPECT_GT(number(plant_kv_, "controls_applied_late"), 4 * number(plant_kv_, "controls_on_time"));
 
   ASSERT_EQ(rows_.size(), 3001u);
   std::vector<long> lag;
@@ -159,7 +162,9 @@ TEST_F(LateControlTest, ADelayAboveAPeriodIsFlownWithLateControls) {
 }
 
 // GIVEN the same link with max_control_age_periods 0 (the default) WHEN the system flies 1 s
-// THEN every control after state 0's is late and the plant enters the failsafe.
+// THEN the controls are late and the plant enters the failsafe. (A plant that overruns on a
+// loaded machine gets some controls on time, which may end the failsafe again: 861 late, 136 on
+// time, 346 overruns in the worst run seen, failsafe entered once.)
 TEST_F(LateControlTest, WithoutAMaxAgeTheSameLinkEntersTheFailsafe) {
   run(191,
       "plant { duration_s: 1 failsafe_after_periods: 50 }\n"
@@ -168,7 +173,7 @@ TEST_F(LateControlTest, WithoutAMaxAgeTheSameLinkEntersTheFailsafe) {
   EXPECT_GE(number(plant_kv_, "failsafe_entries"), 1) << diagnostics();
   EXPECT_EQ(number(plant_kv_, "controls_applied_late"), 0);
   EXPECT_GE(number(plant_kv_, "controls_late"), 500);
-  EXPECT_GE(number(plant_kv_, "failsafe_cycles"), 500);
+  EXPECT_GE(number(plant_kv_, "failsafe_cycles"), 1);
 }
 
 }  // namespace

@@ -45,77 +45,84 @@ std::string errorOf(const RealtimeRunSpec& s) {
   return "<no error>";
 }
 
-// GIVEN 1 s at 1 kHz, Q = I, R = I, 2 ms on the controls and max_control_age_periods 10
-// WHEN runRealtime flies it THEN both processes exit 0, the trajectory has steps + 1 rows at
-// t = k dt, the figures follow the injection (loop latency and measured delay within [2 ms,
-// 4 ms], inputs 2-4 periods old), no failsafe, and the run converges.
+// GIVEN 1 s at 200 Hz (a 5 ms period, which a loaded machine still holds), Q = I, R = I, 12 ms
+// on the controls (2.4 periods) and max_control_age_periods 10 WHEN runRealtime flies it THEN
+// both processes exit 0, the trajectory has steps + 1 rows at t = k dt, the figures follow the
+// injection (loop latency and measured delay p50 within [12 - 0.2, 12 + 2] ms, the inputs 2
+// periods old in the median), no failsafe, and the run converges.
 TEST(RealtimeRun, AShortDelayedRunGivesSaneFiguresAndTheWholeTrajectory) {
   quad::testing::ScopedTempDir dir("quad_realtime_run_");
   const RealtimeRunResult r = runRealtime(
       spec(dir.path() + "/run", 194,
-           "plant { duration_s: 1 max_control_age_periods: 10 failsafe_after_periods: 50 }\n"
-           "injection { control_to_plant { delay_ms: 2 } }\n"));
+           "loop { rate_hz: 200 }\n"
+           "plant { duration_s: 1 max_control_age_periods: 10 failsafe_after_periods: 20 }\n"
+           "injection { control_to_plant { delay_ms: 12 } }\n"));
   EXPECT_EQ(r.plant_exit, 0);
   EXPECT_EQ(r.controller_exit, 0);
   EXPECT_FALSE(r.terminal);
-  EXPECT_EQ(r.steps, 1000u);
-  EXPECT_EQ(r.cycles, 1000u);
-  EXPECT_EQ(r.rate_hz, 1000.0);
-  ASSERT_EQ(r.trajectory.x.size(), 1001u);
-  ASSERT_EQ(r.trajectory.u_applied.size(), 1001u);
-  ASSERT_EQ(r.trajectory.answered.size(), 1001u);
+  EXPECT_EQ(r.steps, 200u);
+  EXPECT_EQ(r.cycles, 200u);
+  EXPECT_EQ(r.rate_hz, 200.0);
+  ASSERT_EQ(r.trajectory.x.size(), 201u);
+  ASSERT_EQ(r.trajectory.u_applied.size(), 201u);
+  ASSERT_EQ(r.trajectory.answered.size(), 201u);
   for (std::size_t k = 0; k < r.trajectory.t.size(); ++k) {
-    ASSERT_NEAR(r.trajectory.t[k], 1e-3 * static_cast<double>(k), 1e-12) << "row " << k;
+    ASSERT_NEAR(r.trajectory.t[k], 5e-3 * static_cast<double>(k), 1e-12) << "row " << k;
   }
   EXPECT_EQ(r.trajectory.x.front(), model::paperInitialState());
-  EXPECT_EQ(r.trajectory.u_applied[500], r.trajectory.u[500]);  // ideal actuator, no clamp here
+  EXPECT_EQ(r.trajectory.u_applied[100], r.trajectory.u[100]);  // ideal actuator, no clamp here
   EXPECT_FALSE(r.trajectory.left_envelope);
 
   EXPECT_TRUE(r.injected);
-  EXPECT_EQ(r.injected_configured_p50_ms, 2.0);
-  EXPECT_EQ(r.injected_configured_p99_ms, 2.0);
-  EXPECT_GE(r.injected_measured_p50_ms, 2.0);
-  EXPECT_LE(r.injected_measured_p50_ms, 4.0);
-  EXPECT_GE(r.loop_latency_p50_ms, 2.0);
-  EXPECT_LE(r.loop_latency_p50_ms, 4.0);
+  EXPECT_EQ(r.injected_configured_p50_ms, 12.0);
+  EXPECT_EQ(r.injected_configured_p99_ms, 12.0);
+  EXPECT_GE(r.injected_measured_p50_ms, 12.0);
+  EXPECT_LE(r.injected_measured_p50_ms, 14.0);
+  EXPECT_GE(r.loop_latency_p50_ms, 11.8);
+  EXPECT_LE(r.loop_latency_p50_ms, 14.0);
   EXPECT_GE(r.loop_latency_p99_ms, r.loop_latency_p50_ms);
   EXPECT_GE(r.loop_latency_max_ms, r.loop_latency_p99_ms);
-  EXPECT_GE(r.answer_lag_p50_periods, 2.0);
-  EXPECT_LE(r.answer_lag_p50_periods, 4.0);
+  EXPECT_EQ(r.answer_lag_p50_periods, 2.0);
   EXPECT_GE(r.answer_lag_max_periods, r.answer_lag_p50_periods);
   EXPECT_EQ(r.max_control_age_periods, 10u);
   EXPECT_EQ(r.failsafe_entries, 0u);
-  EXPECT_GE(r.controls_applied_late, 600u);  // of 1000 cycles, host stalls allowed for
+  // 200 cycles, the first 2 before the first late answer; a late release may bunch two
+  // answers into one cycle (the older then counts late).
+  EXPECT_GE(r.controls_applied_late, 150u);
+  // State 0's before the loop starts, and the odd one a plant that overran more than a period
+  // (a host stall) catches on time.
+  EXPECT_GT(r.controls_applied_late, 10 * r.controls_on_time);
   EXPECT_EQ(r.final_attitude_norm, r.trajectory.x.back().segment<6>(6).norm());
   EXPECT_LT(r.final_attitude_norm, r.trajectory.x.front().segment<6>(6).norm());
   EXPECT_EQ(r.plant_summary.at("mode"), "realtime");
-  EXPECT_GE(std::stod(r.controller_summary.at("states_received")), 1000.0);
+  EXPECT_GE(std::stod(r.controller_summary.at("states_received")), 200.0);
   EXPECT_GT(r.wall_time_s, 1.0);
   for (const char* f : {"system.pb.txt", "trajectory.csv", "plant.out", "plant.log",
                         "controller.out", "controller.log"}) {
     EXPECT_TRUE(std::filesystem::exists(dir.path() + "/run/" + f)) << f;
   }
-  const RealtimeMarginRun verdict = classifyRealtimeRun(r, 2.0);
+  const RealtimeMarginRun verdict = classifyRealtimeRun(r, 12.0);
   EXPECT_TRUE(verdict.converging);
   EXPECT_LT(verdict.peak_last_quarter, verdict.peak_third_quarter);
 }
 
-// GIVEN Q = 100 I, R = I (delay margin 4 periods) and 6 ms on the controls WHEN runRealtime flies
+// GIVEN Q = 100 I, R = I (delay margin 4 periods) and 30 ms on the controls (still well over 4
+// periods when a loaded machine makes the plant overrun and fall behind) WHEN runRealtime flies
 // it THEN the plant ends in its terminal safe state (exit 3): a result, not an error, whose
 // trajectory stops at the last valid state and which the margin counts as not converging.
 TEST(RealtimeRun, ADivergingRunEndsInTheTerminalSafeStateAndDoesNotConverge) {
   quad::testing::ScopedTempDir dir("quad_realtime_run_");
   const RealtimeRunResult r = runRealtime(
       spec(dir.path(), 195,
-           "plant { duration_s: 3 max_control_age_periods: 20 failsafe_after_periods: 70 }\n"
+           "plant { duration_s: 3 max_control_age_periods: 100 failsafe_after_periods: 150 }\n"
            "controller { weights { q_diag: 100 r_diag: 1 } }\n"
-           "injection { control_to_plant { delay_ms: 6 } }\n"));
+           "injection { control_to_plant { delay_ms: 30 } }\n"));
   EXPECT_EQ(r.plant_exit, 3);
   EXPECT_TRUE(r.terminal);
   EXPECT_TRUE(r.trajectory.left_envelope);
   EXPECT_LT(r.trajectory.x.size(), 3001u);
   EXPECT_EQ(r.plant_summary.at("terminal"), "state_envelope");
-  EXPECT_FALSE(classifyRealtimeRun(r, 6.0).converging);
+  EXPECT_FALSE(classifyRealtimeRun(r, 30.0).converging);
 }
 
 // GIVEN a run of 5 s WHEN timeout_s is 1 s THEN runRealtime stops both processes and says so.
@@ -127,6 +134,19 @@ TEST(RealtimeRun, ARunBeyondItsTimeoutIsStoppedAndReported) {
   const std::string err = errorOf<std::runtime_error>(s);
   EXPECT_NE(err.find("quad_plant did not finish within timeout_s = 1"), std::string::npos) << err;
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+// GIVEN a QoS profiles file that does not exist WHEN runRealtime starts the services THEN the
+// plant refuses it (exit 2) and the error names its status, its log's reason and the
+// controller's status and log.
+TEST(RealtimeRun, AServiceThatRefusesToStartIsReportedWithItsLog) {
+  quad::testing::ScopedTempDir dir("quad_realtime_run_");
+  RealtimeRunSpec s = spec(dir.path(), 195, "plant { duration_s: 1 }\n");
+  s.profiles = dir.path() + "/missing_qos.xml";
+  const std::string err = errorOf<std::runtime_error>(s);
+  EXPECT_NE(err.find("quad_plant exited with status 2"), std::string::npos) << err;
+  EXPECT_NE(err.find("quad_controller exited with status "), std::string::npos) << err;
+  EXPECT_NE(err.find("missing_qos.xml"), std::string::npos) << err;
 }
 
 TEST(RealtimeRun, RefusesABadSpecOrConfigBeforeStartingAnything) {

@@ -228,9 +228,14 @@ RealtimeRunResult runRealtime(const RealtimeRunSpec& spec) {
   }
   r.wall_time_s = std::chrono::duration<double>(Clock::now() - started).count();
   if (r.plant_exit != 0 && r.plant_exit != kPlantTerminalExit) {
+    // A controller that failed first (e.g. bad profiles) leaves the plant without a control:
+    // its log may say why (143: stopped by runRealtime's SIGTERM).
+    const std::string controller_part = "\nquad_controller exited with status " +
+                                        std::to_string(r.controller_exit) + "; its log:\n" +
+                                        tail(dir + "controller.log");
     throw std::runtime_error("quad_plant exited with status " + std::to_string(r.plant_exit) +
                              " (domain " + std::to_string(spec.domain_id) + "); its log:\n" +
-                             tail(dir + "plant.log"));
+                             tail(dir + "plant.log") + controller_part);
   }
   if (r.controller_exit != 0) {
     throw std::runtime_error("quad_controller exited with status " +
