@@ -158,7 +158,10 @@ TEST_F(LateControlTest, ADelayAboveAPeriodIsFlownWithLateControls) {
     return m;
   };
   EXPECT_LT(peak(2250, 3001), peak(1500, 2250));
-  EXPECT_EQ(number(plant_kv_, "final_attitude_norm"), rows_.back().attitude_norm);
+  // The summary's norm is Eigen's (its own summation order), the row's a plain sum of squares of
+  // the CSV's digits: equal to rounding.
+  EXPECT_NEAR(number(plant_kv_, "final_attitude_norm"), rows_.back().attitude_norm,
+              1e-12 * rows_.back().attitude_norm);
 }
 
 // GIVEN the same link with max_control_age_periods 0 (the default) WHEN the system flies 1 s
