@@ -170,60 +170,8 @@ impair::ImpairmentConfig convertLink(const pb::LinkImpairment& l, const std::str
   impair::ImpairmentConfig out;
   v.closed(pre + "delay_ms", l.delay_ms(), 0.0, 10000.0);
   out.fixed_delay_ms = l.delay_ms();
-  const pb::Jitter& j = l.jitter();
-  switch (j.distribution_case()) {
-    case pb::Jitter::DISTRIBUTION_NOT_SET: break;
-    case pb::Jitter::kUniform:
-      out.jitter.kind = impair::JitterKind::kUniform;
-      v.closed(pre + "jitter.uniform.width_ms", j.uniform().width_ms(), 0.0, 10000.0);
-      out.jitter.uniform_width_ms = j.uniform().width_ms();
-      break;
-    case pb::Jitter::kNormal:
-      out.jitter.kind = impair::JitterKind::kNormal;
-      v.closed(pre + "jitter.normal.stddev_ms", j.normal().stddev_ms(), 0.0, 10000.0);
-      out.jitter.normal_stddev_ms = j.normal().stddev_ms();
-      break;
-    case pb::Jitter::kSpikes: {
-      const pb::SpikeJitter& s = j.spikes();
-      out.jitter.kind = impair::JitterKind::kSpikes;
-      v.closed(pre + "jitter.spikes.probability", s.probability(), 0.0, 1.0);
-      if (v.openClosed(pre + "jitter.spikes.min_ms", s.min_ms(), 0.0, 10000.0)) {
-        v.require(pre + "jitter.spikes.max_ms", s.max_ms(),
-                  s.max_ms() >= s.min_ms() && s.max_ms() <= 10000.0,
-                  "in [" + pre + "jitter.spikes.min_ms (= " + formatDouble(s.min_ms()) +
-                      "), 10000] [ms]");
-      }
-      v.openClosed(pre + "jitter.spikes.alpha", s.alpha(), 0.0, 10.0);
-      out.jitter.spike_probability = s.probability();
-      out.jitter.spike_min_ms = s.min_ms();
-      out.jitter.spike_max_ms = s.max_ms();
-      out.jitter.spike_alpha = s.alpha();
-      break;
-    }
-  }
-  const pb::Loss& loss = l.loss();
-  switch (loss.model_case()) {
-    case pb::Loss::MODEL_NOT_SET: break;
-    case pb::Loss::kIndependent:
-      out.loss.kind = impair::LossKind::kIndependent;
-      v.closed(pre + "loss.independent.probability", loss.independent().probability(), 0.0, 1.0);
-      out.loss.probability = loss.independent().probability();
-      break;
-    case pb::Loss::kGilbertElliott: {
-      const pb::GilbertElliottLoss& g = loss.gilbert_elliott();
-      const std::string ge = pre + "loss.gilbert_elliott.";
-      out.loss.kind = impair::LossKind::kGilbertElliott;
-      v.closed(ge + "p_good_to_bad", g.p_good_to_bad(), 0.0, 1.0);
-      v.openClosed(ge + "p_bad_to_good", g.p_bad_to_good(), 0.0, 1.0);
-      v.closed(ge + "loss_good", g.loss_good(), 0.0, 1.0);
-      v.closed(ge + "loss_bad", g.loss_bad(), 0.0, 1.0);
-      out.loss.p_good_to_bad = g.p_good_to_bad();
-      out.loss.p_bad_to_good = g.p_bad_to_good();
-      out.loss.loss_good = g.loss_good();
-      out.loss.loss_bad = g.loss_bad();
-      break;
-    }
-  }
+  out.jitter = detail::convertJitter(l.jitter(), pre + "jitter", v);
+  out.loss = detail::convertLoss(l.loss(), pre + "loss", v);
   switch (l.order()) {
     case pb::DELIVER_BY_RELEASE_TIME: out.ordering = impair::Ordering::kReleaseTime; break;
     case pb::DELIVER_FIFO: out.ordering = impair::Ordering::kFifo; break;

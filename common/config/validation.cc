@@ -368,4 +368,68 @@ quad::control::SdreWeights toSdreWeights(const WeightDiagonals& d) {
   return w;
 }
 
+impair::JitterConfig convertJitter(const pb::Jitter& j, const std::string& path, Validator& v) {
+  const std::string pre = path + ".";
+  impair::JitterConfig out;
+  switch (j.distribution_case()) {
+    case pb::Jitter::DISTRIBUTION_NOT_SET: break;
+    case pb::Jitter::kUniform:
+      out.kind = impair::JitterKind::kUniform;
+      v.closed(pre + "uniform.width_ms", j.uniform().width_ms(), 0.0, 10000.0);
+      out.uniform_width_ms = j.uniform().width_ms();
+      break;
+    case pb::Jitter::kNormal:
+      out.kind = impair::JitterKind::kNormal;
+      v.closed(pre + "normal.stddev_ms", j.normal().stddev_ms(), 0.0, 10000.0);
+      out.normal_stddev_ms = j.normal().stddev_ms();
+      break;
+    case pb::Jitter::kSpikes: {
+      const pb::SpikeJitter& s = j.spikes();
+      out.kind = impair::JitterKind::kSpikes;
+      v.closed(pre + "spikes.probability", s.probability(), 0.0, 1.0);
+      if (v.openClosed(pre + "spikes.min_ms", s.min_ms(), 0.0, 10000.0)) {
+        v.require(pre + "spikes.max_ms", s.max_ms(),
+                  s.max_ms() >= s.min_ms() && s.max_ms() <= 10000.0,
+                  "in [" + pre + "spikes.min_ms (= " + formatDouble(s.min_ms()) +
+                      "), 10000] [ms]");
+      }
+      v.openClosed(pre + "spikes.alpha", s.alpha(), 0.0, 10.0);
+      out.spike_probability = s.probability();
+      out.spike_min_ms = s.min_ms();
+      out.spike_max_ms = s.max_ms();
+      out.spike_alpha = s.alpha();
+      break;
+    }
+  }
+  return out;
+}
+
+impair::LossConfig convertLoss(const pb::Loss& loss, const std::string& path, Validator& v) {
+  const std::string pre = path + ".";
+  impair::LossConfig out;
+  switch (loss.model_case()) {
+    case pb::Loss::MODEL_NOT_SET: break;
+    case pb::Loss::kIndependent:
+      out.kind = impair::LossKind::kIndependent;
+      v.closed(pre + "independent.probability", loss.independent().probability(), 0.0, 1.0);
+      out.probability = loss.independent().probability();
+      break;
+    case pb::Loss::kGilbertElliott: {
+      const pb::GilbertElliottLoss& g = loss.gilbert_elliott();
+      const std::string ge = pre + "gilbert_elliott.";
+      out.kind = impair::LossKind::kGilbertElliott;
+      v.closed(ge + "p_good_to_bad", g.p_good_to_bad(), 0.0, 1.0);
+      v.openClosed(ge + "p_bad_to_good", g.p_bad_to_good(), 0.0, 1.0);
+      v.closed(ge + "loss_good", g.loss_good(), 0.0, 1.0);
+      v.closed(ge + "loss_bad", g.loss_bad(), 0.0, 1.0);
+      out.p_good_to_bad = g.p_good_to_bad();
+      out.p_bad_to_good = g.p_bad_to_good();
+      out.loss_good = g.loss_good();
+      out.loss_bad = g.loss_bad();
+      break;
+    }
+  }
+  return out;
+}
+
 }  // namespace quad::config::detail

@@ -16,6 +16,7 @@
 #include "common/config/experiment.pb.h"
 #include "common/config/system.pb.h"
 #include "common/control/weights.h"
+#include "common/impair/impairment.h"
 #include "common/model/quadrotor.h"
 #include "common/model/quadrotor_params.h"
 #include "common/model/state_envelope.h"
@@ -123,5 +124,11 @@ WeightDiagonals convertWeightDiagonals(const double* q, int nq, const std::strin
 
 /// Q = diag(d.q), R = diag(d.r). No checks.
 quad::control::SdreWeights toSdreWeights(const WeightDiagonals& d);
+
+/// Jitter block at path (e.g. "injection.control_to_plant.jitter"), ranges of system.proto.
+impair::JitterConfig convertJitter(const pb::Jitter& j, const std::string& path, Validator& v);
+
+/// Loss block at path (e.g. "injection.control_to_plant.loss"), ranges of system.proto.
+impair::LossConfig convertLoss(const pb::Loss& loss, const std::string& path, Validator& v);
 
 }  // namespace quad::config::detail
