@@ -105,3 +105,8 @@ quad_add_gtest(delay_margin_cli_test SRC delay_margin_cli_test.cc LABELS process
 target_compile_definitions(delay_margin_cli_test PRIVATE
   QUAD_DELAY_MARGIN_BIN="$<TARGET_FILE:sdre_delay_margin>")
 add_dependencies(delay_margin_cli_test sdre_delay_margin)
+
+# quadlab on small deterministic campaigns (no DDS).
+quad_add_gtest(quadlab_cli_test SRC quadlab_cli_test.cc LABELS process)
+target_compile_definitions(quadlab_cli_test PRIVATE QUAD_QUADLAB_BIN="$<TARGET_FILE:quadlab>")
+add_dependencies(quadlab_cli_test quadlab)
