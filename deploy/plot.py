@@ -3,6 +3,9 @@
 
   plot.py experiment CSV_DIR [--out DIR]
       The paper's Figures 2-4 from sdre_experiment's CSVs: DIR/<weights>.png per weight set.
+  plot.py campaign DIR [--out DIR]
+      Campaign plots from quadlab's DIR/cases.csv: DIR/campaign_<weights>.png per weight set
+      (cost, peak deviation and verdict against injected delay, theoretical margin drawn).
   plot.py run LOG --out DIR [--quad-runlog BIN]
   plot.py run --csv-dir CSV_DIR --out DIR
       Run report from a monitor run log: DIR/run_timeline.png and DIR/run_latency.png. LOG is
@@ -32,7 +35,7 @@ def parse(argv):
         prog="plot.py", description=__doc__,
         epilog="Details: docs/services.md (Plots).",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = parser.add_subparsers(dest="kind", required=True, metavar="{experiment,run}")
+    sub = parser.add_subparsers(dest="kind", required=True, metavar="{experiment,campaign,run}")
     e = sub.add_parser("experiment", help="the paper's Figures 2-4 from sdre_experiment's CSVs",
                        description="One PNG per weight set (angles, angular velocities, "
                        "controls against time; classic and modified SDRE overlaid) from "
@@ -40,6 +43,13 @@ def parse(argv):
     e.add_argument("csv_dir", metavar="CSV_DIR", help="sdre_experiment --out folder")
     e.add_argument("--out", metavar="DIR", help="output folder (default: CSV_DIR)")
     e.add_argument("--check", action="store_true", help="also write <png>.json (plotted data)")
+    c = sub.add_parser("campaign", help="campaign plots from quadlab's cases.csv",
+                       description="One PNG per weight set (cost, peak attitude deviation and "
+                       "the stable/unstable verdict against the injected delay, per group and "
+                       "law, with the theoretical delay margin) from DIR/cases.csv.")
+    c.add_argument("cases_dir", metavar="DIR", help="quadlab --out folder")
+    c.add_argument("--out", metavar="DIR", help="output folder (default: DIR)")
+    c.add_argument("--check", action="store_true", help="also write <png>.json (plotted data)")
     r = sub.add_parser("run", help="run report from a monitor run log",
                        description="run_timeline.png (attitude and controls with swaps, "
                        "failsafe periods and loop events) and run_latency.png (loop latency "
@@ -60,10 +70,12 @@ def parse(argv):
 
 def main(argv):
     args = parse(argv)
-    from plots import common, experiment, run_report
+    from plots import campaign, common, experiment, run_report
     try:
         if args.kind == "experiment":
             written = experiment.plot(args.csv_dir, args.out, args.check)
+        elif args.kind == "campaign":
+            written = campaign.plot(args.cases_dir, args.out, args.check)
         else:
             os.makedirs(args.out, exist_ok=True)
             csv_dir = args.csv_dir

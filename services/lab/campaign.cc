@@ -28,7 +28,7 @@ const std::vector<std::string>& csvHeader() {
       "cost",        "max_attitude_deviation", "deviation_check", "final_attitude_norm",
       "final_norm_check", "failsafe_entries", "failsafe_check", "loop_latency_p99_ms",
       "latency_check", "must_pass",     "verdict",       "theory_margin_periods",
-      "wall_time_s"};
+      "theory_margin_ms", "wall_time_s"};
   return h;
 }
 
@@ -61,6 +61,7 @@ std::vector<std::string> csvFields(const config::CampaignConfig& c, const CaseRe
           g.must_pass ? "1" : "0",
           toString(j.verdict),
           formatFigure(r.theory_margin_periods),
+          formatFigure(r.theory_margin_periods * 1e3 / c.scenario.rate_hz),
           formatFigure(o.wall_time_s)};
 }
 
@@ -229,7 +230,7 @@ Tally tally(const std::vector<CaseResult>& results) {
 std::string resultsTable(const config::CampaignConfig& campaign,
                          const std::vector<CaseResult>& results) {
   // Columns of the CSV shown in the table, in this order (the CSV adds seed, must_pass,
-  // theory_margin_periods and wall_time_s).
+  // theory_margin_periods, theory_margin_ms and wall_time_s).
   static const std::vector<std::pair<std::string, std::string>> kColumns = {
       {"case", "case"},          {"group", "group"},
       {"law", "law"},            {"weights", "weights"},

@@ -26,3 +26,10 @@ add_test(NAME plots_run_report_csv
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(plots_run_report_csv PROPERTIES LABELS unit ENVIRONMENT "${plots_env}"
                      TIMEOUT 120)
+
+# quadlab's cases.csv of a small deterministic campaign (no DDS).
+add_test(NAME plots_campaign
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_plots_test.sh
+                 $<TARGET_FILE:quadlab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(plots_campaign PROPERTIES LABELS process ENVIRONMENT "${plots_env}"
+                     TIMEOUT 300)

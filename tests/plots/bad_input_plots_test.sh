@@ -50,6 +50,15 @@ expect 1 "w_modified.csv': no data rows" -- experiment "$tmp/rows"
 expect 1 "no such folder (expected quad_runlog csv output)" -- run --csv-dir "$tmp/none" --out "$tmp/o"
 expect 1 "states.csv': no such file" -- run --csv-dir "$tmp/empty" --out "$tmp/o"
 expect 1 "no such run log" -- run "$tmp/none.qlog" --out "$tmp/o"
+expect 1 "no such folder (expected quadlab --out)" -- campaign "$tmp/none"
+expect 1 "cases.csv': no such file" -- campaign "$tmp/empty"
+cheader="group,law,weights,jitter,loss,rep,delay_ms,cost,max_attitude_deviation,converging,theory_margin_ms"
+mkdir "$tmp/cnan"; { echo "$cheader"; echo "g,classic,w,none,none,0,1,nan,0,1,3"; } >"$tmp/cnan/cases.csv"
+expect 1 "cases.csv' line 2, column cost: 'nan' is not a finite number" -- campaign "$tmp/cnan"
+mkdir "$tmp/cmargin"; { echo "$cheader"; echo "g,classic,w,none,none,0,1,2,0,1,x"; } >"$tmp/cmargin/cases.csv"
+expect 1 "cases.csv' line 2, column theory_margin_ms: 'x' is not a number" -- campaign "$tmp/cmargin"
+mkdir "$tmp/crows"; echo "$cheader" >"$tmp/crows/cases.csv"
+expect 1 "cases.csv': no data rows" -- campaign "$tmp/crows"
 if ls "$tmp"/*/*.png >/dev/null 2>&1 || ls "$tmp"/o/*.png >/dev/null 2>&1; then
   echo "FAIL: a PNG was written for bad input"; fails=$((fails + 1))
 fi

@@ -3,6 +3,7 @@
 
   check_plots.py experiment CSV_DIR [--sets N]
   check_plots.py run CSV_DIR OUT_DIR [--swaps N]
+  check_plots.py campaign CASES_DIR [--sets N]
 
 For every PNG: it exists, starts with the PNG signature and an IHDR chunk whose width and
 height are the figure's (from the <png>.json sidecar that plot.py --check writes). For every
@@ -85,6 +86,39 @@ def check_experiment(csv_dir, sets):
         for gid, columns in panels.items():
             expected = {f"{c}/{law}": ([float(r["t"]) for r in rows], [float(r[c]) for r in rows])
                         for c in columns for law, rows in data.items()}
+            expect_lines(png, axes[gid], expected)
+    return len(names)
+
+
+def check_campaign(cases_dir, sets):
+    """Every weight set of cases.csv: one line per (group, law, jitter, loss, rep) in each panel,
+    points sorted by delay, and each law's finite theoretical margin as a vertical line."""
+    rows = table(os.path.join(cases_dir, "cases.csv"))
+    names = sorted({r["weights"] for r in rows})
+    if sets is not None and len(names) != sets:
+        raise Mismatch(f"{cases_dir}: {len(names)} weight sets, expected {sets}")
+    panels = {"cost": "cost", "deviation": "max_attitude_deviation", "verdict": "converging"}
+    for w in names:
+        png = os.path.join(cases_dir, f"campaign_{w}.png")
+        axes = sidecar(png)
+        groups = {}
+        for r in rows:
+            if r["weights"] == w:
+                key = "/".join((r["group"], r["law"], r["jitter"], r["loss"], r["rep"]))
+                groups.setdefault(key, []).append(r)
+        margins = {}
+        for r in rows:
+            m = float(r["theory_margin_ms"])
+            if r["weights"] == w and m != float("inf"):
+                margins.setdefault(r["law"], m)
+        for gid, column in panels.items():
+            expected = {}
+            for key, pts in groups.items():
+                pts = sorted(pts, key=lambda r: float(r["delay_ms"]))
+                expected[key] = ([float(r["delay_ms"]) for r in pts],
+                                 [float(r[column]) for r in pts])
+            for law, m in margins.items():
+                expected[f"theory/{law}"] = ([m, m], [0.0, 1.0])
             expect_lines(png, axes[gid], expected)
     return len(names)
 
@@ -181,6 +215,9 @@ def main(argv):
     e = sub.add_parser("experiment")
     e.add_argument("csv_dir")
     e.add_argument("--sets", type=int)
+    c = sub.add_parser("campaign")
+    c.add_argument("cases_dir")
+    c.add_argument("--sets", type=int)
     r = sub.add_parser("run")
     r.add_argument("csv_dir")
     r.add_argument("out_dir")
@@ -189,6 +226,8 @@ def main(argv):
     try:
         if a.kind == "experiment":
             print(f"check_plots: {check_experiment(a.csv_dir, a.sets)} weight sets match")
+        elif a.kind == "campaign":
+            print(f"check_plots: {check_campaign(a.cases_dir, a.sets)} campaign figures match")
         else:
             n = check_run(a.csv_dir, a.out_dir, a.swaps)
             print(f"check_plots: run report matches ({n[0]} states, {n[1]} loop samples, "
