@@ -21,8 +21,8 @@ if [ -z "${FUZZ_SECONDS:-}" ]; then
 fi
 targets=("$@")
 if [ "${#targets[@]}" -eq 0 ]; then
-  targets=(fuzz_system_config fuzz_experiment_config fuzz_runlog_reader fuzz_swap_request
-           fuzz_topic_types)
+  targets=(fuzz_system_config fuzz_experiment_config fuzz_campaign_config fuzz_runlog_reader
+           fuzz_swap_request fuzz_topic_types)
 fi
 for t in "${targets[@]}"; do
   corpus="$build/corpus/$t"

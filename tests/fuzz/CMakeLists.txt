@@ -28,6 +28,7 @@ endfunction()
 
 quad_add_fuzzer(fuzz_system_config SRC fuzz_system_config.cc LIBS quad_config)
 quad_add_fuzzer(fuzz_experiment_config SRC fuzz_experiment_config.cc LIBS quad_config)
+quad_add_fuzzer(fuzz_campaign_config SRC fuzz_campaign_config.cc LIBS quad_config)
 quad_add_fuzzer(fuzz_runlog_reader SRC fuzz_runlog_reader.cc LIBS quad_runlog RUNS 10000)
 quad_add_fuzzer(fuzz_swap_request SRC fuzz_swap_request.cc LIBS quad_control_loop quad_config
                 RUNS 2000)
