@@ -46,6 +46,8 @@ CampaignScenario convertScenario(const pb::CampaignScenario& s, Validator& v) {
     }
   }
   out.x0 = detail::convertInitialState(s.initial_state(), "scenario.initial_state", v);
+  out.max_control_age_periods = s.max_control_age_periods();
+  v.closed("scenario.max_control_age_periods", s.max_control_age_periods(), 0.0, 10000.0);
   return out;
 }
 
@@ -203,16 +205,18 @@ CaseGroupConfig convertGroup(const pb::CaseGroup& g, const std::string& path, bo
     JitterValue j;
     j.config = detail::convertJitter(g.jitter(i), indexed(path + ".jitter", i), v);
     j.label = jitterLabel(j.config);
+    j.message = g.jitter(i);
     out.jitter.push_back(j);
   }
-  if (out.jitter.empty()) out.jitter.push_back({"none", {}});
+  if (out.jitter.empty()) out.jitter.push_back({"none", {}, {}});
   for (int i = 0; i < g.loss_size(); ++i) {
     LossValue l;
     l.config = detail::convertLoss(g.loss(i), indexed(path + ".loss", i), v);
     l.label = lossLabel(l.config);
+    l.message = g.loss(i);
     out.loss.push_back(l);
   }
-  if (out.loss.empty()) out.loss.push_back({"none", {}});
+  if (out.loss.empty()) out.loss.push_back({"none", {}, {}});
   out.repetitions = g.repetitions();
   if (v.closed(path + ".repetitions", g.repetitions(), 1.0, kMaxRepetitions) && !realtime &&
       g.repetitions() != 1) {
@@ -310,6 +314,15 @@ CampaignConfig parseCampaignConfig(const std::string& text, const std::string& s
     t.max_delay_periods = m.max_delay_periods();
     v.closed("margin.max_delay_periods", m.max_delay_periods(), 1.0,
              static_cast<double>(sim::kMaxDelayPeriods));
+    if (m.has_realtime_max_delay_ms()) {
+      if (!realtime) {
+        v.fail("margin.realtime_max_delay_ms: CAMPAIGN_REALTIME only (it flies over DDS); mode "
+               "is CAMPAIGN_DETERMINISTIC");
+      } else {
+        v.openClosed("margin.realtime_max_delay_ms", m.realtime_max_delay_ms(), 0.0, 10000.0);
+      }
+      t.realtime_max_delay_ms = m.realtime_max_delay_ms();
+    }
     out.margin = t;
   }
 

@@ -40,6 +40,7 @@ struct CampaignScenario {
   double rate_hz;                   ///< loop rate [Hz], in [1, 10000]
   double dt_s;                      ///< 1 / rate_hz [s]
   long steps;                       ///< duration_s * rate_hz, an integer >= 8
+  long max_control_age_periods;     ///< realtime: plant.max_control_age_periods, 0 = per case
 };
 
 /// The criteria of a case; an empty optional is not checked.
@@ -54,10 +55,12 @@ struct PassCriteria {
 struct JitterValue {
   std::string label;
   impair::JitterConfig config;
+  pb::Jitter message;  ///< as written in the spec (empty for "none")
 };
 struct LossValue {
   std::string label;
   impair::LossConfig config;
+  pb::Loss message;  ///< as written in the spec (empty for "none")
 };
 
 struct CaseGroupConfig {
@@ -76,6 +79,8 @@ struct MarginTableConfig {
   std::vector<control::ControllerKind> laws;
   std::vector<NamedWeights> weights;
   long max_delay_periods;  ///< [periods], in [1, 10000]
+  /// Realtime only: bisect the real-time margin up to this delay [ms], in (0, 10000].
+  std::optional<double> realtime_max_delay_ms;
 };
 
 struct CampaignConfig {

@@ -381,39 +381,76 @@ std::string measuredText(const MarginRow& row, long max_delay_periods) {
   return std::to_string(row.first_diverging);
 }
 
+std::string realtimeText(const MarginRow& row, double realtime_max_delay_ms, double rate_hz) {
+  if (!row.realtime_measured) return "-";
+  if (!row.realtime_undelayed_converges) return "none";
+  if (!row.realtime_found) return "> " + formatFigure(realtime_max_delay_ms * rate_hz / 1e3);
+  return formatFigure(row.realtime_first_diverging_periods);
+}
+
 std::string marginsCsv(const std::vector<MarginRow>& rows, double rate_hz) {
   std::string out =
       "law,weights,rate_hz,theory_margin_periods,theory_margin_ms,theory_critical_periods,"
       "crossover_rad_s,phase_margin_deg,undelayed_converges,measured_found,"
-      "measured_first_diverging_periods,measured_runs,measured_wall_time_s\n";
+      "measured_first_diverging_periods,measured_runs,measured_wall_time_s,"
+      "realtime_undelayed_converges,realtime_found,realtime_first_diverging_ms,"
+      "realtime_first_diverging_periods,realtime_first_diverging_lag_periods,realtime_runs,"
+      "realtime_wall_time_s\n";
   for (const auto& r : rows) {
     out += std::string(lawName(r.law)) + "," + r.weights + "," + formatFigure(rate_hz) + "," +
            formatFigure(r.theory_periods) + "," + formatFigure(r.theory_ms) + "," +
            std::to_string(r.theory_critical_periods) + "," + formatFigure(r.crossover_rad_s) + "," +
            formatFigure(r.phase_margin_deg) + "," + (r.undelayed_converges ? "1" : "0") + "," +
            (r.found ? "1" : "0") + "," + std::to_string(r.first_diverging) + "," +
-           std::to_string(r.runs) + "," + formatFigure(r.wall_time_s) + "\n";
+           std::to_string(r.runs) + "," + formatFigure(r.wall_time_s);
+    if (r.realtime_measured) {
+      out += std::string(",") + (r.realtime_undelayed_converges ? "1" : "0") + "," +
+             (r.realtime_found ? "1" : "0") + "," + formatFigure(r.realtime_first_diverging_ms) +
+             "," + formatFigure(r.realtime_first_diverging_periods) + "," +
+             formatFigure(r.realtime_first_diverging_lag_periods) + "," +
+             std::to_string(r.realtime_runs) + "," + formatFigure(r.realtime_wall_time_s);
+    } else {
+      out += ",,,,,,,";
+    }
+    out += "\n";
   }
   return out;
 }
 
-std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_periods) {
+std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_periods,
+                         double realtime_max_delay_ms, double rate_hz) {
+  const bool realtime =
+      std::any_of(rows.begin(), rows.end(), [](const MarginRow& r) { return r.realtime_measured; });
   std::string out;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5s %8s\n", "weights",
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5s %8s", "weights",
                 "law", "tau[T]", "tau[ms]", "d_th", "w_c", "PM[deg]", "d_meas", "runs",
                 "time[s]");
   out += buf;
+  if (realtime) {
+    std::snprintf(buf, sizeof buf, " | %8s %7s %5s %8s", "d_rt[T]", "lag[T]", "runs", "time[s]");
+    out += buf;
+  }
+  out += "\n";
   for (const auto& r : rows) {
     const std::string d_th =
         r.theory_critical_periods < 0 ? std::string("inf") : std::to_string(r.theory_critical_periods);
-    std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5d %8s\n",
+    std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5d %8s",
                   r.weights.c_str(), lawName(r.law), formatFigure(r.theory_periods).c_str(),
                   formatFigure(r.theory_ms).c_str(), d_th.c_str(),
                   formatFigure(r.crossover_rad_s).c_str(), formatFigure(r.phase_margin_deg).c_str(),
                   measuredText(r, max_delay_periods).c_str(), r.runs,
                   formatFigure(r.wall_time_s).c_str());
     out += buf;
+    if (realtime) {
+      std::snprintf(buf, sizeof buf, " | %8s %7s %5d %8s",
+                    realtimeText(r, realtime_max_delay_ms, rate_hz).c_str(),
+                    r.realtime_measured ? formatFigure(r.realtime_first_diverging_lag_periods).c_str()
+                                        : "-",
+                    r.realtime_runs, formatFigure(r.realtime_wall_time_s).c_str());
+      out += buf;
+    }
+    out += "\n";
   }
   return out;
 }

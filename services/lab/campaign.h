@@ -151,15 +151,31 @@ struct MarginRow {
   long first_diverging = 0;       ///< d_meas [periods]
   int runs = 0;                   ///< runs the bisection flew
   double wall_time_s = 0.0;       ///< its wall time [s]
+  // Real-time bisection over DDS (services/lab/realtime/realtime_margin.h), when measured.
+  bool realtime_measured = false;
+  bool realtime_undelayed_converges = false;
+  bool realtime_found = false;               ///< a diverging delay up to the maximum was found
+  double realtime_first_diverging_ms = 0.0;  ///< [ms]
+  double realtime_first_diverging_periods = 0.0;
+  /// The whole-period delay the first diverging run flew with (its median seq - answered_seq).
+  double realtime_first_diverging_lag_periods = 0.0;
+  int realtime_runs = 0;
+  double realtime_wall_time_s = 0.0;  ///< [s]
 };
 
 /// "d_meas" as printed: the number, "none" (d = 0 does not converge) or "> max".
 std::string measuredText(const MarginRow& row, long max_delay_periods);
 
-/// DIR/margins.csv: header and one line per row.
+/// The real-time margin as printed: the delay in periods, "none", "> max" or "-" (not
+/// measured).
+std::string realtimeText(const MarginRow& row, double realtime_max_delay_ms, double rate_hz);
+
+/// DIR/margins.csv: header and one line per row (the realtime_* fields empty when not
+/// measured).
 std::string marginsCsv(const std::vector<MarginRow>& rows, double rate_hz);
 
-/// The margin table as printed.
-std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_periods);
+/// The margin table as printed; the real-time columns when any row has them.
+std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_periods,
+                         double realtime_max_delay_ms, double rate_hz);
 
 }  // namespace quad::lab
