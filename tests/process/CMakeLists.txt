@@ -130,3 +130,13 @@ add_dependencies(delay_margin_cli_test sdre_delay_margin)
 quad_add_gtest(quadlab_cli_test SRC quadlab_cli_test.cc LABELS process)
 target_compile_definitions(quadlab_cli_test PRIVATE QUAD_QUADLAB_BIN="$<TARGET_FILE:quadlab>")
 add_dependencies(quadlab_cli_test quadlab)
+
+# quadlab on a CAMPAIGN_REALTIME campaign over real Fast DDS (domain 200; serial: real time).
+if(QUAD_BUILD_DDS_TESTS)
+quad_add_gtest(quadlab_realtime_test SRC quadlab_realtime_test.cc LABELS dds RUN_SERIAL)
+target_compile_definitions(quadlab_realtime_test PRIVATE
+  QUAD_QUADLAB_BIN="$<TARGET_FILE:quadlab>"
+  QUAD_SERVICES_BIN_DIR="${PROJECT_BINARY_DIR}/services"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(quadlab_realtime_test quadlab quad_plant quad_controller)
+endif()

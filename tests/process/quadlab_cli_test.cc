@@ -71,7 +71,8 @@ class QuadlabCli : public ::testing::Test {
 TEST_F(QuadlabCli, HelpExitsZeroAndStatesModesCriteriaOutputsAndExitStatus) {
   const auto r = run({"--help"});
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* word : {"--campaign", "--out", "CAMPAIGN_DETERMINISTIC", "CAMPAIGN_REALTIME",
+  for (const char* word : {"--campaign", "--out", "--bin-dir", "--domain", "--profiles",
+                           "CAMPAIGN_DETERMINISTIC", "CAMPAIGN_REALTIME",
                            "max_attitude_deviation", "no_failsafe", "cases.csv", "junit.xml",
                            "margins.csv", "<skipped>", "Exit status", "[ms]", "[rad, rad/s]"}) {
     EXPECT_THAT(r.out, HasSubstr(word));
@@ -95,6 +96,9 @@ TEST_F(QuadlabCli, BadArgumentsAndBadSpecsExitTwoNamingTheOffender) {
                                             "normal { stddev_ms: 1 } } }")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("case_group[0].jitter: CAMPAIGN_REALTIME only"));
+  r = run({"--campaign", write("ok.pb.txt", campaign("0")), "--domain", "300"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--domain '300': must be a whole number in [0, 232]"));
   EXPECT_FALSE(std::ifstream(out("o") + "/cases.csv").good());
 }
 

@@ -161,6 +161,13 @@ TEST(CampaignConfig, RejectsOutOfRangeFieldsNamingPathAndRange) {
        "margin.max_delay_periods = 0: must be in [1, 10000]"},
       {"name: \"c\" case_group { name: \"g\" } system_config: \"\"",
        "system_config: must name a file"},
+      {"name: \"c\" scenario { max_control_age_periods: 10001 } case_group { name: \"g\" }",
+       "scenario.max_control_age_periods = 10001: must be in [0, 10000]"},
+      {"name: \"c\" case_group { name: \"g\" } margin { realtime_max_delay_ms: 5 }",
+       "margin.realtime_max_delay_ms: CAMPAIGN_REALTIME only"},
+      {"name: \"c\" mode: CAMPAIGN_REALTIME case_group { name: \"g\" } margin { "
+       "realtime_max_delay_ms: 0 }",
+       "margin.realtime_max_delay_ms = 0: must be in (0, 10000]"},
   };
   for (const auto& c : cases) {
     EXPECT_TRUE(HasSubstr(errorOf(c.text), c.expected)) << c.text;

@@ -14,6 +14,7 @@
 #include "common/config/campaign_config.h"
 #include "services/lab/campaign.h"
 #include "services/lab/offline_runner.h"
+#include "services/lab/realtime_cases.h"
 
 namespace {
 
@@ -276,6 +277,98 @@ TEST(LabOffline, AttitudeDeviationIsTheInfinityNormOverTheCommonRows) {
   a.x[2](6) = 7.0;   // beyond b's rows: not compared
   EXPECT_DOUBLE_EQ(quad::lab::attitudeDeviation(a, b), 0.5);
   EXPECT_EQ(quad::lab::attitudeDeviation(a, quad::sim::Trajectory{}), 0.0);
+}
+
+TEST(LabRealtime, TheCaseConfigCarriesScenarioLawWeightsAndInjectionAndValidates) {
+  // GIVEN a real-time campaign at 500 Hz with a 6-period delay, 2 ms uniform jitter and loss
+  const CampaignConfig c = parse(
+      "name: \"rt\" mode: CAMPAIGN_REALTIME seed: 11 scenario { duration_s: 2 rate_hz: 500 "
+      "initial_state: [0, 0, 0, 0, 1, 0, 0.5, 0, 0.25, 0, 0.1, 0] }\n"
+      "case_group { name: \"g\" law: CONTROLLER_MODIFIED weights { name: \"w\" q_diag: "
+      "[1, 2, 3, 4, 5, 6] r_diag: [7, 8, 9] } delay_periods: [0, 6] jitter { uniform { "
+      "width_ms: 2 } } loss { independent { probability: 0.05 } } repetitions: 2 }");
+  const auto cases = quad::lab::expandCases(c);
+  ASSERT_EQ(cases.size(), 4u);
+  const quad::lab::CaseSpec& s = cases[3];  // delay 6, repetition 1
+  const quad::config::pb::SystemConfig m = quad::lab::realtimeCaseConfig(c, s);
+  // THEN the config holds the scenario, the law, the weights and the injection
+  EXPECT_EQ(m.loop().rate_hz(), 500.0);
+  EXPECT_EQ(m.plant().mode(), quad::config::pb::PLANT_REALTIME);
+  EXPECT_EQ(m.plant().duration_s(), 2.0);
+  ASSERT_EQ(m.plant().initial_state_size(), 12);
+  EXPECT_EQ(m.plant().initial_state(8), 0.25);
+  EXPECT_EQ(m.controller().initial_controller(), quad::config::pb::CONTROLLER_MODIFIED);
+  ASSERT_EQ(m.controller().weights().q_diag_size(), 6);
+  EXPECT_EQ(m.controller().weights().q_diag(5), 6.0);
+  EXPECT_EQ(m.controller().weights().r_diag(2), 9.0);
+  EXPECT_EQ(m.injection().seed(), 12u);  // campaign seed + repetition
+  EXPECT_FALSE(m.injection().has_state_to_controller());
+  const auto& link = m.injection().control_to_plant();
+  EXPECT_DOUBLE_EQ(link.delay_ms(), 12.0);  // 6 periods at 500 Hz
+  EXPECT_EQ(link.jitter().uniform().width_ms(), 2.0);
+  EXPECT_EQ(link.loss().independent().probability(), 0.05);
+  // late controls up to (12 + 2) ms = 7 periods + 20 old are applied; the failsafe waits 7 more
+  EXPECT_EQ(m.plant().max_control_age_periods(), 27u);
+  EXPECT_EQ(m.plant().failsafe_after_periods(), 20u + 7u);
+  // and it is a valid system config
+  const auto typed = quad::config::validateSystemConfig(m, "case");
+  EXPECT_EQ(typed.plant.max_control_age_periods, 27);
+  ASSERT_TRUE(typed.injection.control_to_plant.has_value());
+  EXPECT_EQ(typed.injection.control_to_plant->loss.kind, quad::impair::LossKind::kIndependent);
+  EXPECT_NO_THROW(quad::config::parseSystemConfig(quad::lab::realtimeCaseConfigText(c, s), "t"));
+}
+
+TEST(LabRealtime, AnUndelayedCaseHasNoInjectionStageAndAFixedAgeIsKept) {
+  const CampaignConfig c = parse(
+      "name: \"rt\" mode: CAMPAIGN_REALTIME scenario { max_control_age_periods: 5 } "
+      "case_group { name: \"g\" law: CONTROLLER_CLASSIC weights { name: \"w\" q_diag: 1 "
+      "r_diag: 1 } }");
+  const auto m = quad::lab::realtimeCaseConfig(c, quad::lab::expandCases(c).at(0));
+  EXPECT_FALSE(m.injection().has_control_to_plant());
+  EXPECT_EQ(m.plant().max_control_age_periods(), 5u);
+  EXPECT_EQ(m.plant().failsafe_after_periods(), 20u);
+  EXPECT_EQ(m.controller().initial_controller(), quad::config::pb::CONTROLLER_CLASSIC);
+}
+
+TEST(LabRealtime, JitterBoundsAreTheDocumentedOnes) {
+  quad::impair::JitterConfig j;
+  EXPECT_EQ(quad::lab::jitterBoundMs(j), 0.0);
+  j.kind = quad::impair::JitterKind::kNormal;
+  j.normal_stddev_ms = 1.5;
+  EXPECT_EQ(quad::lab::jitterBoundMs(j), 6.0);
+  j.kind = quad::impair::JitterKind::kSpikes;
+  j.spike_max_ms = 40;
+  EXPECT_EQ(quad::lab::jitterBoundMs(j), 40.0);
+}
+
+TEST(LabRealtime, ARealtimeOutcomeTakesTheRunsFiguresAndATerminalPlantStops) {
+  const CampaignConfig c = parse(
+      "name: \"rt\" mode: CAMPAIGN_REALTIME scenario { duration_s: 0.5 } case_group { name: "
+      "\"g\" law: CONTROLLER_MODIFIED weights { name: \"w\" q_diag: 1 r_diag: 1 } }");
+  quad::lab::OfflineRunner runner(c);
+  const auto spec = quad::lab::expandCases(c).at(0);
+  quad::lab::RealtimeRunResult run;
+  run.trajectory = runner.reference(spec.law, spec.weights);  // as if flown exactly offline
+  run.failsafe_entries = 0;
+  run.loop_latency_p99_ms = 0.25;
+  run.wall_time_s = 1.5;
+  auto o = quad::lab::realtimeOutcome(run, runner, spec);
+  EXPECT_EQ(o.stop, Stop::kNone);
+  EXPECT_EQ(o.max_attitude_deviation, 0.0);
+  EXPECT_TRUE(o.converging);
+  EXPECT_EQ(*o.loop_latency_p99_ms, 0.25);
+  EXPECT_EQ(o.wall_time_s, 1.5);
+  run.failsafe_entries = 2;
+  o = quad::lab::realtimeOutcome(run, runner, spec);
+  EXPECT_EQ(o.failsafe_entries, 2);
+  EXPECT_FALSE(o.converging);  // the hover failsafe is not the law under test
+  run.failsafe_entries = 0;
+  run.terminal = true;
+  run.trajectory.left_envelope = true;
+  o = quad::lab::realtimeOutcome(run, runner, spec);
+  EXPECT_EQ(o.stop, Stop::kLeftEnvelope);
+  EXPECT_THAT(o.stop_detail, HasSubstr("terminal safe state"));
+  EXPECT_FALSE(o.converging);
 }
 
 }  // namespace
