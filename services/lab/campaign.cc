@@ -123,6 +123,7 @@ const char* toString(Verdict v) {
     case Verdict::kPass: return "PASS";
     case Verdict::kFail: return "FAIL";
     case Verdict::kFailInformative: return "FAIL-INFO";
+    case Verdict::kError: return "ERROR";
   }
   return "PASS";
 }
@@ -180,6 +181,7 @@ CaseJudgement judge(const config::PassCriteria& criteria, bool must_pass,
   }
   const bool pass = j.deviation.pass && j.final_norm.pass && j.failsafe.pass && j.latency.pass;
   j.verdict = pass ? Verdict::kPass : (must_pass ? Verdict::kFail : Verdict::kFailInformative);
+  if (outcome.stop == Stop::kRuntimeError) j.verdict = Verdict::kError;
   return j;
 }
 
@@ -222,6 +224,7 @@ Tally tally(const std::vector<CaseResult>& results) {
       case Verdict::kPass: ++t.passed; break;
       case Verdict::kFail: ++t.failed; break;
       case Verdict::kFailInformative: ++t.failed_informative; break;
+      case Verdict::kError: ++t.errors; break;
     }
   }
   return t;
@@ -280,7 +283,8 @@ std::string resultsTable(const config::CampaignConfig& campaign,
   const Tally t = tally(results);
   out += std::to_string(results.size()) + " cases: " + std::to_string(t.passed) + " passed, " +
          std::to_string(t.failed) + " failed (must pass), " + std::to_string(t.failed_informative) +
-         " failed (informative)\n";
+         " failed (informative)" + (t.errors > 0 ? ", " + std::to_string(t.errors) + " errors" : "") +
+         "\n";
   return out;
 }
 
@@ -331,8 +335,8 @@ std::string junitXml(const config::CampaignConfig& campaign,
     const Tally t = tally(copy);
     total_time += time;
     body << "  <testsuite name=" << attr(g.name) << " tests=\"" << mine.size()
-         << "\" failures=\"" << t.failed << "\" errors=\"0\" skipped=\"" << t.failed_informative
-         << "\" time=\"" << seconds(time) << "\">\n";
+         << "\" failures=\"" << t.failed << "\" errors=\"" << t.errors << "\" skipped=\""
+         << t.failed_informative << "\" time=\"" << seconds(time) << "\">\n";
     body << "    <properties>\n"
          << "      <property name=\"mode\" value=" << attr(config::toString(campaign.mode))
          << "/>\n"
@@ -347,6 +351,9 @@ std::string junitXml(const config::CampaignConfig& campaign,
       if (r->judgement.verdict == Verdict::kFail) {
         body << "      <failure type=\"criteria\" message=" << attr(violations) << ">"
              << xmlEscape(violations) << "</failure>\n";
+      } else if (r->judgement.verdict == Verdict::kError) {
+        body << "      <error type=\"runtime\" message=" << attr(o.stop_detail) << ">"
+             << xmlEscape(o.stop_detail) << "</error>\n";
       } else if (r->judgement.verdict == Verdict::kFailInformative) {
         body << "      <skipped message="
              << attr("informative case (must_pass: false) failed: " + violations) << "/>\n";
@@ -369,8 +376,8 @@ std::string junitXml(const config::CampaignConfig& campaign,
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<testsuites name=" << attr(campaign.name) << " tests=\"" << results.size()
-      << "\" failures=\"" << t.failed << "\" errors=\"0\" skipped=\"" << t.failed_informative
-      << "\" time=\"" << seconds(total_time) << "\">\n"
+      << "\" failures=\"" << t.failed << "\" errors=\"" << t.errors << "\" skipped=\""
+      << t.failed_informative << "\" time=\"" << seconds(total_time) << "\">\n"
       << body.str() << "</testsuites>\n";
   return xml.str();
 }

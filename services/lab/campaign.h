@@ -74,8 +74,9 @@ enum class Verdict {
   kPass,
   kFail,             ///< a must-pass case with a violated criterion
   kFailInformative,  ///< an informative case with a violated criterion (the campaign passes)
+  kError,            ///< the run itself failed (Stop::kRuntimeError): no figures to judge
 };
-/// "PASS", "FAIL", "FAIL-INFO".
+/// "PASS", "FAIL", "FAIL-INFO", "ERROR".
 const char* toString(Verdict v);
 
 /// The four criteria of campaign.proto's PassCriteria, in its order.
@@ -88,7 +89,8 @@ struct CaseJudgement {
 
 /// Judges an outcome. A stopped run (outcome.stop != kNone) violates the deviation and final
 /// norm criteria whatever its figures; a REALTIME outcome without a latency figure violates
-/// max_loop_latency_p99_ms.
+/// max_loop_latency_p99_ms. A run that failed (Stop::kRuntimeError) is Verdict::kError in
+/// every group.
 CaseJudgement judge(const config::PassCriteria& criteria, bool must_pass,
                     const CaseOutcome& outcome);
 
@@ -114,7 +116,8 @@ std::string casesCsv(const config::CampaignConfig& campaign,
                      const std::vector<CaseResult>& results);
 
 /// The results table: one row per case, the same figures as the CSV (same formatting), then a
-/// summary line "N cases: P passed, F failed (must pass), I failed (informative)".
+/// summary line "N cases: P passed, F failed (must pass), I failed (informative)" (and ", E
+/// errors" when a run failed).
 std::string resultsTable(const config::CampaignConfig& campaign,
                          const std::vector<CaseResult>& results);
 
@@ -125,13 +128,14 @@ std::string xmlEscape(const std::string& text);
 /// The JUnit XML report: <testsuites> named after the campaign, one <testsuite> per group, one
 /// <testcase> per case. A failing must-pass case holds <failure message="violations">; a failing
 /// informative case holds <skipped message="informative case failed: violations"> (CI shows it,
-/// the build does not fail); every case's figures are in its <system-out>.
+/// the build does not fail); a case whose run failed holds <error message="reason">; every
+/// case's figures are in its <system-out>.
 std::string junitXml(const config::CampaignConfig& campaign,
                      const std::vector<CaseResult>& results);
 
 /// Counts of a result set.
 struct Tally {
-  long passed = 0, failed = 0, failed_informative = 0;
+  long passed = 0, failed = 0, failed_informative = 0, errors = 0;
 };
 Tally tally(const std::vector<CaseResult>& results);
 

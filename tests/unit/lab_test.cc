@@ -137,6 +137,29 @@ TEST(LabCriteria, AStoppedRunFailsTheTrajectoryCriteriaAndAnInformativeCaseIsMar
   EXPECT_STREQ(quad::lab::toString(Verdict::kFailInformative), "FAIL-INFO");
 }
 
+TEST(LabFormat, AFailedRunIsAnErrorInTheTallyAndTheJunitReport) {
+  // GIVEN an informative group whose only case's run failed, with no criteria at all
+  const CampaignConfig c = parse(
+      "name: \"e\" case_group { name: \"g\" must_pass: false law: CONTROLLER_CLASSIC weights "
+      "{ name: \"w\" q_diag: 1 r_diag: 1 } }");
+  CaseResult r;
+  r.spec = quad::lab::expandCases(c).at(0);
+  r.outcome.stop = Stop::kRuntimeError;
+  r.outcome.stop_detail = "quad_plant exited 1: <no first control>";
+  r.judgement = quad::lab::judge(c.groups[0].criteria, false, r.outcome);
+  // THEN it is an error, not a pass, and the report says why
+  EXPECT_EQ(r.judgement.verdict, Verdict::kError);
+  const std::vector<CaseResult> results{r};
+  EXPECT_EQ(quad::lab::tally(results).errors, 1);
+  const std::string xml = quad::lab::junitXml(c, results);
+  EXPECT_THAT(xml, HasSubstr("tests=\"1\" failures=\"0\" errors=\"1\" skipped=\"0\""));
+  EXPECT_THAT(xml, HasSubstr("<error type=\"runtime\" message=\"quad_plant exited 1: &lt;no "
+                             "first control&gt;\">"));
+  EXPECT_THAT(quad::lab::resultsTable(c, results),
+              HasSubstr("1 cases: 0 passed, 0 failed (must pass), 0 failed (informative), 1 "
+                        "errors"));
+}
+
 TEST(LabFormat, XmlEscapeHandlesMarkupQuotesAndControlCharacters) {
   EXPECT_EQ(quad::lab::xmlEscape("a<b>&\"c\"'d'"), "a&lt;b&gt;&amp;&quot;c&quot;&apos;d&apos;");
   EXPECT_EQ(quad::lab::xmlEscape(std::string("x\x01y\tz\n", 6)), "x?y\tz\n");
