@@ -51,8 +51,8 @@ CampaignScenario convertScenario(const pb::CampaignScenario& s, Validator& v) {
   return out;
 }
 
-std::vector<control::ControllerKind> convertLaws(
-    const google::protobuf::RepeatedField<int>& laws, const std::string& path, Validator& v) {
+std::vector<control::ControllerKind> convertLaws(const google::protobuf::RepeatedField<int>& laws,
+                                                 const std::string& path, Validator& v) {
   if (laws.empty()) return {control::ControllerKind::kClassic, control::ControllerKind::kModified};
   std::vector<control::ControllerKind> out;
   std::set<int> seen;
@@ -64,7 +64,8 @@ std::vector<control::ControllerKind> convertLaws(
       continue;
     }
     if (!seen.insert(law).second) {
-      v.fail(indexed(path, i) + " = " + pb::ControllerType_Name(static_cast<pb::ControllerType>(law)) +
+      v.fail(indexed(path, i) + " = " +
+             pb::ControllerType_Name(static_cast<pb::ControllerType>(law)) +
              ": listed twice (each law at most once)");
       continue;
     }
@@ -114,9 +115,9 @@ std::vector<long> convertDelays(const pb::CaseGroup& g, const std::string& path,
     const bool first_ok = v.closed(pre + "first", r.first(), 0.0, max_delay);
     bool last_ok = false;
     if (first_ok) {
-      last_ok = v.require(pre + "last", r.last(), r.last() >= r.first() && r.last() <= max_delay,
-                          "in [" + pre + "first (= " + std::to_string(r.first()) +
-                              "), 10000] [periods]");
+      last_ok =
+          v.require(pre + "last", r.last(), r.last() >= r.first() && r.last() <= max_delay,
+                    "in [" + pre + "first (= " + std::to_string(r.first()) + "), 10000] [periods]");
     }
     const bool step_ok = v.closed(pre + "step", r.step(), 1.0, max_delay);
     if (first_ok && last_ok && step_ok) {
@@ -174,7 +175,8 @@ PassCriteria convertCriteria(const pb::PassCriteria& c, const std::string& path,
   out.no_failsafe = c.no_failsafe();
   if (c.has_max_loop_latency_p99_ms()) {
     if (!realtime) {
-      v.fail(pre + "max_loop_latency_p99_ms: CAMPAIGN_REALTIME only (the deterministic loop has "
+      v.fail(pre +
+             "max_loop_latency_p99_ms: CAMPAIGN_REALTIME only (the deterministic loop has "
              "no loop latency); mode is CAMPAIGN_DETERMINISTIC");
     } else {
       v.openClosed(pre + "max_loop_latency_p99_ms", c.max_loop_latency_p99_ms(), 0.0,
@@ -197,8 +199,9 @@ CaseGroupConfig convertGroup(const pb::CaseGroup& g, const std::string& path, bo
   out.laws = convertLaws(g.law(), path + ".law", v);
   out.weights = convertWeightList(g.weights(), path + ".weights", v);
   out.delay_periods = convertDelays(g, path, v);
-  const std::string rt_only = ": CAMPAIGN_REALTIME only (the deterministic loop delays by whole "
-                              "periods, without jitter or loss); mode is CAMPAIGN_DETERMINISTIC";
+  const std::string rt_only =
+      ": CAMPAIGN_REALTIME only (the deterministic loop delays by whole "
+      "periods, without jitter or loss); mode is CAMPAIGN_DETERMINISTIC";
   if (!realtime && g.jitter_size() > 0) v.fail(path + ".jitter" + rt_only);
   if (!realtime && g.loss_size() > 0) v.fail(path + ".loss" + rt_only);
   for (int i = 0; i < g.jitter_size(); ++i) {
@@ -316,8 +319,9 @@ CampaignConfig parseCampaignConfig(const std::string& text, const std::string& s
              static_cast<double>(sim::kMaxDelayPeriods));
     if (m.has_realtime_max_delay_ms()) {
       if (!realtime) {
-        v.fail("margin.realtime_max_delay_ms: CAMPAIGN_REALTIME only (it flies over DDS); mode "
-               "is CAMPAIGN_DETERMINISTIC");
+        v.fail(
+            "margin.realtime_max_delay_ms: CAMPAIGN_REALTIME only (it flies over DDS); mode "
+            "is CAMPAIGN_DETERMINISTIC");
       } else {
         v.openClosed("margin.realtime_max_delay_ms", m.realtime_max_delay_ms(), 0.0, 10000.0);
       }
@@ -343,19 +347,17 @@ CampaignConfig parseCampaignConfig(const std::string& text, const std::string& s
   }
   // The scenario's initial state must be one the plant may fly.
   Validator envelope_check(source_name);
-  detail::checkInsideEnvelope(out.scenario.x0, "scenario.initial_state",
-                              out.system.plant.state_envelope,
-                              (out.system_config_path.empty() ? std::string("<defaults>")
-                                                              : out.system_config_path) +
-                                  " plant.state_envelope",
-                              envelope_check);
+  detail::checkInsideEnvelope(
+      out.scenario.x0, "scenario.initial_state", out.system.plant.state_envelope,
+      (out.system_config_path.empty() ? std::string("<defaults>") : out.system_config_path) +
+          " plant.state_envelope",
+      envelope_check);
   if (!envelope_check.errors().empty()) detail::throwErrors(envelope_check.errors());
   return out;
 }
 
 CampaignConfig loadCampaignConfig(const std::string& path) {
-  return parseCampaignConfig(detail::readConfigFile(path, "campaign config"), path,
-                             folderOf(path));
+  return parseCampaignConfig(detail::readConfigFile(path, "campaign config"), path, folderOf(path));
 }
 
 }  // namespace quad::config

@@ -64,7 +64,7 @@ struct LossValue {
 };
 
 struct CaseGroupConfig {
-  std::string name;  ///< [a-z0-9_]+, unique within the campaign
+  std::string name;                           ///< [a-z0-9_]+, unique within the campaign
   std::vector<control::ControllerKind> laws;  ///< at least one, no law twice
   std::vector<NamedWeights> weights;          ///< at least one, names unique
   std::vector<long> delay_periods;            ///< at least one, each in [0, 10000] [periods]

@@ -8,7 +8,9 @@
 namespace quad::lab {
 namespace {
 
-const char* lawName(control::ControllerKind k) { return control::toString(k); }
+const char* lawName(control::ControllerKind k) {
+  return control::toString(k);
+}
 
 std::string check(const CriterionResult& c) {
   if (!c.checked) return "-";
@@ -21,14 +23,32 @@ std::string latencyText(const CaseOutcome& o) {
 
 /// The CSV's columns; the table shows a subset with the same text per field.
 const std::vector<std::string>& csvHeader() {
-  static const std::vector<std::string> h = {
-      "case",        "group",           "law",           "weights",
-      "delay_periods", "delay_ms",      "jitter",        "loss",
-      "rep",         "seed",            "stop",          "converging",
-      "cost",        "max_attitude_deviation", "deviation_check", "final_attitude_norm",
-      "final_norm_check", "failsafe_entries", "failsafe_check", "loop_latency_p99_ms",
-      "latency_check", "must_pass",     "verdict",       "theory_margin_periods",
-      "theory_margin_ms", "wall_time_s"};
+  static const std::vector<std::string> h = {"case",
+                                             "group",
+                                             "law",
+                                             "weights",
+                                             "delay_periods",
+                                             "delay_ms",
+                                             "jitter",
+                                             "loss",
+                                             "rep",
+                                             "seed",
+                                             "stop",
+                                             "converging",
+                                             "cost",
+                                             "max_attitude_deviation",
+                                             "deviation_check",
+                                             "final_attitude_norm",
+                                             "final_norm_check",
+                                             "failsafe_entries",
+                                             "failsafe_check",
+                                             "loop_latency_p99_ms",
+                                             "latency_check",
+                                             "must_pass",
+                                             "verdict",
+                                             "theory_margin_periods",
+                                             "theory_margin_ms",
+                                             "wall_time_s"};
   return h;
 }
 
@@ -174,9 +194,9 @@ CaseJudgement judge(const config::PassCriteria& criteria, bool must_pass,
       j.latency.violation = "max_loop_latency_p99_ms: no loop latency measured";
     } else if (!(*outcome.loop_latency_p99_ms <= *criteria.max_loop_latency_p99_ms)) {
       j.latency.pass = false;
-      j.latency.violation = "max_loop_latency_p99_ms: " +
-                            formatFigure(*outcome.loop_latency_p99_ms) + " > " +
-                            formatFigure(*criteria.max_loop_latency_p99_ms);
+      j.latency.violation =
+          "max_loop_latency_p99_ms: " + formatFigure(*outcome.loop_latency_p99_ms) + " > " +
+          formatFigure(*criteria.max_loop_latency_p99_ms);
     }
   }
   const bool pass = j.deviation.pass && j.final_norm.pass && j.failsafe.pass && j.latency.pass;
@@ -235,22 +255,32 @@ std::string resultsTable(const config::CampaignConfig& campaign,
   // Columns of the CSV shown in the table, in this order (the CSV adds seed, must_pass,
   // theory_margin_periods, theory_margin_ms and wall_time_s).
   static const std::vector<std::pair<std::string, std::string>> kColumns = {
-      {"case", "case"},          {"group", "group"},
-      {"law", "law"},            {"weights", "weights"},
-      {"delay_periods", "d[T]"}, {"delay_ms", "d[ms]"},
-      {"jitter", "jitter"},      {"loss", "loss"},
-      {"rep", "rep"},            {"stop", "stop"},
-      {"converging", "conv"},    {"cost", "J"},
-      {"max_attitude_deviation", "dev"}, {"deviation_check", "dev?"},
-      {"final_attitude_norm", "|x_I(T)|"}, {"final_norm_check", "norm?"},
-      {"failsafe_entries", "fs"}, {"failsafe_check", "fs?"},
-      {"loop_latency_p99_ms", "p99[ms]"}, {"latency_check", "p99?"},
+      {"case", "case"},
+      {"group", "group"},
+      {"law", "law"},
+      {"weights", "weights"},
+      {"delay_periods", "d[T]"},
+      {"delay_ms", "d[ms]"},
+      {"jitter", "jitter"},
+      {"loss", "loss"},
+      {"rep", "rep"},
+      {"stop", "stop"},
+      {"converging", "conv"},
+      {"cost", "J"},
+      {"max_attitude_deviation", "dev"},
+      {"deviation_check", "dev?"},
+      {"final_attitude_norm", "|x_I(T)|"},
+      {"final_norm_check", "norm?"},
+      {"failsafe_entries", "fs"},
+      {"failsafe_check", "fs?"},
+      {"loop_latency_p99_ms", "p99[ms]"},
+      {"latency_check", "p99?"},
       {"verdict", "verdict"}};
   const auto& header = csvHeader();
   std::vector<std::size_t> index;
   for (const auto& [column, title] : kColumns) {
-    index.push_back(static_cast<std::size_t>(
-        std::find(header.begin(), header.end(), column) - header.begin()));
+    index.push_back(
+        static_cast<std::size_t>(std::find(header.begin(), header.end(), column) - header.begin()));
   }
   std::vector<std::vector<std::string>> rows;
   std::vector<std::string> titles;
@@ -283,8 +313,8 @@ std::string resultsTable(const config::CampaignConfig& campaign,
   const Tally t = tally(results);
   out += std::to_string(results.size()) + " cases: " + std::to_string(t.passed) + " passed, " +
          std::to_string(t.failed) + " failed (must pass), " + std::to_string(t.failed_informative) +
-         " failed (informative)" + (t.errors > 0 ? ", " + std::to_string(t.errors) + " errors" : "") +
-         "\n";
+         " failed (informative)" +
+         (t.errors > 0 ? ", " + std::to_string(t.errors) + " errors" : "") + "\n";
   return out;
 }
 
@@ -334,9 +364,9 @@ std::string junitXml(const config::CampaignConfig& campaign,
     for (const auto* r : mine) copy.push_back(*r);
     const Tally t = tally(copy);
     total_time += time;
-    body << "  <testsuite name=" << attr(g.name) << " tests=\"" << mine.size()
-         << "\" failures=\"" << t.failed << "\" errors=\"" << t.errors << "\" skipped=\""
-         << t.failed_informative << "\" time=\"" << seconds(time) << "\">\n";
+    body << "  <testsuite name=" << attr(g.name) << " tests=\"" << mine.size() << "\" failures=\""
+         << t.failed << "\" errors=\"" << t.errors << "\" skipped=\"" << t.failed_informative
+         << "\" time=\"" << seconds(time) << "\">\n";
     body << "    <properties>\n"
          << "      <property name=\"mode\" value=" << attr(config::toString(campaign.mode))
          << "/>\n"
@@ -431,8 +461,7 @@ std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_peri
   std::string out;
   char buf[320];
   std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5s %8s", "weights",
-                "law", "tau[T]", "tau[ms]", "d_th", "w_c", "PM[deg]", "d_meas", "runs",
-                "time[s]");
+                "law", "tau[T]", "tau[ms]", "d_th", "w_c", "PM[deg]", "d_meas", "runs", "time[s]");
   out += buf;
   if (realtime) {
     std::snprintf(buf, sizeof buf, " | %8s %7s %5s %8s", "d_rt[T]", "lag[T]", "runs", "time[s]");
@@ -440,8 +469,9 @@ std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_peri
   }
   out += "\n";
   for (const auto& r : rows) {
-    const std::string d_th =
-        r.theory_critical_periods < 0 ? std::string("inf") : std::to_string(r.theory_critical_periods);
+    const std::string d_th = r.theory_critical_periods < 0
+                                 ? std::string("inf")
+                                 : std::to_string(r.theory_critical_periods);
     std::snprintf(buf, sizeof buf, "%-10s %-9s | %10s %9s %5s %10s %7s | %8s %5d %8s",
                   r.weights.c_str(), lawName(r.law), formatFigure(r.theory_periods).c_str(),
                   formatFigure(r.theory_ms).c_str(), d_th.c_str(),
@@ -450,11 +480,11 @@ std::string marginsTable(const std::vector<MarginRow>& rows, long max_delay_peri
                   formatFigure(r.wall_time_s).c_str());
     out += buf;
     if (realtime) {
-      std::snprintf(buf, sizeof buf, " | %8s %7s %5d %8s",
-                    realtimeText(r, realtime_max_delay_ms, rate_hz).c_str(),
-                    r.realtime_measured ? formatFigure(r.realtime_first_diverging_lag_periods).c_str()
-                                        : "-",
-                    r.realtime_runs, formatFigure(r.realtime_wall_time_s).c_str());
+      std::snprintf(
+          buf, sizeof buf, " | %8s %7s %5d %8s",
+          realtimeText(r, realtime_max_delay_ms, rate_hz).c_str(),
+          r.realtime_measured ? formatFigure(r.realtime_first_diverging_lag_periods).c_str() : "-",
+          r.realtime_runs, formatFigure(r.realtime_wall_time_s).c_str());
       out += buf;
     }
     out += "\n";

@@ -19,17 +19,17 @@ namespace quad::lab {
 
 /// One case: a combination of its group's sweep values.
 struct CaseSpec {
-  int group = 0;        ///< index into CampaignConfig::groups
-  long index = 0;       ///< 0-based position among all the campaign's cases
-  std::string name;     ///< "law=... weights=... delay=... jitter=... loss=... rep=..."
+  int group = 0;     ///< index into CampaignConfig::groups
+  long index = 0;    ///< 0-based position among all the campaign's cases
+  std::string name;  ///< "law=... weights=... delay=... jitter=... loss=... rep=..."
   control::ControllerKind law = control::ControllerKind::kClassic;
   config::NamedWeights weights;
-  long delay_periods = 0;    ///< [periods]
-  double delay_ms = 0.0;     ///< delay_periods / rate_hz [ms]
+  long delay_periods = 0;  ///< [periods]
+  double delay_ms = 0.0;   ///< delay_periods / rate_hz [ms]
   config::JitterValue jitter;
   config::LossValue loss;
-  uint32_t repetition = 0;   ///< 0-based
-  uint64_t seed = 0;         ///< injection seed, campaign seed + repetition
+  uint32_t repetition = 0;  ///< 0-based
+  uint64_t seed = 0;        ///< injection seed, campaign seed + repetition
 };
 
 /// Every case of the campaign, group by group; within a group ordered by weight set, law, delay,
@@ -57,8 +57,8 @@ struct CaseOutcome {
   /// max over the rows flown of ||x_I - x_I,ref||_inf against the same law's undelayed offline
   /// run [rad, rad/s].
   double max_attitude_deviation = 0.0;
-  double final_attitude_norm = 0.0;  ///< ||x_I|| of the last row flown
-  long failsafe_entries = 0;         ///< plant failsafe entries (0 offline)
+  double final_attitude_norm = 0.0;           ///< ||x_I|| of the last row flown
+  long failsafe_entries = 0;                  ///< plant failsafe entries (0 offline)
   std::optional<double> loop_latency_p99_ms;  ///< plant loop latency p99 [ms] (real time only)
   double wall_time_s = 0.0;                   ///< wall time of the case [s]
 };
@@ -144,17 +144,17 @@ struct MarginRow {
   control::ControllerKind law = control::ControllerKind::kClassic;
   std::string weights;
   // Theory (control/delay_margin.h), the attitude channel with the least margin.
-  double theory_periods = 0.0;       ///< tau / T [periods] (+inf: no crossover)
-  double theory_ms = 0.0;            ///< tau [ms]
-  long theory_critical_periods = -1; ///< d_th, smallest whole delay above tau / T (-1: none)
-  double crossover_rad_s = 0.0;      ///< w_c [rad/s]
-  double phase_margin_deg = 0.0;     ///< PM [deg]
+  double theory_periods = 0.0;        ///< tau / T [periods] (+inf: no crossover)
+  double theory_ms = 0.0;             ///< tau [ms]
+  long theory_critical_periods = -1;  ///< d_th, smallest whole delay above tau / T (-1: none)
+  double crossover_rad_s = 0.0;       ///< w_c [rad/s]
+  double phase_margin_deg = 0.0;      ///< PM [deg]
   // Deterministic bisection (sim/delay_margin.h).
   bool undelayed_converges = false;
-  bool found = false;             ///< a diverging delay was found up to max_delay_periods
-  long first_diverging = 0;       ///< d_meas [periods]
-  int runs = 0;                   ///< runs the bisection flew
-  double wall_time_s = 0.0;       ///< its wall time [s]
+  bool found = false;        ///< a diverging delay was found up to max_delay_periods
+  long first_diverging = 0;  ///< d_meas [periods]
+  int runs = 0;              ///< runs the bisection flew
+  double wall_time_s = 0.0;  ///< its wall time [s]
   // Real-time bisection over DDS (services/lab/realtime/realtime_margin.h), when measured.
   bool realtime_measured = false;
   bool realtime_undelayed_converges = false;

@@ -6,12 +6,12 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdlib>
-#include <filesystem>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -30,7 +30,8 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: quadlab --campaign FILE [--out DIR] [--bin-dir DIR] [--domain N]
+constexpr const char* kUsage =
+    R"(usage: quadlab --campaign FILE [--out DIR] [--bin-dir DIR] [--domain N]
                [--profiles FILE]
 
 Runs a latency campaign: every case of its groups (laws x weight sets x delays x jitter x loss x
@@ -107,7 +108,8 @@ RealtimeSetup realtimeSetup(const quad::services::Startup& startup, const std::s
   const auto domain = [](const std::string& what, const std::string& text) {
     const double v = quad::services::parseNumber(what, text, 0, 232, "a whole number in [0, 232]");
     if (v != static_cast<double>(static_cast<int>(v))) {
-      throw quad::services::UsageError(what + " '" + text + "': must be a whole number in [0, 232]");
+      throw quad::services::UsageError(what + " '" + text +
+                                       "': must be a whole number in [0, 232]");
     }
     return static_cast<int>(v);
   };
@@ -142,17 +144,15 @@ quad::lab::CaseOutcome flyRealtime(const quad::config::CampaignConfig& campaign,
     quad::lab::CaseOutcome o;
     o.stop = quad::lab::Stop::kRuntimeError;
     o.stop_detail = e.what();
-    o.wall_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    o.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return o;
   }
 }
 
 /// The real-time margin of one margin row (CAMPAIGN_REALTIME with realtime_max_delay_ms).
 void measureRealtimeMargin(const quad::config::CampaignConfig& campaign,
-                           const quad::config::NamedWeights& weights,
-                           const RealtimeSetup& setup, const std::string& out,
-                           quad::lab::MarginRow* row) {
+                           const quad::config::NamedWeights& weights, const RealtimeSetup& setup,
+                           const std::string& out, quad::lab::MarginRow* row) {
   quad::lab::CaseSpec spec;
   spec.law = row->law;
   spec.weights = weights;
@@ -163,10 +163,10 @@ void measureRealtimeMargin(const quad::config::CampaignConfig& campaign,
   m.base.domain_id = setup.domain;
   m.base.bin_dir = setup.bin_dir;
   m.base.profiles = setup.profiles;
-  m.base.work_dir = out + "/runs/margin_" + std::string(quad::control::toString(row->law)) + "_" +
-                    weights.name;
-  m.base.timeout_s = campaign.scenario.duration_s * 3.0 + campaign.system.plant.start_timeout_s +
-                     30.0;
+  m.base.work_dir =
+      out + "/runs/margin_" + std::string(quad::control::toString(row->law)) + "_" + weights.name;
+  m.base.timeout_s =
+      campaign.scenario.duration_s * 3.0 + campaign.system.plant.start_timeout_s + 30.0;
   m.base.cancelled = [] { return quad::services::Shutdown::requested(); };
   m.max_delay_ms = *campaign.margin->realtime_max_delay_ms;
   const auto start = std::chrono::steady_clock::now();
@@ -182,8 +182,8 @@ void measureRealtimeMargin(const quad::config::CampaignConfig& campaign,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-int fly(const quad::services::Startup& startup, const std::string& campaign_path,
-        std::string out, const std::string& bin_dir) {
+int fly(const quad::services::Startup& startup, const std::string& campaign_path, std::string out,
+        const std::string& bin_dir) {
   const quad::config::CampaignConfig campaign = quad::config::loadCampaignConfig(campaign_path);
   const bool realtime = campaign.mode == quad::config::CampaignMode::kRealtime;
   const RealtimeSetup setup = realtimeSetup(startup, bin_dir);

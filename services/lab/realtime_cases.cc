@@ -104,10 +104,10 @@ CaseOutcome realtimeOutcome(const RealtimeRunResult& run, OfflineRunner& runner,
   CaseOutcome o = runner.assess(run.trajectory, spec.law, spec.weights);
   if (run.terminal && o.stop == Stop::kNone) o.stop = Stop::kLeftEnvelope;
   if (run.terminal) {
-    o.stop_detail = "the plant ended in its terminal safe state (exit 3)" +
-                    (run.trajectory.t.empty()
-                         ? std::string()
-                         : " at t = " + formatFigure(run.trajectory.t.back()) + " s");
+    o.stop_detail =
+        "the plant ended in its terminal safe state (exit 3)" +
+        (run.trajectory.t.empty() ? std::string()
+                                  : " at t = " + formatFigure(run.trajectory.t.back()) + " s");
     o.converging = false;
   }
   o.failsafe_entries = static_cast<long>(run.failsafe_entries);

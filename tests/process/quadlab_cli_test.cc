@@ -51,10 +51,11 @@ std::size_t count(const std::string& text, const std::string& needle) {
 const std::string kWeights = "weights { name: \"q100_r1\" q_diag: 100 r_diag: 1 }";
 std::string campaign(const std::string& strict_delays) {
   return "name: \"tiny\"\nscenario { duration_s: 1 }\n"
-         "case_group { name: \"strict\" " + kWeights + " delay_periods: [" + strict_delays +
+         "case_group { name: \"strict\" " +
+         kWeights + " delay_periods: [" + strict_delays +
          "] criteria { max_attitude_deviation: 2 no_failsafe: true } }\n"
-         "case_group { name: \"info\" must_pass: false law: CONTROLLER_CLASSIC " + kWeights +
-         " delay_periods: 8 criteria { max_final_attitude_norm: 1 } }\n";
+         "case_group { name: \"info\" must_pass: false law: CONTROLLER_CLASSIC " +
+         kWeights + " delay_periods: 8 criteria { max_final_attitude_norm: 1 } }\n";
 }
 
 class QuadlabCli : public ::testing::Test {
@@ -71,10 +72,10 @@ class QuadlabCli : public ::testing::Test {
 TEST_F(QuadlabCli, HelpExitsZeroAndStatesModesCriteriaOutputsAndExitStatus) {
   const auto r = run({"--help"});
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* word : {"--campaign", "--out", "--bin-dir", "--domain", "--profiles",
-                           "CAMPAIGN_DETERMINISTIC", "CAMPAIGN_REALTIME",
-                           "max_attitude_deviation", "no_failsafe", "cases.csv", "junit.xml",
-                           "margins.csv", "<skipped>", "Exit status", "[ms]", "[rad, rad/s]"}) {
+  for (const char* word :
+       {"--campaign", "--out", "--bin-dir", "--domain", "--profiles", "CAMPAIGN_DETERMINISTIC",
+        "CAMPAIGN_REALTIME", "max_attitude_deviation", "no_failsafe", "cases.csv", "junit.xml",
+        "margins.csv", "<skipped>", "Exit status", "[ms]", "[rad, rad/s]"}) {
     EXPECT_THAT(r.out, HasSubstr(word));
   }
 }
@@ -86,14 +87,17 @@ TEST_F(QuadlabCli, BadArgumentsAndBadSpecsExitTwoNamingTheOffender) {
   r = run({"--campaign", out("none.pb.txt")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("none.pb.txt: cannot read campaign config"));
-  r = run({"--campaign", write("bad.pb.txt", "name: \"b\" case_group { name: \"g\" "
-                                             "delay_periods: 20000 }"),
+  r = run({"--campaign",
+           write("bad.pb.txt",
+                 "name: \"b\" case_group { name: \"g\" "
+                 "delay_periods: 20000 }"),
            "--out", out("o")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("bad.pb.txt: case_group[0].delay_periods[0] = 20000: must be in "
                                "[0, 10000]"));
-  r = run({"--campaign", write("rt.pb.txt", "name: \"b\" case_group { name: \"g\" jitter { "
-                                            "normal { stddev_ms: 1 } } }")});
+  r = run({"--campaign", write("rt.pb.txt",
+                               "name: \"b\" case_group { name: \"g\" jitter { "
+                               "normal { stddev_ms: 1 } } }")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("case_group[0].jitter: CAMPAIGN_REALTIME only"));
   r = run({"--campaign", write("ok.pb.txt", campaign("0")), "--domain", "300"});
@@ -113,11 +117,27 @@ TEST_F(QuadlabCli, PassingCampaignExitsZeroAndItsTableCsvAndJunitAgree) {
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
   // and every table row shows the CSV's fields, in the table's column order
-  const std::vector<std::string> shown = {
-      "case", "group", "law", "weights", "delay_periods", "delay_ms", "jitter", "loss", "rep",
-      "stop", "converging", "cost", "max_attitude_deviation", "deviation_check",
-      "final_attitude_norm", "final_norm_check", "failsafe_entries", "failsafe_check",
-      "loop_latency_p99_ms", "latency_check", "verdict"};
+  const std::vector<std::string> shown = {"case",
+                                          "group",
+                                          "law",
+                                          "weights",
+                                          "delay_periods",
+                                          "delay_ms",
+                                          "jitter",
+                                          "loss",
+                                          "rep",
+                                          "stop",
+                                          "converging",
+                                          "cost",
+                                          "max_attitude_deviation",
+                                          "deviation_check",
+                                          "final_attitude_norm",
+                                          "final_norm_check",
+                                          "failsafe_entries",
+                                          "failsafe_check",
+                                          "loop_latency_p99_ms",
+                                          "latency_check",
+                                          "verdict"};
   std::vector<std::vector<std::string>> table;
   for (const auto& line : split(r.out, '\n')) {
     const auto w = words(line);
@@ -175,14 +195,17 @@ TEST_F(QuadlabCli, AFailingMustPassCaseExitsOneWithAFailureElement) {
 
 TEST_F(QuadlabCli, MarginBlockWritesTheTableWithTheoryBesideTheBisection) {
   const auto r = run({"--campaign",
-                      write("m.pb.txt", "name: \"m\" scenario { duration_s: 1 } case_group { "
-                                        "name: \"g\" law: CONTROLLER_MODIFIED " + kWeights +
-                                        " }\nmargin { " + kWeights + " max_delay_periods: 50 }"),
+                      write("m.pb.txt",
+                            "name: \"m\" scenario { duration_s: 1 } case_group { "
+                            "name: \"g\" law: CONTROLLER_MODIFIED " +
+                                kWeights + " }\nmargin { " + kWeights + " max_delay_periods: 50 }"),
                       "--out", out("o")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // THEN both laws' rows: theory 3.7 periods (d_th = 4), measured d_meas = 4
-  EXPECT_THAT(r.out, ::testing::ContainsRegex("q100_r1 +classic +\\| +3\\.698[0-9]* .* 4 .*\\| +4 "));
-  EXPECT_THAT(r.out, ::testing::ContainsRegex("q100_r1 +modified +\\| +3\\.698[0-9]* .* 4 .*\\| +4 "));
+  EXPECT_THAT(r.out,
+              ::testing::ContainsRegex("q100_r1 +classic +\\| +3\\.698[0-9]* .* 4 .*\\| +4 "));
+  EXPECT_THAT(r.out,
+              ::testing::ContainsRegex("q100_r1 +modified +\\| +3\\.698[0-9]* .* 4 .*\\| +4 "));
   const auto csv = split(quad::testing::readFile(out("o") + "/margins.csv"), '\n');
   ASSERT_EQ(csv.size(), 3u);
   EXPECT_EQ(csv[0].rfind("law,weights,rate_hz,theory_margin_periods,", 0), 0u);

@@ -1,5 +1,7 @@
 // The campaign loader (common/config/campaign_config.h): defaults, sweeps, and errors that name
 // the field path and the allowed range.
+#include "common/config/campaign_config.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -7,7 +9,6 @@
 #include <fstream>
 #include <string>
 
-#include "common/config/campaign_config.h"
 #include "config_test_util.h"
 
 namespace {
@@ -22,7 +23,9 @@ using namespace quad::config::test;  // NOLINT(google-build-using-namespace)
 const char* const kSource = "c.pb.txt";
 const std::string kMinimal = "name: \"c\"\ncase_group { name: \"g\" }\n";
 
-CampaignConfig parse(const std::string& text) { return parseCampaignConfig(text, kSource, ""); }
+CampaignConfig parse(const std::string& text) {
+  return parseCampaignConfig(text, kSource, "");
+}
 
 std::string errorOf(const std::string& text) {
   return configErrorOf([&] { parse(text); });
@@ -38,8 +41,8 @@ TEST(CampaignConfig, MinimalCampaignTakesTheDocumentedDefaults) {
   EXPECT_EQ(c.scenario.x0, paperInitialState());
   ASSERT_EQ(c.groups.size(), 1u);
   const auto& g = c.groups[0];
-  EXPECT_EQ(g.laws, (std::vector<ControllerKind>{ControllerKind::kClassic,
-                                                 ControllerKind::kModified}));
+  EXPECT_EQ(g.laws,
+            (std::vector<ControllerKind>{ControllerKind::kClassic, ControllerKind::kModified}));
   ASSERT_EQ(g.weights.size(), 3u);  // eq. (81)
   EXPECT_EQ(g.weights[0].name, "q1_r100");
   EXPECT_EQ(g.weights[0].weights.r(1, 1), 100.0);
@@ -100,8 +103,10 @@ TEST(CampaignConfig, JitterLossRepetitionsAndLatencyAreRealtimeOnly) {
       "criteria { max_loop_latency_p99_ms: 3 } }");
   EXPECT_TRUE(HasSubstr(err, "c.pb.txt: case_group[0].jitter: CAMPAIGN_REALTIME only"));
   EXPECT_TRUE(HasSubstr(err, "case_group[0].loss: CAMPAIGN_REALTIME only"));
-  EXPECT_TRUE(HasSubstr(err, "case_group[0].repetitions = 2: must be 1 with CAMPAIGN_DETERMINISTIC"));
-  EXPECT_TRUE(HasSubstr(err, "case_group[0].criteria.max_loop_latency_p99_ms: CAMPAIGN_REALTIME only"));
+  EXPECT_TRUE(
+      HasSubstr(err, "case_group[0].repetitions = 2: must be 1 with CAMPAIGN_DETERMINISTIC"));
+  EXPECT_TRUE(
+      HasSubstr(err, "case_group[0].criteria.max_loop_latency_p99_ms: CAMPAIGN_REALTIME only"));
 }
 
 TEST(CampaignConfig, RejectsOutOfRangeFieldsNamingPathAndRange) {
@@ -179,8 +184,7 @@ TEST(CampaignConfig, BoundsTheNumberOfCases) {
   const std::string group = "delay_range { first: 0 last: 1000 }";
   const std::string ok = "name: \"c\" case_group { name: \"a\" " + group + " }";
   EXPECT_EQ(parse(ok).total_cases, 6006);
-  const std::string err =
-      errorOf(ok + " case_group { name: \"b\" " + group + " }");
+  const std::string err = errorOf(ok + " case_group { name: \"b\" " + group + " }");
   EXPECT_TRUE(HasSubstr(err, "case_group: 12012 cases in all"));
   EXPECT_TRUE(HasSubstr(err, "must be at most 10000"));
 }
@@ -207,8 +211,8 @@ TEST(CampaignConfig, LoadsTheNamedSystemConfigRelativeToTheCampaignFile) {
 }
 
 TEST(CampaignConfig, ShippedExampleCampaignLoads) {
-  const CampaignConfig c = quad::config::loadCampaignConfig(
-      std::string(QUAD_SOURCE_DIR) + "/deploy/config/paper_campaign.pb.txt");
+  const CampaignConfig c = quad::config::loadCampaignConfig(std::string(QUAD_SOURCE_DIR) +
+                                                            "/deploy/config/paper_campaign.pb.txt");
   EXPECT_EQ(c.mode, CampaignMode::kDeterministic);
   EXPECT_GE(c.total_cases, 300);
   EXPECT_TRUE(c.margin.has_value());

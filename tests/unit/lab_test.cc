@@ -206,8 +206,7 @@ TEST(LabFormat, CsvHasOneRowPerCaseWithTheHeaderColumns) {
     EXPECT_EQ(split(rows[i], ',').size(), header.size()) << rows[i];
   }
   const auto col = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) -
-                                    header.begin());
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
   const auto r1 = split(rows[2], ',');
   EXPECT_EQ(r1[col("group")], "strict");
