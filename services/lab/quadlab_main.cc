@@ -69,8 +69,9 @@ over the third); J is the attitude cost of eq. (19).
 
 Outputs: DIR/cases.csv (one row per case, the table's figures and more), DIR/junit.xml (one
 testsuite per group, one testcase per case; a failing must-pass case has a <failure>, a failing
-informative case a <skipped>), DIR/margins.csv with a margin block (per law x weight set, the
-theoretical margin of the linearised loop beside the deterministic bisection). Plots:
+informative case a <skipped>, a case whose real-time run failed an <error>), DIR/margins.csv
+with a margin block (per law x weight set, the theoretical margin of the linearised loop beside
+the deterministic bisection and, with margin.realtime_max_delay_ms, the real-time one). Plots:
 deploy/plot.py campaign DIR, or deploy/run_campaign.sh for both steps. Then a key=value summary.
 
 Exit status: 0 every must-pass case passed, 1 a must-pass case failed, 2 bad arguments or
