@@ -26,6 +26,7 @@ using quad::lab::CaseResult;
 using quad::lab::Stop;
 using quad::lab::Verdict;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 CampaignConfig parse(const std::string& text) {
   return quad::config::parseCampaignConfig(text, "t.pb.txt", "");
@@ -158,6 +159,43 @@ TEST(LabFormat, AFailedRunIsAnErrorInTheTallyAndTheJunitReport) {
   EXPECT_THAT(quad::lab::resultsTable(c, results),
               HasSubstr("1 cases: 0 passed, 0 failed (must pass), 0 failed (informative), 1 "
                         "errors"));
+}
+
+TEST(LabFormat, MarginTableAndCsvShowTheRealtimeColumnsOnlyWhenMeasured) {
+  quad::lab::MarginRow a;
+  a.weights = "q100_r1";
+  a.theory_periods = 3.69812;
+  a.theory_critical_periods = 4;
+  a.undelayed_converges = true;
+  a.found = true;
+  a.first_diverging = 4;
+  a.runs = 5;
+  quad::lab::MarginRow b = a;
+  b.law = ControllerKind::kModified;
+  b.found = false;  // nothing diverged up to the maximum
+  // GIVEN no real-time measurement: no real-time columns, empty CSV fields
+  std::string table = quad::lab::marginsTable({a, b}, 50, 0.0, 1000.0);
+  EXPECT_THAT(table, Not(HasSubstr("d_rt")));
+  EXPECT_THAT(table, ::testing::ContainsRegex("q100_r1 +modified .*\\| +> 50 +5 "));
+  auto csv = lines(quad::lab::marginsCsv({a}, 1000.0));
+  ASSERT_EQ(csv.size(), 2u);
+  EXPECT_EQ(split(csv[0], ',').size(), split(csv[1], ',').size());
+  EXPECT_THAT(csv[1], ::testing::EndsWith(",,,,,,,"));
+  // WHEN the first row was measured in real time (diverging at 4 ms = 4 periods)
+  a.realtime_measured = true;
+  a.realtime_undelayed_converges = true;
+  a.realtime_found = true;
+  a.realtime_first_diverging_ms = 4;
+  a.realtime_first_diverging_periods = 4;
+  a.realtime_first_diverging_lag_periods = 4;
+  a.realtime_runs = 5;
+  table = quad::lab::marginsTable({a, b}, 50, 20.0, 1000.0);
+  EXPECT_THAT(table, HasSubstr("d_rt[T]"));
+  EXPECT_THAT(table, ::testing::ContainsRegex("q100_r1 +classic .*\\| +4 +4 +5 "));
+  EXPECT_THAT(table, ::testing::ContainsRegex("q100_r1 +modified .*\\| +- +- +0 "));
+  csv = lines(quad::lab::marginsCsv({a, b}, 1000.0));
+  EXPECT_THAT(csv[1], ::testing::EndsWith(",1,1,4,4,4,5,0"));
+  EXPECT_EQ(split(csv[0], ',').size(), split(csv[2], ',').size());
 }
 
 TEST(LabFormat, XmlEscapeHandlesMarkupQuotesAndControlCharacters) {
