@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "process_util.h"
+#include "summary_util.h"
 
 namespace {
 
@@ -30,16 +31,8 @@ using quad::testing::ChildProcess;
 using quad::testing::parseKeyValues;
 using quad::testing::readFile;
 using namespace std::chrono_literals;
-using KeyValues = std::map<std::string, std::string>;
-
-double number(const KeyValues& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
+using quad::testing::KeyValues;
+using quad::testing::number;
 
 constexpr double kBelowMs = 0.2;  // sampling error allowance [ms]
 constexpr double kAboveMs = 2.0;  // loop's own latency + release lateness allowance [ms]

@@ -24,6 +24,7 @@
 #include "idl/controller_swap.h"
 #include "idl/vehicle_state.h"
 #include "process_util.h"
+#include "summary_util.h"
 #include "services/dds/dds_node.h"
 
 namespace {
@@ -34,16 +35,8 @@ using quad::testing::ChildProcess;
 using quad::testing::parseKeyValues;
 using quad::testing::readFile;
 using namespace std::chrono_literals;
-using KeyValues = std::map<std::string, std::string>;
-
-double number(const KeyValues& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
+using quad::testing::KeyValues;
+using quad::testing::number;
 
 class InputAnomalyTest : public ::testing::Test {
  protected:

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "process_util.h"
+#include "summary_util.h"
 
 namespace {
 
@@ -30,50 +31,10 @@ using quad::testing::ChildProcess;
 using quad::testing::parseKeyValues;
 using quad::testing::readFile;
 using namespace std::chrono_literals;
-using KeyValues = std::map<std::string, std::string>;
+using quad::testing::KeyValues;
+using quad::testing::number;
 
-double number(const KeyValues& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
-
-struct Row {
-  long seq = 0;
-  double attitude_norm = 0.0;  // ||x7..x12||
-  long answered_seq = -1;
-  int failsafe = 0;
-};
-
-// Plant trajectory CSV: seq,t,x1..x12,u1..u4,answered_seq,controller,failsafe.
-std::vector<Row> readRows(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<Row> rows;
-  if (!std::getline(in, line)) return rows;  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (f.size() != 21) {
-      ADD_FAILURE() << "trajectory row with " << f.size() << " fields: " << line;
-      break;
-    }
-    Row r;
-    r.seq = std::stol(f[0]);
-    double sq = 0.0;
-    for (int i = 8; i < 14; ++i) sq += std::stod(f[i]) * std::stod(f[i]);
-    r.attitude_norm = std::sqrt(sq);
-    r.answered_seq = std::stol(f[18]);
-    r.failsafe = std::stoi(f[20]);
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = quad::testing::TrajectoryCsvRow;
 
 class LateControlTest : public ::testing::Test {
  protected:
@@ -95,7 +56,7 @@ class LateControlTest : public ::testing::Test {
     controller_.signal(SIGINT);
     ASSERT_EQ(controller_.waitFor(30s), std::optional<int>(0)) << diagnostics();
     plant_kv_ = parseKeyValues(readFile(dir_ + "/plant.out"));
-    rows_ = readRows(dir_ + "/trajectory.csv");
+    rows_ = quad::testing::readTrajectoryCsv(dir_ + "/trajectory.csv");
   }
   void TearDown() override {
     if (dir_.empty()) return;
@@ -150,18 +111,18 @@ TEST_F(LateControlTest, ADelayAboveAPeriodIsFlownWithLateControls) {
   // The attitude converges (Q = I decays with a time constant of about 1 s: 7 % of ||x_I(0)||
   // is left after 3 s): below 10 % of ||x_I(0)|| at the end, and still shrinking (the peak over
   // the last quarter below that of the third, sim::classifyConvergence's test).
-  const double initial = rows_.front().attitude_norm;
-  EXPECT_LT(rows_.back().attitude_norm, 0.1 * initial) << diagnostics();
+  const double initial = rows_.front().attitudeNorm();
+  EXPECT_LT(rows_.back().attitudeNorm(), 0.1 * initial) << diagnostics();
   const auto peak = [&](std::size_t from, std::size_t to) {
     double m = 0.0;
-    for (std::size_t k = from; k < to; ++k) m = std::max(m, rows_[k].attitude_norm);
+    for (std::size_t k = from; k < to; ++k) m = std::max(m, rows_[k].attitudeNorm());
     return m;
   };
   EXPECT_LT(peak(2250, 3001), peak(1500, 2250));
   // The summary's norm is Eigen's (its own summation order), the row's a plain sum of squares of
   // the CSV's digits: equal to rounding.
-  EXPECT_NEAR(number(plant_kv_, "final_attitude_norm"), rows_.back().attitude_norm,
-              1e-12 * rows_.back().attitude_norm);
+  EXPECT_NEAR(number(plant_kv_, "final_attitude_norm"), rows_.back().attitudeNorm(),
+              1e-12 * rows_.back().attitudeNorm());
 }
 
 // GIVEN the same link with max_control_age_periods 0 (the default) WHEN the system flies 1 s

@@ -25,6 +25,7 @@
 #include "common/model/quadrotor.h"
 #include "common/sim/closed_loop.h"
 #include "process_util.h"
+#include "summary_util.h"
 
 namespace {
 
@@ -35,51 +36,13 @@ using quad::testing::runToCompletion;
 using quad::testing::waitForFileContains;
 using namespace std::chrono_literals;
 
-using KeyValues = std::map<std::string, std::string>;
+using quad::testing::KeyValues;
+using quad::testing::number;
 
-double number(const KeyValues& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
+using quad::testing::readTrajectoryCsv;
 
-struct CsvRow {
-  long seq = 0;
-  double t = 0.0;
-  quad::model::State x;
-  long answered_seq = 0;
-  std::string controller;
-  int failsafe = 0;
-};
-
-// Plant trajectory CSV: seq,t,x1..x12,u1..u4,answered_seq,controller,failsafe.
-std::vector<CsvRow> readTrajectory(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<CsvRow> rows;
-  if (!std::getline(in, line)) return rows;  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (f.size() != 21) {
-      ADD_FAILURE() << "trajectory row with " << f.size() << " fields: " << line;
-      break;
-    }
-    CsvRow r;
-    r.seq = std::stol(f[0]);
-    r.t = std::stod(f[1]);
-    for (int i = 0; i < 12; ++i) r.x(i) = std::stod(f[2 + i]);
-    r.answered_seq = std::stol(f[18]);
-    r.controller = f[19];
-    r.failsafe = std::stoi(f[20]);
-    rows.push_back(r);
-  }
-  return rows;
+quad::model::State stateOf(const quad::testing::TrajectoryCsvRow& r) {
+  return Eigen::Map<const quad::model::State>(r.x.data());
 }
 
 class SystemTest : public ::testing::Test {
@@ -206,16 +169,16 @@ void expectLockstepMatchesOffline(SystemTest* t, ChildProcess* plant, ChildProce
   }
   const auto offline =
       quad::sim::simulate(model, *law, cfg.plant.x0, cfg.loop.dt_s, cfg.plant.steps);
-  const auto rows = readTrajectory(dir + "/trajectory.csv");
+  const auto rows = readTrajectoryCsv(dir + "/trajectory.csv");
   ASSERT_EQ(rows.size(), offline.x.size());
   double worst = 0.0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     ASSERT_EQ(rows[k].seq, static_cast<long>(k));
-    worst = std::max(worst, (rows[k].x - offline.x[k]).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (stateOf(rows[k]) - offline.x[k]).cwiseAbs().maxCoeff());
   }
   EXPECT_LE(worst, 1e-9) << "largest state difference DDS vs offline";
   // It converged, as offline.
-  EXPECT_LT(rows.back().x.segment<6>(6).norm(), 0.1);
+  EXPECT_LT(stateOf(rows.back()).segment<6>(6).norm(), 0.1);
 }
 
 TEST_F(SystemTest, LockstepClassicOverDdsMatchesOfflineRunTo1e9) {
@@ -261,11 +224,11 @@ TEST_F(SystemTest, DelayedLockstepOverDdsEqualsTheDelayedOfflineRunBitForBit) {
   options.delay_periods = 30;
   const auto offline =
       quad::sim::simulate(model, law, cfg.plant.x0, cfg.loop.dt_s, cfg.plant.steps, options);
-  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  const auto rows = readTrajectoryCsv(dir_ + "/trajectory.csv");
   ASSERT_EQ(rows.size(), offline.x.size());
   for (std::size_t k = 0; k < rows.size(); ++k) {
     ASSERT_EQ(rows[k].seq, static_cast<long>(k));
-    ASSERT_EQ(rows[k].x, offline.x[k]) << "row " << k;
+    ASSERT_EQ(stateOf(rows[k]), offline.x[k]) << "row " << k;
     ASSERT_EQ(rows[k].answered_seq, offline.answered[k]) << "row " << k;
   }
   const auto kv = parseKeyValues(file("plant.out"));
@@ -356,7 +319,7 @@ TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
   const long classic_from = std::stol(parseKeyValues(to_classic.out).at("active_since_seq"));
   ASSERT_LT(modified_from, classic_from);
 
-  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  const auto rows = readTrajectoryCsv(dir_ + "/trajectory.csv");
   ASSERT_EQ(rows.size(), 6001u);
   for (const auto& r : rows) {
     ASSERT_EQ(r.answered_seq, r.seq) << "cycle not answered by its own control";
@@ -439,7 +402,7 @@ TEST_F(SystemTest, InvalidSwapIsRejectedAndRunningLawUntouched) {
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   controller.signal(SIGINT);
   ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
-  for (const auto& r : readTrajectory(dir_ + "/trajectory.csv")) {
+  for (const auto& r : readTrajectoryCsv(dir_ + "/trajectory.csv")) {
     ASSERT_EQ(r.controller, "classic") << "at seq " << r.seq;
     ASSERT_EQ(r.answered_seq, r.seq);
   }
@@ -476,7 +439,7 @@ TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns)
   EXPECT_GT(number(kv, "failsafe_cycles"), 0);
   // Failsafe rows in the trajectory hold hover thrust with no controller.
   bool saw_failsafe = false;
-  const auto rows = readTrajectory(dir_ + "/trajectory.csv");
+  const auto rows = readTrajectoryCsv(dir_ + "/trajectory.csv");
   for (const auto& r : rows) {
     if (r.failsafe == 1) {
       saw_failsafe = true;
