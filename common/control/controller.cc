@@ -26,9 +26,14 @@ ControlOutput Controller::compute(const model::State& x) {
         "controller state holds NaN or inf: every one of the 12 states "
         "must be finite");
   }
-  const auto start = std::chrono::steady_clock::now();
   ControlOutput out;
   computeLaw(x, &out);
+  return out;
+}
+
+ControlOutput Controller::computeTimed(const model::State& x) {
+  const auto start = std::chrono::steady_clock::now();
+  ControlOutput out = compute(x);
   const auto stop = std::chrono::steady_clock::now();
   out.diagnostics.solve_time_s = std::chrono::duration<double>(stop - start).count();
   return out;

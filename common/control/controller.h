@@ -15,7 +15,8 @@ ControllerKind controllerKindFromString(const std::string& name);
 
 /// Per-step diagnostics of a control computation.
 struct ControlDiagnostics {
-  double solve_time_s = 0.0;  ///< steady-clock time of the whole compute() call [s]
+  /// Steady-clock time of the law's computation [s], set by computeTimed(); 0 from compute().
+  double solve_time_s = 0.0;
   /// Relative residual of the Riccati equation behind this step's gain (classic: solved this
   /// step; modified: the constant ARE of eq. (40), solved at construction).
   double riccati_residual = 0.0;
@@ -33,8 +34,9 @@ struct ControlOutput {
   ControlDiagnostics diagnostics;
 };
 
-/// State in, control out. compute() validates the state and times the law; implementations
-/// provide computeLaw(). Not thread-safe: one instance per control loop.
+/// State in, control out. compute() validates the state and runs the law; implementations
+/// provide computeLaw(). computeTimed() also times it. Not thread-safe: one instance per control
+/// loop.
 class Controller {
  public:
   virtual ~Controller() = default;
@@ -45,6 +47,11 @@ class Controller {
   /// @throws std::invalid_argument if x holds NaN or inf; math::RiccatiError if the Riccati
   ///         equation has no acceptable solution at x (never returns a NaN control).
   ControlOutput compute(const model::State& x);
+  /// compute() with diagnostics.solve_time_s set to its steady-clock duration. The two clock
+  /// reads cost about as much as a whole modified step (docs/benchmarks.md), so the step's own
+  /// cost is compute()'s; the control loop and the offline simulation, which report the time,
+  /// call this.
+  ControlOutput computeTimed(const model::State& x);
 
   /// Forgets per-run memory (the classic law's warm start). The next compute() starts cold.
   virtual void reset() {}

@@ -59,7 +59,7 @@ void ClassicSdre::computeLaw(const model::State& x, ControlOutput* out) {
   } else {
     const model::AttitudeMatrix guess =
         history_ == 2 ? model::AttitudeMatrix(2.0 * previous_ - before_previous_) : previous_;
-    sol = solver_.solveFrom(a, prepared_, guess);
+    sol = solver_.solveFrom(a, prepared_, guess, &warm_);
   }
   before_previous_ = previous_;
   previous_ = sol.x;
@@ -88,6 +88,15 @@ ModifiedSdre::ModifiedSdre(const model::QuadrotorParams& params, const SdreWeigh
   unmatched_ = model::AttitudeMatrix::Identity() - s * s_pinv_;
   gain_k1_ = rinv_bt * k1_;
   gain_k2_ = rinv_bt * s_pinv_;
+  model::AttitudeMatrix unmatched_parts[6];
+  for (int k = 0; k < 6; ++k) {
+    unmatched_parts[k] = unmatched_ * sdc_.a2(model::AttitudeState::Unit(k));
+  }
+  for (int k = 0; k < 6; ++k) {
+    for (int l = 0; l < 6; ++l) {
+      cancellation_gram_(k, l) = unmatched_parts[k].cwiseProduct(unmatched_parts[l]).sum();
+    }
+  }
 
   report_.riccati_residual = sol.relative_residual;
   report_.closed_loop_eigenvalues =
@@ -111,15 +120,15 @@ double ModifiedSdre::cancellationResidual(const model::State& x) const {
 
 void ModifiedSdre::computeLaw(const model::State& x, ControlOutput* out) {
   const model::AttitudeState xi = model::AttitudeSdc::attitude(x);
-  const model::AttitudeMatrix a2 = sdc_.a2(xi);
   // (K1 + K2(x)) x_I with K2(x) x_I = S^+ (A2(x) x_I): the same product as eq. (42), grouped so
-  // that no 6 x 6 matrix product is needed.
+  // that no 6 x 6 matrix is formed.
   out->u(0) = altitude_.thrust(x, &out->diagnostics.thrust_saturated);
-  out->u.tail<3>() = -gain_k1_ * xi - gain_k2_ * (a2 * xi);
+  out->u.tail<3>() = -gain_k1_ * xi - gain_k2_ * sdc_.a2Times(xi);
   out->diagnostics.riccati_residual = report_.riccati_residual;
-  // The one 6 x 6 product per step: a diagnostic (about 15 ns here), kept general so that it
-  // would show an unmatched nonlinearity of another model.
-  out->diagnostics.cancellation_residual = (unmatched_ * a2).norm();
+  // ||(I - P_B) A2(x)||_F, kept general (it would show an unmatched nonlinearity of another
+  // model with A2 linear in x_I); the quadratic form is negative only by rounding.
+  out->diagnostics.cancellation_residual =
+      std::sqrt(std::max(0.0, xi.dot(cancellation_gram_ * xi)));
 }
 
 }  // namespace quad::control

@@ -14,11 +14,13 @@ namespace quad::control {
 
 /// Classic SDRE, eqs. (15)-(17): at every step A(x_I) of eq. (79) is rebuilt and the
 /// state-dependent Riccati equation A'K + KA - K B R^-1 B' K + Q = 0 is solved, u_I =
-/// -R^-1 B' K(x) x_I. The solve is warm-started (Newton-Kleinman) from the linear extrapolation
+/// -R^-1 B' K(x) x_I. The solve is warm-started (Newton-Kleinman corrections, with the Lyapunov
+/// factorization kept across steps: CareSolver::WarmState) from the linear extrapolation
 /// 2 K_{k-1} - K_{k-2} of the last two steps' solutions (from K_{k-1} alone after a cold start),
-/// and falls back to the cold Hamiltonian solve when that does not converge. The warm start
-/// only changes how fast the equation is solved, not its solution (to the residual tolerance). u1
-/// comes from the altitude channel. No heap allocation on the warm path.
+/// and falls back to the cold Hamiltonian solve when that does not converge. Every step's K has a
+/// relative residual within CareOptions::residual_tolerance and a certified stable closed loop;
+/// the warm start only changes how fast the equation is solved, not its solution (to that
+/// tolerance). u1 comes from the altitude channel. No heap allocation on the warm path.
 class ClassicSdre final : public Controller {
  public:
   /// @throws std::invalid_argument on invalid weights, parameters or altitude config.
@@ -26,7 +28,10 @@ class ClassicSdre final : public Controller {
               const AltitudeConfig& altitude, math::CareOptions options = {});
 
   ControllerKind kind() const override { return ControllerKind::kClassic; }
-  void reset() override { history_ = 0; }
+  void reset() override {
+    history_ = 0;
+    warm_.clear();
+  }
   const model::AttitudeSdc& sdc() const { return sdc_; }
   /// Eq. (23) at state x: W(x) = [B, A(x)B, ..., A(x)^5 B].
   ControllabilityReport controllabilityAt(const model::State& x) const;
@@ -39,6 +44,7 @@ class ClassicSdre final : public Controller {
   AltitudeChannel altitude_;
   math::CareSolver<6, 3> solver_;
   math::CareSolver<6, 3>::Prepared prepared_;  ///< B, Q, R checked and factorized once
+  math::CareSolver<6, 3>::WarmState warm_;     ///< Lyapunov factorization kept across steps
   model::AttitudeMatrix previous_;         ///< K at the last step
   model::AttitudeMatrix before_previous_;  ///< K at the step before
   int history_ = 0;                        ///< how many of the two are valid (0, 1, 2)
@@ -57,8 +63,8 @@ struct ModifiedSdreReport {
 
 /// Modified SDRE, eqs. (40)-(42): K1 solves the ARE of A1 once, at construction; at every step
 /// K2(x) = [B R^-1 B']^+ A2(x) (eq. (36); the pseudoinverse is constant and computed once) and
-/// u_I = -R^-1 B' (K1 + K2(x)) x_I. u1 comes from the altitude channel. No heap allocation in
-/// compute().
+/// u_I = -R^-1 B' (K1 + K2(x)) x_I, evaluated as -R^-1 B' K1 x_I - R^-1 B' S^+ (A2(x_I) x_I).
+/// u1 comes from the altitude channel. No heap allocation in compute().
 class ModifiedSdre final : public Controller {
  public:
   /// @throws std::invalid_argument on invalid weights, parameters or altitude config;
@@ -72,7 +78,8 @@ class ModifiedSdre final : public Controller {
   const model::AttitudeMatrix& k1() const { return k1_; }
   /// K2(x) of eq. (36).
   model::AttitudeMatrix k2(const model::State& x) const;
-  /// ||(I - P_B) A2(x)||_F with P_B = S S^+ the projector onto range(B R^-1 B').
+  /// ||(I - P_B) A2(x)||_F with P_B = S S^+ the projector onto range(B R^-1 B'), from the
+  /// matrix itself.
   double cancellationResidual(const model::State& x) const;
 
  private:
@@ -85,6 +92,9 @@ class ModifiedSdre final : public Controller {
   model::AttitudeMatrix unmatched_;      ///< I - S S^+
   Eigen::Matrix<double, 3, 6> gain_k1_;  ///< R^-1 B' K1
   Eigen::Matrix<double, 3, 6> gain_k2_;  ///< R^-1 B' S^+ (so that u_I = -gain_k1 x - gain_k2 A2 x)
+  /// G(k, l) = <(I - P_B) A2(e_k), (I - P_B) A2(e_l)>_F: since A2 is linear in x_I,
+  /// ||(I - P_B) A2(x_I)||_F^2 = x_I' G x_I (the per-step diagnostic, without a 6 x 6 product).
+  model::AttitudeMatrix cancellation_gram_;
   ModifiedSdreReport report_;
 };
 

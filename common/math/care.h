@@ -11,9 +11,12 @@
 //                           function of its Hamiltonian by the determinant-scaled Newton
 //                           iteration, the stable invariant subspace by least squares, then
 //                           Newton-Kleinman refinement on the unscaled equation;
-//  * CareSolver::solveFrom  warm start: Newton-Kleinman from a previous solution (classic SDRE
-//                           solves a sequence of nearby equations), falling back to solve() when
-//                           the iteration does not reach the tolerance or loses stability.
+//  * CareSolver::solveFrom  warm start from a previous solution (classic SDRE solves a sequence
+//                           of nearby equations): Newton-Kleinman corrections, with the
+//                           factorized Lyapunov operator kept across the sequence in a WarmState
+//                           (a chord iteration) and refactorized when it contracts too slowly;
+//                           falls back to solve() when the iteration does not reach the tolerance
+//                           or the result loses stability.
 // Every returned solution has passed a relative-residual check and a closed-loop eigenvalue check
 // (max Re eig(A - B K) < 0); otherwise RiccatiError is thrown. No NaN
 // gain is ever returned.
@@ -33,6 +36,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "common/math/lyapunov.h"
 #include "common/math/riccati_error.h"
@@ -47,8 +51,13 @@ struct CareOptions {
   /// Newton-Kleinman steps after the sign iteration (each one Lyapunov solve); stops earlier
   /// when the residual no longer decreases.
   int max_refinement_iterations = 6;
-  /// Newton-Kleinman steps tried by solveFrom() before it falls back to a cold solve.
+  /// Newton-Kleinman corrections tried by solveFrom() before it falls back to a cold solve.
   int max_warm_iterations = 6;
+  /// solveFrom() keeps correcting while the relative residual is above this (at most
+  /// residual_tolerance) and each correction still reduces it: the accepted X is then as
+  /// accurate as an exact Newton step from a nearby guess would leave it, not merely within
+  /// residual_tolerance.
+  double warm_residual_target = 1e-14;
   /// Scale X = beta Y with beta = sqrt(||Q|| / ||S||) so that the Hamiltonian blocks are balanced.
   bool scale = true;
 };
@@ -64,6 +73,9 @@ struct CareResult {
   double closed_loop_abscissa = std::numeric_limits<double>::quiet_NaN();
   int sign_iterations = 0;    ///< 0 on a warm solve that did not fall back
   int newton_iterations = 0;  ///< Lyapunov solves performed
+  /// Lyapunov operators factorized by a warm solve (0 when a kept factorization served every
+  /// correction); cold solves leave it 0.
+  int lyapunov_factorizations = 0;
   bool warm_started = false;  ///< solveFrom() succeeded without falling back
 };
 
@@ -77,14 +89,18 @@ class CareSolver {
   using Result = CareResult<N, M>;
 
   /// @throws std::invalid_argument if an option is out of range (tolerance not in (0, 1),
-  ///         an iteration limit below 1, a refinement limit below 0).
+  ///         warm target not in (0, tolerance], an iteration limit below 1, a refinement limit
+  ///         below 0).
   explicit CareSolver(CareOptions options = {}) : options_(options) {
     if (!(options_.residual_tolerance > 0.0 && options_.residual_tolerance < 1.0) ||
+        !(options_.warm_residual_target > 0.0 &&
+          options_.warm_residual_target <= options_.residual_tolerance) ||
         options_.max_sign_iterations < 1 || options_.max_refinement_iterations < 0 ||
         options_.max_warm_iterations < 1) {
       throw std::invalid_argument(
-          "CareOptions: residual_tolerance must be in (0, 1), max_sign_iterations and "
-          "max_warm_iterations >= 1, max_refinement_iterations >= 0");
+          "CareOptions: residual_tolerance must be in (0, 1), warm_residual_target in (0, "
+          "residual_tolerance], max_sign_iterations and max_warm_iterations >= 1, "
+          "max_refinement_iterations >= 0");
     }
   }
   const CareOptions& options() const { return options_; }
@@ -103,15 +119,46 @@ class CareSolver {
   ///         Stabilizability and the Hamiltonian spectrum are examined only after a failure.
   Result solve(const MatN& a, const MatNM& b, const MatN& q, const MatM& r) const;
 
-  /// Warm solve from an approximate solution x0 (n x n, e.g. the previous step's X).
-  /// Newton-Kleinman runs from x0; it converges quadratically when A - B R^-1 B' x0 is Hurwitz.
-  /// If a step fails, the residual does not reach residual_tolerance within
-  /// max_warm_iterations, or the result fails the closed-loop check, the cold solve() runs
-  /// instead (result.warm_started false). x0 need not be stabilizing: the final checks judge
-  /// the result. Same preconditions and exceptions as solve(); a non-finite x0 just means a
-  /// cold solve, a wrongly shaped one throws kShape.
+  /// Warm solve from an approximate solution x0 (n x n, e.g. the previous step's X; its
+  /// symmetric part is used). Newton-Kleinman corrections X += D, (A - S X)' D + D (A - S X) +
+  /// Res(X) = 0, run from x0 until the relative residual is at most warm_residual_target or a
+  /// correction no longer reduces it (x0 itself is kept when it already is within the target);
+  /// they converge quadratically when A - S x0 is Hurwitz. The result is accepted when its
+  /// residual is at most residual_tolerance and it passes the closed-loop check. If a correction
+  /// fails, the tolerance is not reached within max_warm_iterations corrections, or the result
+  /// fails the closed-loop check, the cold solve() runs instead
+  /// (result.warm_started false). x0 need not be stabilizing: the final checks judge the result.
+  /// Same preconditions and exceptions as solve(); a non-finite x0 just means a cold solve, a
+  /// wrongly shaped one throws kShape.
   Result solveFrom(const MatN& a, const MatNM& b, const MatN& q, const MatM& r,
                    const MatN& x0) const;
+
+  /// What solveFrom() keeps between the solves of a sequence of nearby equations: the LU
+  /// factorization of the packed Lyapunov operator D -> Ac' D + D Ac of the closed loop Ac = A -
+  /// S X at some recent iterate (n <= detail::kKroneckerMaxN; for larger n nothing is kept and
+  /// every correction is an exact Newton step). A correction with the kept operator is a chord
+  /// step: it contracts the residual linearly, by about the relative distance between the kept
+  /// and the current closed loop, instead of quadratically, at a fraction of the cost of a new
+  /// factorization. Not thread-safe: one per sequence.
+  class WarmState {
+   public:
+    /// Forgets the kept factorization (the next correction factorizes).
+    void clear() { op_.clear(); }
+
+   private:
+    friend class CareSolver;
+    static constexpr bool kKeeps = N == Eigen::Dynamic || N <= detail::kKroneckerMaxN;
+    struct Nothing {
+      void clear() {}
+      bool valid() const { return false; }
+    };
+    std::conditional_t<kKeeps, KroneckerLyapunov<N>, Nothing> op_;
+  };
+
+  /// A correction is taken with the kept operator as long as it reduces the residual at least by
+  /// this factor; a slower one, or one that does not reduce it, makes the next correction
+  /// factorize the operator at the current iterate (an exact Newton step).
+  static constexpr double kChordContraction = 1e-2;
 
   /// B, Q and R checked and factorized once, for a sequence of equations that differ only in A
   /// (the SDRE loop): prepare(b, q, r) once, then solve(a, p) or solveFrom(a, p, x0) per step.
@@ -130,6 +177,12 @@ class CareSolver {
   Result solve(const MatN& a, const Prepared& p) const;
   /// solveFrom(a, b, q, r, x0) with B, Q, R from prepare().
   Result solveFrom(const MatN& a, const Prepared& p, const MatN& x0) const;
+  /// The same, keeping the Lyapunov factorization in `state` across calls (nullptr: nothing
+  /// kept, every correction an exact Newton step). The result obeys the same contract either
+  /// way (residual within tolerance, closed-loop check passed, else the cold fallback); the kept
+  /// factorization changes how many corrections and factorizations it takes, never what is
+  /// accepted.
+  Result solveFrom(const MatN& a, const Prepared& p, const MatN& x0, WarmState* state) const;
 
  private:
   static constexpr int k2N = N == Eigen::Dynamic ? Eigen::Dynamic : 2 * N;
@@ -487,6 +540,13 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, con
 template <int N, int M>
 typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, const Prepared& p,
                                                               const MatN& x0) const {
+  return solveFrom(a, p, x0, nullptr);
+}
+
+template <int N, int M>
+typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, const Prepared& p,
+                                                              const MatN& x0,
+                                                              WarmState* state) const {
   checkA(a, p);
   const MatNM& b = p.b;
   if (x0.rows() != a.rows() || x0.cols() != a.cols()) {
@@ -495,27 +555,63 @@ typename CareSolver<N, M>::Result CareSolver<N, M>::solveFrom(const MatN& a, con
   }
   if (x0.allFinite()) {
     Result res;
-    res.x = x0;
+    res.x = 0.5 * (x0 + x0.transpose());
     MatN residual;
-    bool ok = false;
-    for (int k = 0; k < options_.max_warm_iterations; ++k) {
+    res.relative_residual = relativeResidual(a, p, res.x, &residual);
+    const bool keeps =
+        WarmState::kKeeps && state != nullptr && a.rows() <= detail::kKroneckerMaxN;
+    for (int k = 0; k < options_.max_warm_iterations &&
+                    res.relative_residual > options_.warm_residual_target;
+         ++k) {
+      // Exact Newton when the operator is factorized at this iterate, else a chord step.
+      bool exact = false;
+      MatN step;
       try {
-        res.x = newtonStep(a, p, res.x);
+        if constexpr (WarmState::kKeeps) {
+          if (keeps) {
+            if (!state->op_.valid()) {
+              state->op_.factorize(a - p.s * res.x);
+              ++res.lyapunov_factorizations;
+              exact = true;
+            }
+            step = state->op_.solve(residual);
+          }
+        }
+        if (!keeps) {
+          step = solveLyapunov(MatN(a - p.s * res.x), residual);
+          exact = true;
+        }
       } catch (const RiccatiError&) {
         break;
       }
       ++res.newton_iterations;
-      res.relative_residual = relativeResidual(a, p, res.x, &residual);
-      if (res.relative_residual <= options_.residual_tolerance) {
-        ok = true;
-        break;
+      const MatN candidate = res.x + step;
+      MatN candidate_residual;
+      const double r = relativeResidual(a, p, candidate, &candidate_residual);
+      const bool within = res.relative_residual <= options_.residual_tolerance;
+      const bool slow = !(r <= kChordContraction * res.relative_residual);
+      if (!(r < res.relative_residual)) {
+        // No progress: at rounding level once within the tolerance, or after an exact Newton
+        // step, the iteration ends; after a chord step, factorize at this iterate and retry.
+        if (exact || within) break;
+        state->op_.clear();  // a chord step: keeps is true, so state is non-null
+        continue;
+      }
+      res.x = candidate;
+      residual = candidate_residual;
+      res.relative_residual = r;
+      if (slow) {
+        if (within) break;  // near rounding level: a new factorization would gain little
+        if (keeps) state->op_.clear();
       }
     }
+    const bool ok = res.relative_residual <= options_.residual_tolerance;
     if (ok && accept(a, b, p, &res)) {
       res.warm_started = true;
       return res;
     }
   }
+  if (state != nullptr) state->clear();
   return coldSolve(a, b, p);
 }
 

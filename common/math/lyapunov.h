@@ -45,58 +45,105 @@ inline void throwLyapunovShape(Eigen::Index ar, Eigen::Index ac, Eigen::Index cr
 }
 }  // namespace detail
 
-/// Packed Kronecker method for A' X + X A + C = 0 (contract of solveLyapunov()): the n(n+1)/2
-/// independent equations of the upper triangle form a dense system solved by LU with partial
-/// pivoting. O(n^6) time, O(n^4) memory: for n <= detail::kKroneckerMaxN only.
-/// @throws RiccatiError(kSingularLyapunov) when the smallest/largest LU pivot is below
-///         n(n+1)/2 * eps.
+/// The packed Kronecker form of the Lyapunov operator X -> A' X + X A on symmetric n x n X
+/// (n <= detail::kKroneckerMaxN), factorized once by LU with partial pivoting: the n(n+1)/2
+/// independent equations of the upper triangle form a dense system. O(n^6) time and O(n^4)
+/// memory to factorize, O(n^4) per solve; no heap allocation with a fixed N. One factorization
+/// serves several right-hand sides (CareSolver::solveFrom() keeps one across the steps of a
+/// sequence of nearby equations).
+template <int N>
+class KroneckerLyapunov {
+ public:
+  using MatN = Eigen::Matrix<double, N, N>;
+
+  /// Factorizes the operator of A (n x n, finite).
+  /// @throws RiccatiError(kShape) if A is not square or n > detail::kKroneckerMaxN,
+  ///         (kSingularLyapunov) when the smallest/largest LU pivot is below n(n+1)/2 * eps
+  ///         (the factorization is then cleared).
+  template <typename MatA>
+  void factorize(const Eigen::MatrixBase<MatA>& a) {
+    const Eigen::Index n = a.rows();
+    valid_ = false;
+    if (a.cols() != n || n > detail::kKroneckerMaxN) {
+      detail::throwLyapunovShape(a.rows(), a.cols(), n, n);
+    }
+    const Eigen::Index p = n * (n + 1) / 2;
+    MatP l = MatP::Zero(p, p);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i <= j; ++i) {
+        const Eigen::Index row = detail::packedIndex(i, j);
+        // (A' X)(i,j) = sum_k A(k,i) X(k,j);  (X A)(i,j) = sum_k X(i,k) A(k,j).
+        for (Eigen::Index k = 0; k < n; ++k) {
+          l(row, detail::packedIndex(k, j)) += a(k, i);
+          l(row, detail::packedIndex(i, k)) += a(k, j);
+        }
+      }
+    }
+    lu_.compute(l);
+    // Singularity test on the pivots of U: cheap (a condition estimate would cost more than the
+    // factorization) and sufficient here, since every caller checks its own residual afterwards.
+    const auto pivots = lu_.matrixLU().diagonal().cwiseAbs();
+    const double pivot_ratio = pivots.minCoeff() / pivots.maxCoeff();
+    if (!(pivot_ratio > static_cast<double>(p) * std::numeric_limits<double>::epsilon())) {
+      throw RiccatiError(RiccatiErrorKind::kSingularLyapunov,
+                         "Lyapunov operator is singular (pivot ratio " +
+                             detail::formatNumber(pivot_ratio) +
+                             "): A has eigenvalues with lambda_i + lambda_j = 0");
+    }
+    n_ = n;
+    valid_ = true;
+  }
+
+  /// True after a successful factorize() and before clear().
+  bool valid() const { return valid_; }
+  void clear() { valid_ = false; }
+
+  /// X (n x n, exactly symmetric) with A' X + X A + C = 0 for the factorized A; C n x n
+  /// symmetric (only its upper triangle is read).
+  /// @pre valid(); @throws RiccatiError(kShape) if C is not n x n.
+  template <typename MatC>
+  MatN solve(const Eigen::MatrixBase<MatC>& c) const {
+    const Eigen::Index n = n_;
+    if (c.rows() != n || c.cols() != n) detail::throwLyapunovShape(n, n, c.rows(), c.cols());
+    const Eigen::Index p = n * (n + 1) / 2;
+    VecP rhs(p);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i <= j; ++i) rhs(detail::packedIndex(i, j)) = -c(i, j);
+    }
+    const VecP packed = lu_.solve(rhs);
+    MatN x(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i <= j; ++i) {
+        x(i, j) = packed(detail::packedIndex(i, j));
+        x(j, i) = x(i, j);
+      }
+    }
+    return x;
+  }
+
+ private:
+  static constexpr int kP = detail::symSize(N);
+  using MatP = Eigen::Matrix<double, kP, kP>;
+  using VecP = Eigen::Matrix<double, kP, 1>;
+  Eigen::PartialPivLU<MatP> lu_;
+  Eigen::Index n_ = 0;
+  bool valid_ = false;
+};
+
+/// Packed Kronecker method for A' X + X A + C = 0 (contract of solveLyapunov()), by one
+/// KroneckerLyapunov factorization: for n <= detail::kKroneckerMaxN only.
+/// @throws RiccatiError(kShape) on mismatched shapes, (kSingularLyapunov) when the
+///         smallest/largest LU pivot is below n(n+1)/2 * eps.
 template <typename MatA, typename MatC>
 Eigen::Matrix<double, MatA::RowsAtCompileTime, MatA::ColsAtCompileTime> solveLyapunovKronecker(
     const Eigen::MatrixBase<MatA>& a, const Eigen::MatrixBase<MatC>& c) {
-  constexpr int kN = MatA::RowsAtCompileTime;
-  constexpr int kP = detail::symSize(kN);
-  using MatN = Eigen::Matrix<double, kN, kN>;
-  using MatP = Eigen::Matrix<double, kP, kP>;
-  using VecP = Eigen::Matrix<double, kP, 1>;
-
   const Eigen::Index n = a.rows();
   if (a.cols() != n || c.rows() != n || c.cols() != n) {
     detail::throwLyapunovShape(a.rows(), a.cols(), c.rows(), c.cols());
   }
-  const Eigen::Index p = n * (n + 1) / 2;
-  MatP l = MatP::Zero(p, p);
-  VecP rhs(p);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    for (Eigen::Index i = 0; i <= j; ++i) {
-      const Eigen::Index row = detail::packedIndex(i, j);
-      // (A' X)(i,j) = sum_k A(k,i) X(k,j);  (X A)(i,j) = sum_k X(i,k) A(k,j).
-      for (Eigen::Index k = 0; k < n; ++k) {
-        l(row, detail::packedIndex(k, j)) += a(k, i);
-        l(row, detail::packedIndex(i, k)) += a(k, j);
-      }
-      rhs(row) = -c(i, j);
-    }
-  }
-  const Eigen::PartialPivLU<MatP> lu(l);
-  // Singularity test on the pivots of U: cheap (a condition estimate would cost more than the
-  // factorization) and sufficient here, since every caller checks its own residual afterwards.
-  const auto pivots = lu.matrixLU().diagonal().cwiseAbs();
-  const double pivot_ratio = pivots.minCoeff() / pivots.maxCoeff();
-  if (!(pivot_ratio > static_cast<double>(p) * std::numeric_limits<double>::epsilon())) {
-    throw RiccatiError(RiccatiErrorKind::kSingularLyapunov,
-                       "Lyapunov operator is singular (pivot ratio " +
-                           detail::formatNumber(pivot_ratio) +
-                           "): A has eigenvalues with lambda_i + lambda_j = 0");
-  }
-  const VecP packed = lu.solve(rhs);
-  MatN x(n, n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    for (Eigen::Index i = 0; i <= j; ++i) {
-      x(i, j) = packed(detail::packedIndex(i, j));
-      x(j, i) = x(i, j);
-    }
-  }
-  return x;
+  KroneckerLyapunov<MatA::RowsAtCompileTime> op;
+  op.factorize(a);
+  return op.solve(c);
 }
 
 /// Bartels-Stewart method for A' X + X A + C = 0 (contract of solveLyapunov()) on the complex

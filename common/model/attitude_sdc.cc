@@ -24,4 +24,12 @@ AttitudeMatrix AttitudeSdc::a2(const AttitudeState& xi) const {
   return m;
 }
 
+AttitudeState AttitudeSdc::a2Times(const AttitudeState& xi) const {
+  AttitudeState v = AttitudeState::Zero();
+  v(1) = (xi(5) * i1_) * xi(3);
+  v(3) = (xi(5) * i2_) * xi(1);
+  v(5) = (xi(1) * i3_) * xi(3);
+  return v;
+}
+
 }  // namespace quad::model

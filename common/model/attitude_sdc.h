@@ -18,7 +18,8 @@ using AttitudeInputMatrix = Eigen::Matrix<double, 6, 3>;
 /// where A1 is the constant chain of three double integrators and A2(x_I) holds the
 /// gyroscopic-coupling terms I1 psidot thetadot, I2 psidot phidot, I3 phidot thetadot. The
 /// rotor-gyroscopic terms JR * omega_d of eq. (76) are omitted, as the paper's SDC form does:
-/// A(x)x + Bu equals the attitude part of eq. (76) exactly when omega_d = 0.
+/// A(x)x + Bu equals the attitude part of eq. (76) exactly when omega_d = 0. A2(x_I) is linear in
+/// x_I: A2(x_I) = sum_k x_I(k) A2(e_k).
 class AttitudeSdc {
  public:
   explicit AttitudeSdc(const QuadrotorParams& params);
@@ -27,6 +28,8 @@ class AttitudeSdc {
 
   const AttitudeMatrix& a1() const { return a1_; }
   AttitudeMatrix a2(const AttitudeState& xi) const;
+  /// A2(x_I) x_I without forming the matrix (the same products, bit for bit).
+  AttitudeState a2Times(const AttitudeState& xi) const;
   AttitudeMatrix a(const AttitudeState& xi) const { return a1_ + a2(xi); }
   const AttitudeInputMatrix& b() const { return b_; }
 

@@ -34,7 +34,7 @@ Trajectory simulate(const model::Quadrotor& plant, control::Controller& controll
   const auto start = std::chrono::steady_clock::now();
   model::State x = x0;
   for (long k = 0; k <= steps; ++k) {
-    const control::ControlOutput out = controller.compute(x);
+    const control::ControlOutput out = controller.computeTimed(x);
     const model::Input u = delay.push(out.u);
     const model::Actuation act = plant.actuate(u);
     traj.t.push_back(static_cast<double>(k) * dt);

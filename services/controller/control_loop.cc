@@ -142,7 +142,7 @@ bool ControlLoop::step(uint64_t seq, const model::State& x, StepResult* out,
   out->request_id = active_->request_id;
   out->error[0] = '\0';
   try {
-    const control::ControlOutput o = active_->law->compute(x);
+    const control::ControlOutput o = active_->law->computeTimed(x);
     out->u = o.u;
     out->diagnostics = o.diagnostics;
     out->solve_time_ns = static_cast<int64_t>(std::llround(o.diagnostics.solve_time_s * 1e9));
