@@ -1,5 +1,7 @@
 #include "common/math/care.h"
 
+#include <vector>
+
 namespace quad::math {
 
 const char* toString(RiccatiErrorKind kind) {
@@ -20,12 +22,18 @@ const char* toString(RiccatiErrorKind kind) {
 namespace {
 
 constexpr double kAxisTolerance = 1e-9;
+/// A computed eigenvalue is uncertain by about cond(lambda) eps ||A||; modes left of
+/// -kRoundingMargin eps ||A||_F are stable beyond that for any cond(lambda) below 1e4.
+constexpr double kRoundingMargin = 1e4;
 constexpr double kRankTolerance = 1e-10;
 
-/// True when every mode lambda of A with Re(lambda) >= -tol has full rank of the stacked pencil
-/// [A - lambda I, other] (columns appended when `append_columns`, else rows). `other` (B or Q) is
-/// first scaled to the norm of A: a positive factor changes neither stabilizability nor
-/// detectability, and without it a tiny but nonzero Q (or B) would read as rank-deficient.
+/// True when every mode lambda of A with Re(lambda) >= -tol(lambda) has full rank of the stacked
+/// pencil [A - lambda I, other] (columns appended when `append_columns`, else rows), tol(lambda)
+/// = max(kAxisTolerance max(1, |lambda|), kRoundingMargin eps ||A||_F): a mode is examined
+/// when it is near the axis relative to its own size, or within what rounding can move it. A
+/// conjugate pair is examined once (A is real). `other` (B or Q) is first scaled to the norm of
+/// A: a positive factor changes neither stabilizability nor detectability, and without it a tiny
+/// but nonzero Q (or B) would read as rank-deficient.
 bool pbhFullRank(const Eigen::MatrixXd& a, const Eigen::MatrixXd& other_raw, bool append_columns,
                  std::complex<double>* mode) {
   const Eigen::Index n = a.rows();
@@ -35,9 +43,18 @@ bool pbhFullRank(const Eigen::MatrixXd& a, const Eigen::MatrixXd& other_raw, boo
       other_norm > 0.0 ? Eigen::MatrixXd(other_raw * (a_scale / other_norm)) : other_raw;
   const Eigen::EigenSolver<Eigen::MatrixXd> eig(a, false);
   const double scale = a_scale + other.norm();
+  const double rounding = kRoundingMargin * std::numeric_limits<double>::epsilon() * a.norm();
+  // The examined modes, rightmost first (the first rank-deficient one is reported).
+  std::vector<std::complex<double>> modes;
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::complex<double> lambda = eig.eigenvalues()(i);
-    if (lambda.real() < -kAxisTolerance * a_scale) continue;
+    if (lambda.imag() < 0.0) continue;  // its conjugate has the same rank
+    const double tol = std::max(kAxisTolerance * std::max(1.0, std::abs(lambda)), rounding);
+    if (lambda.real() >= -tol) modes.push_back(lambda);
+  }
+  std::sort(modes.begin(), modes.end(),
+            [](std::complex<double> x, std::complex<double> y) { return x.real() > y.real(); });
+  for (const std::complex<double> lambda : modes) {
     Eigen::MatrixXcd pencil;
     const Eigen::MatrixXcd shifted =
         a.cast<std::complex<double>>() - lambda * Eigen::MatrixXcd::Identity(n, n);
@@ -48,7 +65,8 @@ bool pbhFullRank(const Eigen::MatrixXd& a, const Eigen::MatrixXd& other_raw, boo
       pencil.resize(n + other.rows(), n);
       pencil << shifted, other.cast<std::complex<double>>();
     }
-    const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(pencil);
+    // Singular values only; BDCSVD is Jacobi below 16 columns and O(n^3) divide and conquer above.
+    const Eigen::BDCSVD<Eigen::MatrixXcd> svd(pencil);
     const double sigma_min = svd.singularValues()(n - 1);
     if (sigma_min <= kRankTolerance * scale) {
       if (mode != nullptr) *mode = lambda;

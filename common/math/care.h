@@ -216,7 +216,8 @@ CareResult<Eigen::Dynamic, Eigen::Dynamic> solveCare(const Eigen::MatrixXd& a,
                                                      const Eigen::MatrixXd& r,
                                                      const CareOptions& options = {});
 
-/// Popov-Belevitch-Hautus tests on the modes with Re(lambda) >= -1e-9 * max(1, ||A||).
+/// Popov-Belevitch-Hautus tests on the modes with Re(lambda) >= -max(1e-9 max(1, |lambda|),
+/// 1e4 eps ||A||_F) (near the axis relative to the mode's size, or within rounding of it).
 /// stabilizable: rank [A - lambda I, B] = n; detectable: rank [A - lambda I; C] = n with
 /// C = Q^(1/2) (Q symmetric PSD). B and C are scaled to the norm of A first (a positive factor
 /// changes neither property), then rank uses a singular-value threshold of 1e-10 * scale.
@@ -369,7 +370,8 @@ template <int N, int M>
     throw RiccatiError(
         RiccatiErrorKind::kNotStabilizable,
         "(A, B) is not stabilizable: mode lambda = " + detail::complexToString(mode) +
-            " is uncontrollable and not asymptotically stable (" + failure + ")");
+            " is uncontrollable and not stable by more than rounding (Re(lambda) >= "
+            "-max(1e-9 max(1, |lambda|), 1e4 eps ||A||_F)) (" + failure + ")");
   }
   Mat2N h(2 * n, 2 * n);
   h << a, -p.s, -p.q, -a.transpose();
