@@ -1,7 +1,8 @@
 // Google Benchmark for the core, one binary and one run: the CARE solver against SLICOT SB02MD
 // (the reference Fortran solver, Schur method; linked into this benchmark only) on the
-// quadrotor's 6 x 3 problem and on random stabilizable systems, CAREX example 20 (n = 421), one
-// classic and one modified SDRE step and one plant RK4 step.
+// quadrotor's 6 x 3 problem, on random stabilizable systems and on the ungraded CAREX examples
+// (residuals side by side; example 20, n = 421, also timed), one classic and one modified SDRE
+// step (and the clock reads that time a step in the loop) and one plant RK4 step.
 // Run: build/bench/sdre_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // (Release build). Targets (issue 12): 6x3 cold solve no slower than SB02MD; n = 100 at most
 // 3 x SB02MD; classic step <= 3 us, modified <= 0.1 us, ratio >= 30. The large solves report
@@ -21,6 +22,7 @@
 #include "common/math/care.h"
 #include "common/model/attitude_sdc.h"
 #include "common/model/quadrotor.h"
+#include "tests/unit/carex_examples.h"
 
 // SLICOT SB02MD (Fortran 77): Riccati equation by the Schur vectors method. The trailing
 // arguments are the lengths of the five CHARACTER*1 arguments (gfortran convention).
@@ -50,7 +52,7 @@ struct Sb02md {
     x = q;
     const int ld = n, ld2 = 2 * n, ldwork = static_cast<int>(dwork.size());
     double rcond = 0.0;
-    int info = 0;
+    info = 0;
     sb02md_("C", "D", "U", "G", "S", &n, a.data(), &ld, g.data(), &ld, x.data(), &ld, &rcond,
             wr.data(), wi.data(), s.data(), &ld2, u.data(), &ld2, iwork.data(), dwork.data(),
             &ldwork, bwork.data(), &info, 1, 1, 1, 1, 1);
@@ -58,6 +60,7 @@ struct Sb02md {
     return x;
   }
   int n;
+  int info = 0;  ///< INFO of the last call (0: success)
   Eigen::MatrixXd a, g, x, s, u;
   Eigen::VectorXd wr, wi;
   std::vector<int> iwork, bwork;
@@ -188,41 +191,63 @@ void BM_Sb02mdRandom(benchmark::State& state) {
 BENCHMARK(BM_Sb02mdRandom)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sb02mdRandom)->Arg(200)->Arg(400)->Iterations(1)->Unit(benchmark::kMillisecond);
 
-Eigen::MatrixXd readCarex(const std::string& name) {
-  std::ifstream in(std::string(QUAD_SOURCE_DIR) + "/tests/data/carex/" + name + ".txt");
-  Eigen::Index rows = 0, cols = 0, nnz = 0;
-  in >> rows >> cols >> nnz;
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(rows, cols);
-  for (Eigen::Index k = 0; k < nnz; ++k) {
-    Eigen::Index i = 0, j = 0;
-    double v = 0.0;
-    in >> i >> j >> v;
-    m(i, j) = v;
-  }
-  return m;
-}
-
 // CAREX example 20 (n = 421, m = 211; SciPy marks it as a known failure, so it is ungraded):
-// the solve time and the normalised residual of both solvers.
+// the time of one solve by each solver (this solver refuses it: the label says why) and the
+// normalised residual of SB02MD's answer.
 void BM_CarexExample20(benchmark::State& state) {
-  const Eigen::MatrixXd a = readCarex("carex20_A"), b = readCarex("carex20_B"),
-                        q = readCarex("carex20_Q"), r = readCarex("carex20_R");
+  const quad::math::carex::Example e = quad::math::carex::example(20);
   const bool slicot = state.range(0) == 1;
-  Sb02md sb(static_cast<int>(a.rows()));
+  Sb02md sb(static_cast<int>(e.a.rows()));
   Eigen::MatrixXd x;
+  std::string refusal;
   for (auto _ : state) {
-    x = slicot ? sb.solve(a, b, q, r) : quad::math::solveCare(a, b, q, r).x;
+    if (slicot) {
+      x = sb.solve(e.a, e.b, e.q, e.r);
+    } else {
+      try {
+        x = quad::math::solveCare(e.a, e.b, e.q, e.r).x;
+      } catch (const quad::math::RiccatiError& err) {
+        refusal = quad::math::toString(err.kind());
+      }
+    }
     benchmark::DoNotOptimize(x.data());
   }
-  state.counters["residual"] = relativeResidual(a, b, q, r, x);
+  if (!refusal.empty()) state.SetLabel("refused: " + refusal);
+  if (x.size() > 0) state.counters["residual"] = quad::math::carex::normalisedResidual(e, x);
 }
 BENCHMARK(BM_CarexExample20)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The ungraded CAREX examples (SciPy's known failures 7, 12, 17, 19, 20), Arg = example: SciPy's
+// normalised residual ||Res||_F / (||Q||_F + 2 ||A'X||_F + ||X S X||_F) of this solver's answer
+// ("ours", absent when it refuses: the label names the cause) and of SB02MD's ("sb02md", with its
+// INFO in the label when nonzero), side by side. One solve each; the time is of both together.
+void BM_CarexUngraded(benchmark::State& state) {
+  const int number = static_cast<int>(state.range(0));
+  const quad::math::carex::Example e = quad::math::carex::example(number);
+  Sb02md sb(static_cast<int>(e.a.rows()));
+  std::string label;
+  for (auto _ : state) {
+    try {
+      const auto ours = quad::math::solveCare(e.a, e.b, e.q, e.r);
+      state.counters["ours"] = quad::math::carex::normalisedResidual(e, ours.x);
+    } catch (const quad::math::RiccatiError& err) {
+      label = std::string("ours refused: ") + quad::math::toString(err.kind());
+    }
+    const Eigen::MatrixXd x = sb.solve(e.a, e.b, e.q, e.r);
+    if (sb.info != 0) label += (label.empty() ? "" : "; ") + std::string("SB02MD info ") +
+                               std::to_string(sb.info);
+    state.counters["sb02md"] = quad::math::carex::normalisedResidual(e, x);
+  }
+  if (!label.empty()) state.SetLabel(label);
+}
+BENCHMARK(BM_CarexUngraded)
+    ->Arg(7)->Arg(12)->Arg(17)->Arg(19)->Arg(20)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 /// One step as it runs in a loop: the states come from a recorded closed-loop flight of the
 /// same law (1 ms apart), so the classic warm start sees realistic changes. Each pass over the
 /// recording starts with reset(), i.e. one cold solve per 2000 steps, as at the start of a run.
 template <typename Controller>
-void runSteps(benchmark::State& state, Controller& controller) {
+void runSteps(benchmark::State& state, Controller& controller, bool timed = false) {
   const quad::model::Quadrotor plant(quad::model::QuadrotorParams{},
                                      quad::model::ActuatorModel::kIdeal);
   std::vector<State> flight;
@@ -234,7 +259,7 @@ void runSteps(benchmark::State& state, Controller& controller) {
   controller.reset();
   std::size_t k = 0;
   for (auto _ : state) {
-    const auto out = controller.compute(flight[k]);
+    const auto out = timed ? controller.computeTimed(flight[k]) : controller.compute(flight[k]);
     benchmark::DoNotOptimize(out.u);
     if (++k == flight.size()) {
       k = 0;
@@ -254,6 +279,14 @@ void BM_ModifiedSdreStep(benchmark::State& state) {
   runSteps(state, c);
 }
 BENCHMARK(BM_ModifiedSdreStep);
+
+// The modified step as the control loop and the offline simulation call it: computeTimed(), i.e.
+// plus the two steady-clock reads of ControlDiagnostics::solve_time_s.
+void BM_ModifiedSdreStepTimed(benchmark::State& state) {
+  quad::control::ModifiedSdre c(quad::model::QuadrotorParams{}, weights(), {});
+  runSteps(state, c, /*timed=*/true);
+}
+BENCHMARK(BM_ModifiedSdreStepTimed);
 
 void BM_PlantRk4Step(benchmark::State& state) {
   const quad::model::Quadrotor plant(quad::model::QuadrotorParams{},
