@@ -329,6 +329,91 @@ TEST(Care, ThrowsWhenHamiltonianEigenvaluesAreNumericallyOnTheImaginaryAxis) {
   EXPECT_THAT(msg, HasSubstr("imaginary axis"));
 }
 
+TEST(Care, ThrowsInaccurateWhenTheSolveCompletesButMissesTheResidualTolerance) {
+  // GIVEN the double integrator (stabilizable, detectable, Hamiltonian eigenvalues far from the
+  // axis) and a residual tolerance of 1e-17, below the ~1e-16 rounding floor of any solution
+  // WHEN it is solved cold THEN the sign iteration and the refinement complete, the residual
+  // check fails, and the diagnosis finds none of the structural causes: kInaccurate, naming the
+  // residual reached and the tolerance.
+  MatrixXd a(2, 2), b(2, 1);
+  a << 0, 1, 0, 0;
+  b << 0, 1;
+  CareOptions strict;
+  strict.residual_tolerance = 1e-17;
+  strict.warm_residual_target = 1e-17;
+  const CareSolver<Eigen::Dynamic, Eigen::Dynamic> solver(strict);
+  try {
+    solver.solve(a, b, MatrixXd::Identity(2, 2), MatrixXd::Identity(1, 1));
+    FAIL() << "expected RiccatiError";
+  } catch (const RiccatiError& e) {
+    EXPECT_EQ(e.kind(), RiccatiErrorKind::kInaccurate) << e.what();
+    EXPECT_THAT(e.what(), HasSubstr("relative residual"));
+    EXPECT_THAT(e.what(), HasSubstr("tolerance 1e-17"));
+  }
+  // The same problem at the default tolerance is solved (the refusal is the check's, not the
+  // problem's).
+  EXPECT_LE(solver.options().residual_tolerance, 1e-17);
+  EXPECT_NO_THROW(solveCare(a, b, MatrixXd::Identity(2, 2), MatrixXd::Identity(1, 1)));
+}
+
+TEST(Care, WarmStateReusesItsFactorizationAlongASequenceOfNearbyEquations) {
+  // GIVEN a sequence of nearby equations A_k = A + k dA (a slowly drifting SDRE)
+  // WHEN each is solved warm from the previous solution with one WarmState kept across them
+  // THEN every result has a residual within warm_residual_target, equals the cold solve, and
+  // after the first factorization most steps reuse it (chord corrections, no new factorization).
+  Eigen::Matrix<double, 4, 4> a;
+  a << 0, 1, 0, 0, 0, 0, 0.3, 0, 0, 0, 0, 1, 0.2, 0, 0, 0;
+  Eigen::Matrix<double, 4, 2> b;
+  b << 0, 0, 1, 0, 0, 0, 0, 1;
+  Eigen::Matrix<double, 4, 4> da = Eigen::Matrix<double, 4, 4>::Zero();
+  da(1, 2) = 1e-3;
+  da(3, 0) = -1e-3;
+  const Eigen::Matrix<double, 4, 4> q = 10.0 * Eigen::Matrix<double, 4, 4>::Identity();
+  const Eigen::Matrix2d r = Eigen::Matrix2d::Identity();
+  const CareSolver<4, 2> solver;
+  const auto prepared = solver.prepare(b, q, r);
+  CareSolver<4, 2>::WarmState state;
+  Eigen::Matrix<double, 4, 4> x = solver.solve(a, prepared).x;
+  int factorizations = 0;
+  for (int k = 1; k <= 50; ++k) {
+    const Eigen::Matrix<double, 4, 4> ak = a + k * da;
+    const auto warm = solver.solveFrom(ak, prepared, x, &state);
+    const auto cold = solver.solve(ak, prepared);
+    ASSERT_TRUE(warm.warm_started) << "step " << k;
+    EXPECT_LE(warm.relative_residual, solver.options().warm_residual_target) << "step " << k;
+    EXPECT_LT(warm.closed_loop_abscissa, 0.0);
+    EXPECT_LE((warm.x - cold.x).norm(), 1e-12 * cold.x.norm()) << "step " << k;
+    factorizations += warm.lyapunov_factorizations;
+    x = warm.x;
+  }
+  EXPECT_GE(factorizations, 1);
+  EXPECT_LE(factorizations, 10);
+}
+
+TEST(Care, AStaleWarmStateChangesTheWorkNotTheAnswer) {
+  // GIVEN a WarmState factorized on a far-away equation (A scaled by -5: another closed loop)
+  // WHEN it serves a warm solve of the original equation
+  // THEN the chord corrections contract too slowly, the operator is refactorized, and the
+  // answer equals the cold solve (or the solve falls back to it).
+  MatrixXd a(3, 3), b(3, 1);
+  a << 0, 1, 0, 0, 0, 1, -1, -2, 0.5;
+  b << 0, 0, 1;
+  const MatrixXd q = MatrixXd::Identity(3, 3), r = MatrixXd::Identity(1, 1);
+  const CareSolver<Eigen::Dynamic, Eigen::Dynamic> solver;
+  const auto prepared = solver.prepare(b, q, r);
+  CareSolver<Eigen::Dynamic, Eigen::Dynamic>::WarmState state;
+  const MatrixXd far = -5.0 * a;
+  const auto first = solver.solveFrom(far, prepared, solver.solve(far, prepared).x * 1.01, &state);
+  ASSERT_TRUE(first.warm_started);
+  const auto cold = solver.solve(a, prepared);
+  const auto warm = solver.solveFrom(a, prepared, cold.x * 1.05, &state);
+  EXPECT_LE((warm.x - cold.x).norm(), 1e-10 * cold.x.norm());
+  EXPECT_LE(warm.relative_residual, solver.options().residual_tolerance);
+  if (warm.warm_started) {
+    EXPECT_GE(warm.lyapunov_factorizations, 1);
+  }
+}
+
 TEST(Care, SolvesAStiffProblemWithHamiltonianEigenvaluesSevenOrdersApart) {
   // A = diag(-1e-6, -1e7), B = Q = I, R = 1e12 I: Hamiltonian eigenvalues +-1.4e-6 and +-1e7.
   // Two scalar equations 2 a x - x^2 / 1e12 + 1 = 0 with x = 1 / (sqrt(a^2 + 1e-12) - a).
@@ -371,6 +456,9 @@ TEST(CareOptions, RejectsOutOfRangeOptions) {
   EXPECT_THROW((CareSolver<2, 1>{bad}), std::invalid_argument);
   bad = CareOptions{};
   bad.residual_tolerance = 0.0;
+  EXPECT_THROW((CareSolver<2, 1>{bad}), std::invalid_argument);
+  bad = CareOptions{};
+  bad.warm_residual_target = 2.0 * bad.residual_tolerance;  // above the tolerance
   EXPECT_THROW((CareSolver<2, 1>{bad}), std::invalid_argument);
 }
 

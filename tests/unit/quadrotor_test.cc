@@ -36,6 +36,22 @@ TEST(AttitudeSdc, ReproducesTheAttitudeDynamicsWhenOmegaDIsZero) {
   }
 }
 
+TEST(AttitudeSdc, A2IsLinearInTheStateAndA2TimesEqualsTheMatrixProduct) {
+  // GIVEN random attitude states WHEN A2 is evaluated THEN A2(x) = sum_k x(k) A2(e_k) (the
+  // linearity the modified law's cancellation diagnostic relies on) and a2Times(x) is A2(x) x
+  // bit for bit (the modified law's trajectory does not depend on which one it uses).
+  const AttitudeSdc sdc(QuadrotorParams{});
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 100; ++trial) {
+    const AttitudeState xi = AttitudeSdc::attitude(randomState(rng));
+    AttitudeMatrix sum = AttitudeMatrix::Zero();
+    for (int k = 0; k < 6; ++k) sum += xi(k) * sdc.a2(AttitudeState::Unit(k));
+    EXPECT_LE((sdc.a2(xi) - sum).cwiseAbs().maxCoeff(), 1e-15 * (1.0 + xi.squaredNorm()));
+    const AttitudeState product = sdc.a2(xi) * xi;
+    EXPECT_EQ(sdc.a2Times(xi), product);
+  }
+}
+
 TEST(AttitudeSdc, SplitsIntoConstantAndStateDependentParts) {
   const AttitudeSdc sdc(QuadrotorParams{});
   std::mt19937 rng(2);

@@ -105,6 +105,41 @@ TEST(ClassicSdre, WarmStartedControlEqualsAColdSolveAtTheSameState) {
   EXPECT_LE((warm.u - cold.u).norm(), 1e-8 * (1.0 + cold.u.norm()));
 }
 
+/// The classic law with its warm start disabled: every step a cold solve.
+class ColdEveryStep final : public Controller {
+ public:
+  explicit ColdEveryStep(const SdreWeights& w) : law_(model::QuadrotorParams{}, w, {}) {}
+  ControllerKind kind() const override { return ControllerKind::kClassic; }
+
+ private:
+  void computeLaw(const State& x, ControlOutput* out) override {
+    law_.reset();
+    *out = law_.compute(x);
+  }
+  ClassicSdre law_;
+};
+
+TEST_P(PaperExperiment, WarmStartedFlightEqualsTheFlightWithAColdSolveEveryStep) {
+  // GIVEN the paper's 5 s flight from x0 WHEN it is flown by the classic law (warm starts, kept
+  // Lyapunov factorization, corrections to warm_residual_target) and by the same law solving
+  // every step cold THEN the trajectories agree to 1e-10: the warm start's stopping rule does not
+  // move the flight (stopping at the 1e-10 residual tolerance instead moves it by ~1e-8).
+  const model::Quadrotor plant(model::QuadrotorParams{}, model::ActuatorModel::kIdeal);
+  const SdreWeights w = makeWeights(GetParam());
+  ClassicSdre warm(model::QuadrotorParams{}, w, {});
+  ColdEveryStep cold(w);
+  const sim::Trajectory a = sim::simulate(plant, warm, model::paperInitialState(), 1e-3, 5000);
+  const sim::Trajectory b = sim::simulate(plant, cold, model::paperInitialState(), 1e-3, 5000);
+  ASSERT_EQ(a.x.size(), b.x.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < a.x.size(); ++k) {
+    worst = std::max(worst, (a.x[k] - b.x[k]).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 1e-10);
+  EXPECT_EQ(a.cold_solves, 1);
+  EXPECT_EQ(b.cold_solves, static_cast<int>(b.x.size()));
+}
+
 TEST(ClassicSdre, SystemIsControllableAlongTheFlight) {
   // Eq. (23): W(x) has full rank (B actuates every acceleration row).
   ClassicSdre c(model::QuadrotorParams{}, SdreWeights{}, {});
@@ -145,6 +180,10 @@ TEST(ModifiedSdre, PseudoinverseCancelsTheMatchedNonlinearityExactly) {
     // Eq. (35): A2(x) - B R^-1 B' K2(x) = 0.
     EXPECT_LE((a2 - s * c.k2(x)).norm(), 1e-12 * (1.0 + a2.norm()));
     EXPECT_LE(c.cancellationResidual(x), 1e-12 * (1.0 + a2.norm()));
+    // The per-step diagnostic (from a constant Gram matrix) agrees with the matrix form.
+    const double per_step = c.compute(x).diagnostics.cancellation_residual;
+    EXPECT_TRUE(std::isfinite(per_step));
+    EXPECT_LE(std::abs(per_step - c.cancellationResidual(x)), 1e-12 * (1.0 + a2.norm()));
   }
 }
 
@@ -266,6 +305,26 @@ TEST(Controllers, RejectNonFiniteStateWithAClearError) {
           }
         },
         std::invalid_argument);
+  }
+}
+
+TEST(Controllers, ComputeTimedTimesTheSameControlThatComputeReturns) {
+  // GIVEN two identical laws WHEN one is stepped with compute() and the other with
+  // computeTimed() along the same states THEN the controls are identical, compute() reports no
+  // time and computeTimed() a positive one.
+  for (ControllerKind kind : {ControllerKind::kClassic, ControllerKind::kModified}) {
+    auto plain = make(kind, SdreWeights{});
+    auto timed = make(kind, SdreWeights{});
+    const model::Quadrotor plant(model::QuadrotorParams{}, model::ActuatorModel::kIdeal);
+    State x = model::paperInitialState();
+    for (int k = 0; k < 20; ++k) {
+      const ControlOutput a = plain->compute(x);
+      const ControlOutput b = timed->computeTimed(x);
+      ASSERT_EQ(a.u, b.u) << plain->name() << " step " << k;
+      EXPECT_EQ(a.diagnostics.solve_time_s, 0.0);
+      EXPECT_GT(b.diagnostics.solve_time_s, 0.0);
+      x = plant.step(x, plant.actuate(a.u), 1e-3);
+    }
   }
 }
 
