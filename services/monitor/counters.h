@@ -37,6 +37,8 @@ namespace pb = quad::runlog::pb;
   /* a state seq or control state_seq more than kMaxSeqGap ahead: an anomaly, not lost */     \
   X(seq_jumps)                                                                               \
   X(seq_regressions) /* a writer's seq lower than its previous one: a new run or a replay */ \
+  /* seqs skipped by a writer within kSettleSteps steps of its last jump or regression */      \
+  X(gaps_after_anomaly)                                                                      \
   /* state and control writers heard (by DDS writer GUID), each with a seq stream of its own */ \
   X(writers_heard)                                                                           \
   /* samples of writers beyond kMaxTrackedWriters per direction, sharing one stream */        \

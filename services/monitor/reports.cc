@@ -231,6 +231,7 @@ std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
   out.count("lost_samples", t.lostSamples());
   out.count("seq_jumps", t.seq_jumps);
   out.count("seq_regressions", t.seq_regressions);
+  out.count("gaps_after_anomaly", t.gaps_after_anomaly);
   out.count("writers_heard", t.writers_heard);
   out.count("writers_untracked", t.writers_untracked);
   out.count("stale_controls", t.staleControls());

@@ -34,10 +34,12 @@ bool SequenceTracker::onState(uint64_t seq, bool final_state, Counters& counters
       ++(loop_started_ ? counters.duplicate_states : counters.state_repeats_before_loop);
     } else if (seq > s.last && seq - s.last > kMaxSeqGap) {
       ++counters.seq_jumps;
+      s.unsettled = kSettleSteps;
     } else if (seq > s.last) {
-      counters.lost_states += missedMultiples(s.last, seq, every_nth_cycle_);
+      countGap(s, seq, &counters.lost_states, counters);
     } else {
       ++counters.seq_regressions;
+      s.unsettled = kSettleSteps;
       new_run = true;
     }
   }
@@ -61,10 +63,12 @@ void SequenceTracker::onControl(uint64_t state_seq, Counters& counters, std::str
       ++counters.duplicate_controls;
     } else if (state_seq > s.last && state_seq - s.last > kMaxSeqGap) {
       ++counters.seq_jumps;
+      s.unsettled = kSettleSteps;
     } else if (state_seq > s.last) {
-      counters.lost_controls += missedMultiples(s.last, state_seq, every_nth_cycle_);
+      countGap(s, state_seq, &counters.lost_controls, counters);
     } else {
       ++counters.seq_regressions;
+      s.unsettled = kSettleSteps;
     }
   }
   s.have = true;
@@ -81,6 +85,17 @@ void SequenceTracker::onControl(uint64_t state_seq, Counters& counters, std::str
     }
   }
   if (nearest != nullptr && state_seq < nearest->last) ++counters.stale_controls_monitor;
+}
+
+void SequenceTracker::countGap(Stream& s, uint64_t seq, uint64_t* lost,
+                               Counters& counters) const {
+  const uint64_t missed = missedMultiples(s.last, seq, every_nth_cycle_);
+  if (s.unsettled > 0) {
+    --s.unsettled;
+    counters.gaps_after_anomaly += missed;
+  } else {
+    *lost += missed;
+  }
 }
 
 void SequenceTracker::onDeadlineMissed(bool state_reader, uint64_t count,

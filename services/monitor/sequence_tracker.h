@@ -13,6 +13,12 @@
 //
 // With monitor.every_nth_cycle = N the monitor receives only the cycles whose seq is a multiple
 // of N, so only the multiples missing between two received seqs are lost.
+//
+// A writer's gaps count as lost only while its stream is settled: after a jump or a regression
+// the next kSettleSteps forward steps of that writer are counted in gaps_after_anomaly instead.
+// Right after an anomaly the seqs no longer say what was sent (a foreign writer interleaving
+// several seq streams, a replay), so a gap there is no evidence of a lost sample; an honest
+// plant's or controller's stream never jumps or goes back and is counted from its first sample.
 
 #include <array>
 #include <cstddef>
@@ -31,6 +37,8 @@ inline constexpr uint64_t missedMultiples(uint64_t a, uint64_t b, uint64_t n) {
 
 /// A forward jump of more than this is an anomaly, not lost samples (services/contract/codes.h).
 inline constexpr uint64_t kMaxSeqGap = contract::kMaxSeqGap;
+/// Forward steps of a writer after a jump or a regression whose gaps are not counted as lost.
+inline constexpr uint32_t kSettleSteps = 8;
 /// Writers per direction (states, controls) and vehicle with a seq stream of their own.
 inline constexpr std::size_t kMaxTrackedWriters = 8;
 
@@ -67,7 +75,11 @@ class SequenceTracker {
     Key key{};
     bool have = false;  // a seq was seen in this run
     uint64_t last = 0;
+    uint32_t unsettled = 0;  // forward steps left before gaps count as lost again
   };
+  /// A forward step of `s` to `seq` (at most kMaxSeqGap): its gap into `lost` if `s` is
+  /// settled, else into gaps_after_anomaly.
+  void countGap(Stream& s, uint64_t seq, uint64_t* lost, Counters& counters) const;
   /// kMaxTrackedWriters streams and the overflow one.
   using Streams = std::array<Stream, kMaxTrackedWriters + 1>;
   /// The stream of `writer`, taking a free one if it is new (*fresh set), else the overflow one.

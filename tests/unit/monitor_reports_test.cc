@@ -84,6 +84,7 @@ TEST(MonitorReports, KeyValuesMergeTheVehiclesPerLawAndSumTheCounters) {
             "lost_samples=2\n"
             "seq_jumps=0\n"
             "seq_regressions=0\n"
+            "gaps_after_anomaly=0\n"
             "writers_heard=0\n"
             "writers_untracked=0\n"
             "stale_controls=0\n"

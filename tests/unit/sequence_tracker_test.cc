@@ -25,7 +25,8 @@ TEST(MonitorSequenceTracker, OnlyTheMultiplesOfNStrictlyBetweenTwoSeqsAreMissed)
 
 // GIVEN a running loop WHEN a state's seq jumps more than kMaxSeqGap ahead (a foreign or corrupt
 // writer) and falls back THEN it is one seq jump and one regression, not billions of lost
-// samples; a step of kMaxSeqGap is still counted as lost.
+// samples; once the stream has settled again (kSettleSteps orderly steps), a step of kMaxSeqGap
+// is still counted as lost.
 TEST(MonitorSequenceTracker, AJumpBeyondTheBoundIsAnAnomalyNotLostSamples) {
   SequenceTracker tracker(10);
   Counters c;
@@ -39,9 +40,52 @@ TEST(MonitorSequenceTracker, AJumpBeyondTheBoundIsAnAnomalyNotLostSamples) {
   EXPECT_TRUE(tracker.onState(110, false, c));  // back to the real writer: a new run
   tracker.onControl(110, c);                    // the new run's first control: no regression
   EXPECT_EQ(c.seq_regressions, 1u);
-  tracker.onState(110 + kMaxSeqGap, false, c);
+  uint64_t seq = 110;
+  for (uint32_t k = 0; k < kSettleSteps; ++k) tracker.onState(seq += 10, false, c);
+  EXPECT_EQ(c.lost_states, 0u);
+  tracker.onState(seq + kMaxSeqGap, false, c);
   EXPECT_EQ(c.lost_states, kMaxSeqGap / 10 - 1);
   EXPECT_EQ(c.seq_jumps, 2u);
+  EXPECT_EQ(c.gaps_after_anomaly, 0u);
+}
+
+// GIVEN a foreign writer interleaving seq streams a million apart (seq 1e6 k + i, k cycling),
+// as the flood of the input-anomaly process tests does, and a monitor that drops some of them
+// WHEN two of its received states of one stream follow each other THEN the gap between them is
+// counted in gaps_after_anomaly, never in lost_states; the plant's own writer still counts its
+// real losses.
+TEST(MonitorSequenceTracker, GapsRightAfterAnAnomalyAreNotLostSamples) {
+  SequenceTracker tracker(10);
+  Counters c;
+  const std::string plant(16, 'p'), foreign(16, 'f');
+  tracker.onState(0, false, c, plant);
+  tracker.onControl(0, c);
+  const uint64_t seqs[] = {1'000'000,          3'000'000 + 10,      1'000'000 + 70,
+                           1'000'000 + 140,    1'000'000 + 40'000,  2'000'000 + 40'010};
+  for (uint64_t s : seqs) tracker.onState(s, false, c, foreign);
+  EXPECT_EQ(c.lost_states, 0u);
+  EXPECT_EQ(c.gaps_after_anomaly, 6u + 3'985u);
+  EXPECT_GE(c.seq_jumps + c.seq_regressions, 3u);
+  tracker.onState(10, false, c, plant);
+  tracker.onState(40, false, c, plant);  // 20 and 30 lost
+  EXPECT_EQ(c.lost_states, 2u);
+}
+
+// GIVEN a stream that went back WHEN it then steps forward orderly THEN its first kSettleSteps
+// gaps are gaps_after_anomaly and the ones after count as lost again.
+TEST(MonitorSequenceTracker, AStreamSettlesAfterKSettleStepsOrderlySteps) {
+  SequenceTracker tracker(1);
+  Counters c;
+  tracker.onState(100, false, c);
+  tracker.onControl(100, c);
+  tracker.onState(50, false, c);  // regression
+  uint64_t seq = 50;
+  for (uint32_t k = 0; k < kSettleSteps; ++k) tracker.onState(seq += 2, false, c);
+  EXPECT_EQ(c.gaps_after_anomaly, kSettleSteps);
+  EXPECT_EQ(c.lost_states, 0u);
+  tracker.onState(seq += 2, false, c);
+  EXPECT_EQ(c.lost_states, 1u);
+  EXPECT_EQ(c.gaps_after_anomaly, kSettleSteps);
 }
 
 TEST(MonitorSequenceTracker, StatesCountLostAndDuplicatesOnceTheLoopRuns) {
