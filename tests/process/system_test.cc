@@ -528,6 +528,46 @@ TEST_F(SystemTest, LockstepAcrossTwoHostsOverVethMatchesOffline) {
   EXPECT_EQ(number(kv, "controls_missing"), 0) << diagnostics();
 }
 
+// GIVEN the plant on one "host" and the controller on another (as above) and 1 ms injected on
+// each direction, each in its receiving process (the controller delays the states it receives,
+// the plant the controls) WHEN a real-time flight at 1 kHz takes controls up to 20 periods late
+// THEN both stages report what they injected, the plant's loop latency holds both delays (2 ms
+// plus the loop's own latency), its controls are applied late rather than discarded, and the
+// vehicle converges: the injection works unchanged across hosts.
+TEST_F(SystemTest, InjectionAcrossTwoHostsDelaysEachDirectionInItsReceiver) {
+  if (::geteuid() != 0) GTEST_SKIP() << "ip netns needs root";
+  TwoHosts hosts;
+  ASSERT_EQ(hosts.error(), "") << "could not set up the network namespaces (ip netns, veth)";
+  setUpRun(173,
+           "plant { mode: PLANT_REALTIME duration_s: 3 max_control_age_periods: 20 "
+           "failsafe_after_periods: 50 }\n"
+           "injection { state_to_controller { delay_ms: 1 } control_to_plant { delay_ms: 1 } }\n");
+  ChildProcess controller, plant;
+  startController(&controller, "controller", hosts.onB());
+  startPlant(&plant, {}, hosts.onA());
+  ASSERT_EQ(plant.waitFor(90s), std::optional<int>(0)) << diagnostics();
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(30s), std::optional<int>(0)) << diagnostics();
+  const auto pkv = parseKeyValues(file("plant.out"));
+  const auto ckv = parseKeyValues(file("controller.out"));
+  EXPECT_EQ(pkv.count("injected_direction") ? pkv.at("injected_direction") : "", "control_to_plant");
+  EXPECT_EQ(ckv.count("injected_direction") ? ckv.at("injected_direction") : "",
+            "state_to_controller");
+  // Measured delay of each stage: the configured 1 ms plus its release thread's wake-up
+  // lateness (bounded loosely: a loaded 2-core machine).
+  for (const auto* kv : {&pkv, &ckv}) {
+    EXPECT_GE(number(*kv, "injected_delay_p50_ms"), 1.0) << diagnostics();
+    EXPECT_LE(number(*kv, "injected_delay_p50_ms"), 3.0) << diagnostics();
+    EXPECT_GE(number(*kv, "injected_samples"), 2500) << diagnostics();
+  }
+  EXPECT_GE(number(pkv, "loop_latency_p50_us"), 2000.0) << diagnostics();
+  EXPECT_LE(number(pkv, "loop_latency_p50_us"), 6000.0) << diagnostics();
+  EXPECT_GE(number(pkv, "controls_applied_late"), 1500) << diagnostics();
+  EXPECT_LE(number(pkv, "failsafe_entries"), 2) << diagnostics();
+  // Q = I, R = I from eq. (82): ||x_I|| falls from 2.9 to about 0.2 in 3 s.
+  EXPECT_LT(number(pkv, "final_attitude_norm"), 0.5) << diagnostics();
+}
+
 // GIVEN a monitor logging a real-time flight WHEN it is killed with SIGKILL THEN its run log is
 // still readable, into the summary and into CSV.
 TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
