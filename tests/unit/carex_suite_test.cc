@@ -76,8 +76,35 @@ TEST_P(CarexSuite, MeetsSciPysCriterionOrPrintsItsResidual) {
   }
 }
 
-// Example 11 has its own test above. Example 20 (n = 421) is left to bench/sdre_bench.cc: its
-// dense Hamiltonian (842 x 842) takes seconds, too long for the sanitizer stages.
+// Example 20 (n = 421, ||A||_F = 6.1e11), one of SciPy's known failures: no criterion, and
+// SLICOT SB02MD fails on it too (INFO = 3, normalised residual 0.71; BM_CarexExample20 in
+// bench/sdre_bench.cc). What is required: a returned solution passes every check of one
+// (symmetric, closed loop Hurwitz, a small normalised residual), and a refusal names a cause
+// of the problem, never a shape or input error. The solver refuses it: at this ||A|| the modes
+// with |Re| below about 1.35 are within rounding of the imaginary axis (1e4 eps ||A||_F), and
+// the PBH test finds one of them uncontrollable. One solve takes about 13 s in Release: the
+// sanitizer builds (3-10 times slower) leave it out.
+TEST(CarexSuite, Example20IsSolvedWithSmallResidualOrRefusedWithItsCause) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "one solve of n = 421 takes about 13 s in Release";
+#else
+  const Example e = example(20);
+  ASSERT_EQ(e.a.rows(), 421);
+  try {
+    const auto s = solveCare(e.a, e.b, e.q, e.r);
+    const double normalised = carex::normalisedResidual(e, s.x);
+    std::printf("CAREX 20: solved, normalised residual %.3g\n", normalised);
+    EXPECT_LE((s.x - s.x.transpose()).cwiseAbs().maxCoeff(), 1e-14 * s.x.cwiseAbs().maxCoeff());
+    EXPECT_LT(s.closed_loop_abscissa, 0.0);
+    EXPECT_LT(normalised, 1e-8);
+  } catch (const RiccatiError& err) {
+    std::printf("CAREX 20: refused: %s\n", err.what());
+    EXPECT_EQ(err.kind(), RiccatiErrorKind::kNotStabilizable) << err.what();
+  }
+#endif
+}
+
+// Example 11 and example 20 have their own tests above.
 INSTANTIATE_TEST_SUITE_P(Carex, CarexSuite,
                          ::testing::Values(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 13, 14, 15, 16, 17,
                                            18, 19),
