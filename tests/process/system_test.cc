@@ -535,6 +535,9 @@ TEST_F(SystemTest, LockstepAcrossTwoHostsOverVethMatchesOffline) {
 // plus the loop's own latency), its controls are applied late rather than discarded, and the
 // vehicle converges: the injection works unchanged across hosts.
 TEST_F(SystemTest, InjectionAcrossTwoHostsDelaysEachDirectionInItsReceiver) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "real-time latency bounds at 1 kHz are for the optimised build";
+#endif
   if (::geteuid() != 0) GTEST_SKIP() << "ip netns needs root";
   TwoHosts hosts;
   ASSERT_EQ(hosts.error(), "") << "could not set up the network namespaces (ip netns, veth)";
