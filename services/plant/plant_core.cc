@@ -70,11 +70,8 @@ ControlResult PlantCore::onControl(const ControlSample& c, int64_t steady_now_ns
       r.verdict = Verdict::kIgnored;
       return r;
     }
-    if (options_.max_control_age_periods == 0) {
-      r = classifier_.classify(c, open_seq_);
-    } else {
-      r = classifier_.classify(c, open_seq_, newestTakenLocked());
-    }
+    // newest_taken matters only with a max age (the classifier ignores it otherwise).
+    r = classifier_.classify(c, open_seq_, newestTakenLocked());
     const bool on_time = r.verdict == Verdict::kOnTime;
     const bool late_taken = r.verdict == Verdict::kLateTaken;
     if (!on_time && !late_taken && r.verdict != Verdict::kLate) return r;
