@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <cstdio>
+#include <unistd.h>
 
 #include "common/config/system.pb.h"
 #include "common/config/validation.h"
@@ -121,6 +123,11 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   return out;
 }
 
+bool isNameChar(char ch) {
+  return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+         ch == '.' || ch == '_' || ch == '-';
+}
+
 quad::control::ControllerKind convertKind(pb::ControllerType t, Validator& v) {
   switch (t) {
     case pb::CONTROLLER_CLASSIC: return quad::control::ControllerKind::kClassic;
@@ -158,6 +165,14 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   out.max_swap_requests_per_s = c.max_swap_requests_per_s();
   v.closed("controller.swap_request_burst", c.swap_request_burst(), 1.0, 1000.0);
   out.swap_request_burst = c.swap_request_burst();
+  v.closed("controller.ownership_strength", c.ownership_strength(), 1.0,
+           static_cast<double>(kMaxOwnershipStrength));
+  out.ownership_strength = c.ownership_strength();
+  if (c.has_instance_name()) {
+    const std::string error = instanceNameError(c.instance_name());
+    if (!error.empty()) v.fail("controller.instance_name = '" + c.instance_name() + "': " + error);
+    out.instance_name = c.instance_name();
+  }
   return out;
 }
 
@@ -267,6 +282,32 @@ quad::control::SdreWeights weightsFromDiagonals(const std::array<double, 6>& q,
   const std::string error = validateWeightDiagonals(q, r);
   if (!error.empty()) throw std::invalid_argument("weightsFromDiagonals: " + error);
   return detail::toSdreWeights({q, r});
+}
+
+}  // namespace quad::config
+
+namespace quad::config {
+
+std::string instanceNameError(const std::string& name) {
+  if (name.empty() || name.size() > kMaxInstanceNameLength) {
+    return "must have 1 to " + std::to_string(kMaxInstanceNameLength) + " characters, has " +
+           std::to_string(name.size());
+  }
+  for (const char ch : name) {
+    if (!isNameChar(ch)) return "allowed characters are A-Z a-z 0-9 . _ -";
+  }
+  return {};
+}
+
+std::string defaultInstanceName() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') std::snprintf(host, sizeof host, "host");
+  std::string name = std::string(host) + "-" + std::to_string(static_cast<long>(getpid()));
+  for (char& ch : name) {
+    if (!isNameChar(ch)) ch = '_';
+  }
+  if (name.size() > kMaxInstanceNameLength) name = name.substr(name.size() - kMaxInstanceNameLength);
+  return name;
 }
 
 }  // namespace quad::config

@@ -70,7 +70,22 @@ struct ControllerConfig {
   int control_thread_priority;  ///< control-path thread SCHED_FIFO priority, 0 = normal
   double max_swap_requests_per_s;  ///< swap requests considered per second, in [0.01, 1000]
   uint32_t swap_request_burst;     ///< swap requests considered at once, in [1, 1000]
+  uint32_t ownership_strength;     ///< control writer OWNERSHIP_STRENGTH, in [1, 1000000]
+  /// Instance name for reports; empty: the service chooses "<host>-<pid>" (defaultInstanceName).
+  std::string instance_name;
 };
+
+/// Bounds of controller.ownership_strength, and its default (a primary).
+inline constexpr uint32_t kMaxOwnershipStrength = 1000000;
+inline constexpr uint32_t kDefaultOwnershipStrength = 100;
+/// Bound of controller.instance_name.
+inline constexpr std::size_t kMaxInstanceNameLength = 48;
+
+/// Empty if `name` is a valid instance name (1 to kMaxInstanceNameLength characters of
+/// [A-Za-z0-9._-]), else what is wrong with it.
+std::string instanceNameError(const std::string& name);
+/// "<host>-<pid>", cut to kMaxInstanceNameLength, characters outside [A-Za-z0-9._-] as '_'.
+std::string defaultInstanceName();
 
 struct MonitorConfig {
   double window_s;           ///< statistics window [s], in [0.1, 3600]

@@ -79,11 +79,19 @@
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
+    <!-- Exactly one controller in command of a vehicle: EXCLUSIVE ownership on the control
+         topic (every reader must be EXCLUSIVE too, or it does not match). Each controller's
+         writer offers its controller.ownership_strength (set in code, with its instance name
+         in USER_DATA); the plant's reader requests the loop DEADLINE (set in code), and a
+         writer that misses it loses the vehicle to the strongest other live writer, so a hot
+         standby takes over a dead primary within loop.deadline_periods. Equal strengths: the
+         lower writer GUID wins (Fast DDS 2.9). docs/architecture.md, Exclusive ownership. -->
     <data_writer profile_name="control_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
@@ -96,6 +104,7 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

@@ -55,6 +55,8 @@ constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
 ControllerNode::ControllerNode(const config::SystemConfig& config, control::ControllerKind initial,
                                const services::DdsOptions& dds)
     : config_(config),
+      instance_name_(config.controller.instance_name.empty() ? config::defaultInstanceName()
+                                                             : config.controller.instance_name),
       loop_(config.params, config.controller.altitude, initial,
             WeightDiagonals{config.controller.q_diag, config.controller.r_diag},
             control::LawAcceptance{config.loop.rate_hz, config.plant.x0,
@@ -70,15 +72,19 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
         config::kStateToControllerStream, "state_to_controller",
         [this](const ReceivedState& r) { deliverState(r); });
   }
-  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
+  // The participant's name carries the instance name, so that discovery tools name it too.
+  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller/" + instance_name_);
   const services::Deadline deadline{config_.loop.deadline_s};
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
   // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.
   // The state reader requests none: a reader deadline costs a timer restart per sample on the
   // control path (docs/architecture.md, Deadlines); a silent plant shows in the plant's and the
   // monitor's figures.
-  control_writer_ = dds_->createWriter(services::kControlCommandTopic, deadline, &control_listener_,
-                                       dds::StatusMask::offered_deadline_missed());
+  // Exclusive ownership: the writer offers controller.ownership_strength; the plant applies the
+  // strongest live controller's commands only (docs/architecture.md, Exclusive ownership).
+  control_writer_ = dds_->createControlWriter(
+      {instance_name_, config_.vehicle_id, config_.controller.ownership_strength}, deadline,
+      &control_listener_, dds::StatusMask::offered_deadline_missed());
   status_writer_ = dds_->createWriter(services::kControllerStatusTopic);
   dds::StatusMask swap_mask = dds::StatusMask::sample_lost();
   swap_mask << dds::StatusMask::sample_rejected();
@@ -551,6 +557,9 @@ void ControllerNode::publishStatus(const ControlLoopStatus& s) {
   status_msg_.states_flood_dropped(writers_.dropped());
   status_msg_.deadline_misses(deadlineMisses());
   status_msg_.dds_deadline_misses(ddsDeadlineMisses());
+  status_msg_.instance_name(instance_name_);
+  status_msg_.ownership_strength(config_.controller.ownership_strength);
+  status_msg_.ownership_conflicts(ownershipConflicts());
   status_msg_.stamp_ns(services::systemNowNs());
   if (!status_writer_->write(&status_msg_)) {
     spdlog::warn("cannot write the controller status");

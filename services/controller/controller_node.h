@@ -61,6 +61,13 @@ class ControllerNode {
   uint64_t ddsDeadlineMisses() const {
     return dds_deadline_misses_.load(std::memory_order_relaxed);
   }
+  /// This controller's instance name (controller.instance_name, or "<host>-<pid>").
+  const std::string& instanceName() const { return instance_name_; }
+  /// Control writers of this vehicle with the same strength as another (this one's included),
+  /// as pairs found in discovery (each logged as a warning naming both).
+  uint64_t ownershipConflicts() const { return dds_->controlWriters()->conflicts(); }
+  /// Control writers discovered, this controller's own included.
+  uint64_t controlWritersSeen() const { return dds_->controlWriters()->seen(); }
   /// The state writers heard and what their admission dropped (state_writers.h).
   const StateWriters& stateWriters() const { return writers_; }
   /// Swap request accounting since start (read after stop(), or approximately while running).
@@ -148,6 +155,7 @@ class ControllerNode {
   void publishStatus(const ControlLoopStatus& s);
 
   const config::SystemConfig config_;
+  const std::string instance_name_;  ///< controller.instance_name, or defaultInstanceName()
   ControlLoop loop_;
 
   // Control path state, preallocated.

@@ -34,6 +34,13 @@ quad/controller_status. Runs until SIGINT/SIGTERM, then prints a key=value summa
                       common/config/system.proto); default: built-in defaults
   --controller NAME   law at start-up, classic or modified (overrides
                       controller.initial_controller)
+  --ownership-strength N
+                      OWNERSHIP_STRENGTH of the control writer, in [1, 1000000]
+                      (overrides controller.ownership_strength, default 100): the plant
+                      applies the strongest live controller's commands only, so a hot
+                      standby runs with a lower one (e.g. 50)
+  --name NAME         instance name in reports, 1-48 of [A-Za-z0-9._-] (overrides
+                      controller.instance_name; default <host>-<pid>)
 )" + quad::services::commonFlagsHelp() +
          R"(
 Exit status: 0 on SIGINT/SIGTERM, 2 on bad arguments or config (including weights whose
@@ -46,8 +53,10 @@ Summary keys, logs and the config fields used: docs/services.md.
 int run(int argc, char** argv) {
   quad::services::ResourceUsage usage_since_start;
   quad::services::Startup startup("quad_controller", usage());
-  std::string controller_name;
+  std::string controller_name, strength_text, instance_name;
   startup.args().option("--controller", &controller_name);
+  startup.args().option("--ownership-strength", &strength_text);
+  startup.args().option("--name", &instance_name);
   startup.parse(argc, argv);
 
   std::vector<quad::services::ConfigOverride> overrides;
@@ -63,6 +72,34 @@ int run(int argc, char** argv) {
     }
     overrides.push_back({"--controller", controller_name, [type](pb::SystemConfig* c) {
                            c->mutable_controller()->set_initial_controller(type);
+                         }});
+  }
+  if (!strength_text.empty()) {
+    std::size_t used = 0;
+    long value = -1;
+    try {
+      value = std::stol(strength_text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != strength_text.size() || value < 1 ||
+        value > static_cast<long>(quad::config::kMaxOwnershipStrength)) {
+      throw quad::services::UsageError(
+          "--ownership-strength '" + strength_text + "': must be an integer in [1, " +
+          std::to_string(quad::config::kMaxOwnershipStrength) + "]");
+    }
+    overrides.push_back({"--ownership-strength", strength_text, [value](pb::SystemConfig* c) {
+                           c->mutable_controller()->set_ownership_strength(
+                               static_cast<uint32_t>(value));
+                         }});
+  }
+  if (!instance_name.empty()) {
+    const std::string error = quad::config::instanceNameError(instance_name);
+    if (!error.empty()) {
+      throw quad::services::UsageError("--name '" + instance_name + "': " + error);
+    }
+    overrides.push_back({"--name", instance_name, [instance_name](pb::SystemConfig* c) {
+                           c->mutable_controller()->set_instance_name(instance_name);
                          }});
   }
   const quad::config::SystemConfig config = startup.systemConfig(overrides);
@@ -82,8 +119,10 @@ int run(int argc, char** argv) {
   }
   node->start();
   spdlog::info(
-      "vehicle {}, domain {}, {} law at start-up, Q = diag({}), R = diag({}), deadline {} ms",
-      config.vehicle_id, dds.domain_id, quad::control::toString(config.controller.initial),
+      "controller '{}', ownership strength {}, vehicle {}, domain {}, {} law at start-up, "
+      "Q = diag({}), R = diag({}), deadline {} ms",
+      node->instanceName(), config.controller.ownership_strength, config.vehicle_id,
+      dds.domain_id, quad::control::toString(config.controller.initial),
       fmt::join(config.controller.q_diag, ", "), fmt::join(config.controller.r_diag, ", "),
       config.loop.deadline_s * 1e3);
 
@@ -117,6 +156,10 @@ int run(int argc, char** argv) {
       .count("swap_requests_dds_lost", sc.dds_lost)
       .count("swap_requests_dds_rejected", sc.dds_rejected)
       .text("active_controller", quad::control::toString(s.active))
+      .text("instance_name", node->instanceName())
+      .count("ownership_strength", config.controller.ownership_strength)
+      .count("control_writers_seen", node->controlWritersSeen())
+      .count("ownership_conflicts", node->ownershipConflicts())
       .count("deadline_misses", node->deadlineMisses())
       .count("dds_deadline_misses", node->ddsDeadlineMisses())
       .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3)

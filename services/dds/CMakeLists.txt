@@ -1,6 +1,7 @@
 # The DDS glue every service shares: the participant wrapper (profiles, domain), the topic
 # contract and the writer-side every-N-th-cycle content filter.
-add_library(quad_service_dds STATIC dds_node.cc every_nth_filter.cc guarded_type.cc)
+add_library(quad_service_dds STATIC dds_node.cc every_nth_filter.cc guarded_type.cc
+            control_writers.cc in_command.cc)
 quad_warnings(quad_service_dds)
 target_include_directories(quad_service_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(quad_service_dds PRIVATE

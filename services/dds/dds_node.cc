@@ -126,12 +126,63 @@ uint64_t DdsInputCounters::malformedSamples() const {
   return sum;
 }
 
-// Compares every discovered participant's contract (USER_DATA) with this process's. Runs on a
-// Fast DDS discovery thread; logs at most once a second.
+WriterId writerIdOf(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  WriterId id{};
+  std::copy(guid.guidPrefix.value, guid.guidPrefix.value + 12, id.begin());
+  std::copy(guid.entityId.value, guid.entityId.value + 4, id.begin() + 12);
+  return id;
+}
+
+WriterId writerIdOf(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  WriterId id{};
+  for (std::size_t i = 0; i < id.size(); ++i) id[i] = handle.value[static_cast<uint8_t>(i)];
+  return id;
+}
+
+void logConflicts(const std::vector<StrengthConflict>& conflicts) {
+  for (const StrengthConflict& c : conflicts) {
+    spdlog::warn(
+        "ownership conflict: controllers '{}' and '{}' of vehicle {} both offer ownership "
+        "strength {}; Fast DDS gives the vehicle to the writer with the lower GUID, the other's "
+        "commands are not applied while it lives (give each controller its own "
+        "controller.ownership_strength / --ownership-strength)",
+        c.first, c.second, c.vehicle_id, c.strength);
+  }
+}
+
+// Compares every discovered participant's contract (USER_DATA) with this process's, and keeps
+// the control writers' registry. Runs on a Fast DDS discovery thread; logs contract mismatches
+// at most once a second.
 class DdsNode::ContractListener final : public dds::DomainParticipantListener {
  public:
-  ContractListener(std::string ours, std::shared_ptr<DdsInputCounters> counters)
-      : ours_(std::move(ours)), counters_(std::move(counters)) {}
+  ContractListener(std::string ours, std::shared_ptr<DdsInputCounters> counters,
+                   std::shared_ptr<ControlWriterRegistry> control_writers)
+      : ours_(std::move(ours)),
+        counters_(std::move(counters)),
+        control_writers_(std::move(control_writers)) {}
+
+  void on_publisher_discovery(dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+    if (info.info.topicName().to_string() != kControlCommandTopic.name) return;
+    const WriterId id = writerIdOf(info.info.guid());
+    if (info.status == Info::REMOVED_WRITER) {
+      control_writers_->remove(id);
+      return;
+    }
+    ControlWriterInfo w;
+    w.id = id;
+    w.strength = info.info.m_qos.m_ownershipStrength.value;
+    const auto& data = info.info.m_qos.m_userData.data_vec();
+    if (auto identity = parseControlWriterUserData(std::string(data.begin(), data.end()))) {
+      w.name = identity->name;
+      w.has_vehicle = true;
+      w.vehicle_id = identity->vehicle_id;
+    } else {
+      w.name = writerIdText(id);
+    }
+    logConflicts(control_writers_->add(w));
+  }
 
   void on_participant_discovery(
       dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
@@ -154,13 +205,16 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
  private:
   const std::string ours_;
   const std::shared_ptr<DdsInputCounters> counters_;
+  const std::shared_ptr<ControlWriterRegistry> control_writers_;
   RateLimiter warning_;
 };
 
 DdsNode::DdsNode(const DdsOptions& options, const std::string& name, std::string_view contract)
     : options_(options),
       counters_(std::make_shared<DdsInputCounters>()),
-      contract_listener_(std::make_unique<ContractListener>(std::string(contract), counters_)) {
+      control_writers_(std::make_shared<ControlWriterRegistry>()),
+      contract_listener_(std::make_unique<ContractListener>(std::string(contract), counters_,
+                                                            control_writers_)) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot load DDS profiles from '" + options.profiles_file +
@@ -254,6 +308,37 @@ dds::DataWriter* DdsNode::createWriter(const TopicSpec& spec, Deadline deadline,
     throw DdsError("cannot create the writer of " + t->get_name() + " with profile '" + profile +
                    "' (inconsistent QoS?)");
   }
+  return w;
+}
+
+dds::DataWriter* DdsNode::createControlWriter(const ControlWriterOffer& offer, Deadline deadline,
+                                              dds::DataWriterListener* listener,
+                                              const dds::StatusMask& mask) {
+  dds::Topic* t = topic(kControlCommandTopic);
+  const std::string profile = kControlCommandTopic.writer_profile;
+  dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("data_writer profile '" + profile + "' missing in '" + options_.profiles_file +
+                   "'");
+  }
+  if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
+  qos.ownership_strength().value = offer.strength;
+  const std::string user_data = controlWriterUserData(offer.name, offer.vehicle_id);
+  qos.user_data().setValue(
+      std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  dds::DataWriter* w = publisher_->create_datawriter(t, qos, listener, mask);
+  if (w == nullptr) {
+    throw DdsError("cannot create the writer of " + t->get_name() + " with profile '" + profile +
+                   "' (inconsistent QoS?)");
+  }
+  ControlWriterInfo own;
+  own.id = writerIdOf(w->guid());
+  own.name = offer.name.substr(0, kMaxControllerNameLength);
+  own.has_vehicle = true;
+  own.vehicle_id = offer.vehicle_id;
+  own.strength = offer.strength;
+  own.local = true;
+  logConflicts(control_writers_->add(own));
   return w;
 }
 

@@ -24,6 +24,7 @@
 #include <string_view>
 #include <vector>
 
+#include "services/dds/control_writers.h"
 #include "services/dds/guarded_type.h"
 #include "services/dds/topics.h"
 #include "services/runtime/startup.h"
@@ -89,6 +90,19 @@ struct Deadline {
   double period_s = 0.0;
 };
 
+/// Who a controller's control writer is: its OWNERSHIP_STRENGTH (exclusive ownership of
+/// quad/control_command, deploy/dds/quad_qos.xml) and the identity carried in its USER_DATA
+/// (control_writers.h), which every other node's discovery reads.
+struct ControlWriterOffer {
+  std::string name;  ///< controller instance name, <= kMaxControllerNameLength characters
+  uint32_t vehicle_id = 0;
+  uint32_t strength = 0;
+};
+
+/// A writer's id (GUID) as a WriterId; SampleInfo::publication_handle holds the same bytes.
+WriterId writerIdOf(const eprosima::fastrtps::rtps::GUID_t& guid);
+WriterId writerIdOf(const eprosima::fastrtps::rtps::InstanceHandle_t& handle);
+
 class DdsNode {
  public:
   /// Loads the profiles file and creates the participant (profile quad_participant) on the
@@ -113,6 +127,14 @@ class DdsNode {
       const TopicSpec& spec, Deadline deadline = {},
       eprosima::fastdds::dds::DataWriterListener* listener = nullptr,
       const eprosima::fastdds::dds::StatusMask& mask = eprosima::fastdds::dds::StatusMask::all());
+  /// Creates the control writer of a controller (kControlCommandTopic's writer profile, exclusive
+  /// ownership) with `offer`'s strength and identity, and registers it as this node's own in
+  /// controlWriters(), reporting (logging) a conflict with a writer already discovered. Throws
+  /// DdsError.
+  eprosima::fastdds::dds::DataWriter* createControlWriter(
+      const ControlWriterOffer& offer, Deadline deadline,
+      eprosima::fastdds::dds::DataWriterListener* listener,
+      const eprosima::fastdds::dds::StatusMask& mask);
   /// Creates a reader of the topic from its reader profile. every_nth > 1 (vehicle_state and
   /// control_command only) reads the samples of every n-th cycle only, filtered by the writers
   /// (services/dds/every_nth_filter.h), which then send this reader one sample in n. Throws
@@ -131,6 +153,10 @@ class DdsNode {
   uint64_t malformedSamples() const { return counters_->malformedSamples(); }
   /// Remote participants of another IDL contract (see the constructor).
   uint64_t contractMismatches() const { return counters_->contractMismatches(); }
+  /// The control writers of quad/control_command this node has discovered (and its own, if it
+  /// created one), with their strengths; conflicts of equal strength for one vehicle are logged
+  /// as warnings naming both controllers and counted. Readable after the node is destroyed.
+  std::shared_ptr<const ControlWriterRegistry> controlWriters() const { return control_writers_; }
   /// Both counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
 
@@ -146,6 +172,7 @@ class DdsNode {
 
   DdsOptions options_;
   std::shared_ptr<DdsInputCounters> counters_;
+  std::shared_ptr<ControlWriterRegistry> control_writers_;
   std::unique_ptr<ContractListener> contract_listener_;  // outlives participant_
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

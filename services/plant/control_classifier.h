@@ -39,6 +39,8 @@ struct ControlSample {
   int64_t solve_time_ns = 0;   ///< controller's compute() time [ns]
   uint8_t controller = 0;      ///< law code: contract::kLawClassic / kLawModified
   int64_t source_time_ns = 0;  ///< DDS source timestamp (controller system clock) [ns, Unix]
+  /// The writer's GUID (SampleInfo::publication_handle): who is in command. Not classified.
+  std::array<uint8_t, 16> writer{};
 };
 
 enum class Verdict {

@@ -109,6 +109,9 @@ int run(int argc, char** argv) {
   node_options.vehicle_id = cfg.vehicle_id;
   node_options.state_deadline_s = cfg.loop.deadline_s;
   node_options.count_deadline_misses = !lockstep;
+  // Real time: a controller silent for the loop deadline loses the vehicle to a hot standby.
+  // Lockstep waits for its one controller's answers (no takeover).
+  node_options.control_deadline_s = lockstep ? 0.0 : cfg.loop.deadline_s;
   node_options.control_injection = cfg.injection.control_to_plant;
   node_options.injection_seed = cfg.injection.seed;
   quad::plant::PlantNode node(node_options, *core);
@@ -148,8 +151,21 @@ int run(int argc, char** argv) {
     }
     quad::services::KeyValueSummary summary;
     quad::plant::addSummary(cfg, *core, counters, &summary);
+    const quad::plant::CommandReport command = node.commandReport();
     summary.count("malformed_samples", node.malformedSamples())
-        .count("contract_mismatches", node.contractMismatches());
+        .count("contract_mismatches", node.contractMismatches())
+        .text("controller_in_command", command.in_command.valid ? command.name : "none")
+        .count("in_command_strength", command.strength)
+        .count("in_command_since_seq", command.in_command.since_seq)
+        .count("takeovers", command.in_command.takeovers)
+        .count("takeover_max_cycles_without_control",
+               command.in_command.max_cycles_without_control)
+        .count("control_writers_seen", command.control_writers_seen)
+        .count("ownership_conflicts", command.ownership_conflicts);
+    for (const quad::services::Takeover& t : node.recentTakeovers()) {
+      spdlog::info("takeover at state {}: '{}' -> '{}', {} cycles without a control", t.seq,
+                   node.writerName(t.from), node.writerName(t.to), t.cycles_without_control);
+    }
     if (const auto injected = node.injectionReport()) {
       quad::services::addInjectionSummary("control_to_plant", *cfg.injection.control_to_plant,
                                           *injected, &summary);

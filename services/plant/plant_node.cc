@@ -36,7 +36,12 @@ class PlantNode::StateWriterListener : public dds::DataWriterListener {
 
 class PlantNode::ControlListener : public dds::DataReaderListener {
  public:
-  explicit ControlListener(PlantCore& core) : core_(core) {}
+  ControlListener(PlantCore& core, std::shared_ptr<services::InCommandTracker> in_command)
+      : core_(core), in_command_(std::move(in_command)) {}
+  /// Names the writers in takeover logs; set once the node exists, before any control.
+  void setWriters(std::shared_ptr<const services::ControlWriterRegistry> writers) {
+    writers_ = std::move(writers);
+  }
 
   /// With injection: samples go to the stage, which calls deliver() at their release time.
   void setInjection(services::InjectionStage<ControlSample>* stage) { injection_ = stage; }
@@ -55,6 +60,7 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
       const auto controller = static_cast<uint32_t>(cmd.controller());
       s.controller = controller <= 0xffu ? static_cast<uint8_t>(controller) : uint8_t{0xfe};
       s.source_time_ns = services::toNanoseconds(info.source_timestamp);
+      s.writer = services::writerIdOf(info.publication_handle);
       if (injection_ != nullptr) {
         injection_->push(s);
       } else {
@@ -67,7 +73,11 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
   void deliver(const ControlSample& s) {
     const int64_t steady_now = services::steadyNowNs();
     const int64_t system_now = services::systemNowNs();
-    report(s, core_.onControl(s, steady_now, system_now), steady_now);
+    const ControlResult r = core_.onControl(s, steady_now, system_now);
+    if (r.verdict == Verdict::kOnTime || r.verdict == Verdict::kLateTaken) {
+      if (auto t = in_command_->onApplied(s.writer, s.state_seq, system_now)) logCommand(*t);
+    }
+    report(s, r, steady_now);
   }
 
  private:
@@ -117,7 +127,28 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
     }
   }
 
+  // The first controller in command, and every takeover (from, to, seq, time), logged; takeovers
+  // faster than the rate limit are counted (and in the report) but not each logged.
+  void logCommand(const services::Takeover& t) {
+    const std::string to = writers_ ? writers_->nameOf(t.to) : services::writerIdText(t.to);
+    if (!t.had_previous) {
+      spdlog::info("controller '{}' in command from state {}", to, t.seq);
+      return;
+    }
+    uint64_t suppressed = 0;
+    if (!takeover_log_.allow(services::steadyNowNs(), &suppressed)) return;
+    const std::string from = writers_ ? writers_->nameOf(t.from) : services::writerIdText(t.from);
+    spdlog::warn(
+        "takeover: controller '{}' in command from state {} (t = {:.6f} s Unix), after '{}'; {} "
+        "cycles without a control{}",
+        to, t.seq, static_cast<double>(t.time_ns) * 1e-9, from, t.cycles_without_control,
+        suppressed > 0 ? fmt::format(" [{} more takeovers not logged]", suppressed) : "");
+  }
+
   PlantCore& core_;
+  std::shared_ptr<services::InCommandTracker> in_command_;
+  std::shared_ptr<const services::ControlWriterRegistry> writers_;
+  services::RateLimiter takeover_log_;
   services::InjectionStage<ControlSample>* injection_ = nullptr;
   services::RateLimiter reject_warn_;
   services::RateLimiter future_warn_;
@@ -127,7 +158,8 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 };
 
 PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
-    : listener_(std::make_unique<ControlListener>(core)),
+    : in_command_(std::make_shared<services::InCommandTracker>()),
+      listener_(std::make_unique<ControlListener>(core, in_command_)),
       state_listener_(std::make_unique<StateWriterListener>(core)),
       injection_(options.control_injection
                      ? std::make_unique<services::InjectionStage<ControlSample>>(
@@ -144,7 +176,8 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
                                                        : dds::StatusMask::none());
   report_writer_ =
       node_.createWriter(services::kPlantReportTopic, {}, nullptr, dds::StatusMask::none());
-  node_.createReader(services::kControlCommandTopic, {}, listener_.get(),
+  listener_->setWriters(node_.controlWriters());
+  node_.createReader(services::kControlCommandTopic, {options.control_deadline_s}, listener_.get(),
                      dds::StatusMask::data_available());
   state_msg_.vehicle_id(options.vehicle_id);
   report_msg_.vehicle_id(options.vehicle_id);
@@ -212,9 +245,34 @@ bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
   report_msg_.deadline_misses(c.deadline_misses);
   report_msg_.dds_deadline_misses(c.dds_deadline_misses);
   report_msg_.sim_time_s(c.sim_time_s);
+  const CommandReport command = commandReport();
+  report_msg_.in_command(command.in_command.valid ? command.name : std::string());
+  report_msg_.in_command_strength(command.strength);
+  report_msg_.in_command_since_seq(command.in_command.since_seq);
+  report_msg_.in_command_since_ns(command.in_command.since_ns);
+  report_msg_.takeovers(command.in_command.takeovers);
+  report_msg_.takeover_max_cycles_without_control(command.in_command.max_cycles_without_control);
+  report_msg_.ownership_conflicts(command.ownership_conflicts);
   if (report_writer_->write(&report_msg_)) return true;
   spdlog::warn("writing plant report {} failed", report_index);
   return false;
+}
+
+CommandReport PlantNode::commandReport() const {
+  CommandReport r;
+  r.in_command = in_command_->current();
+  const auto writers = node_.controlWriters();
+  if (r.in_command.valid) {
+    if (const auto w = writers->find(r.in_command.writer)) {
+      r.name = w->name;
+      r.strength = w->strength;
+    } else {
+      r.name = services::writerIdText(r.in_command.writer);
+    }
+  }
+  r.control_writers_seen = writers->seen();
+  r.ownership_conflicts = writers->conflicts();
+  return r;
 }
 
 void PlantNode::flushReports(double timeout_s) {

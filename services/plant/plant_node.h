@@ -15,6 +15,7 @@
 #include "idl/vehicle_state.h"
 #include "common/impair/impairment.h"
 #include "services/dds/dds_node.h"
+#include "services/dds/in_command.h"
 #include "services/plant/plant_core.h"
 #include "services/runtime/injection_stage.h"
 #include "services/runtime/rate_limit.h"
@@ -35,8 +36,20 @@ struct PlantNodeOptions {
   /// none: the listener hands every control to the core itself.
   std::optional<impair::ImpairmentConfig> control_injection;
   uint64_t injection_seed = 1;
-  // The control reader requests no DEADLINE: the plant classifies every period's control itself,
-  // and a reader deadline costs a timer restart per sample (docs/architecture.md, Deadlines).
+  /// DDS DEADLINE requested by the control reader [s] (<= 0: none); real time only. Under
+  /// exclusive ownership it is what hands the vehicle to a hot standby: a controller whose
+  /// controls stop for this long loses ownership to the strongest other live controller
+  /// (docs/architecture.md, Exclusive ownership). It costs a timer restart per control received.
+  double control_deadline_s = 0.0;
+};
+
+/// What the plant knows of the controllers in command (exclusive ownership).
+struct CommandReport {
+  services::InCommand in_command;
+  std::string name;       ///< instance name of in_command.writer (its GUID text if unnamed)
+  uint32_t strength = 0;  ///< its strength, 0 if not discovered
+  uint64_t control_writers_seen = 0;
+  uint64_t ownership_conflicts = 0;
 };
 
 class PlantNode {
@@ -62,6 +75,15 @@ class PlantNode {
   /// The control injection stage's counts; nullopt without one.
   std::optional<services::InjectionReport> injectionReport() const;
 
+  /// Who is in command now, and the takeovers so far (any thread).
+  CommandReport commandReport() const;
+  /// The newest takeovers, oldest first (InCommandTracker::recent()).
+  std::vector<services::Takeover> recentTakeovers() const { return in_command_->recent(); }
+  /// The name of a control writer (services::ControlWriterRegistry::nameOf).
+  std::string writerName(const services::WriterId& id) const {
+    return node_.controlWriters()->nameOf(id);
+  }
+
   int domainId() const { return node_.domainId(); }
   /// Malformed control samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return node_.malformedSamples(); }
@@ -71,6 +93,8 @@ class PlantNode {
   class ControlListener;
   class StateWriterListener;
 
+  /// Written by listener_ for each applied control; outlives it.
+  std::shared_ptr<services::InCommandTracker> in_command_;
   std::unique_ptr<ControlListener> listener_;            // outlives node_ (declared first)
   std::unique_ptr<StateWriterListener> state_listener_;  // likewise
   /// Delivers to listener_; outlives node_, whose listener pushes into it.
