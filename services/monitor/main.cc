@@ -130,7 +130,9 @@ int run(int argc, char** argv) {
   std::cout << summary << std::flush;
   quad::services::KeyValueSummary cpu;
   cpu.count("malformed_samples", node.malformedSamples())
-      .count("contract_mismatches", node.contractMismatches());
+      .count("contract_mismatches", node.contractMismatches())
+      .count("control_writers_seen", node.controlWritersSeen())
+      .count("ownership_conflicts", node.ownershipConflicts());
   // The injection the shared config sets up in the plant and the controller: the loop latency
   // figures above include it (measured); these are the configured distributions.
   const std::pair<const char*, const std::optional<quad::impair::ImpairmentConfig>*> links[] = {

@@ -92,6 +92,8 @@ void convert(const msg::ControllerStatus& m, const dds::SampleInfo& info, pb::Re
   auto* s = rec->mutable_status();
   s->set_vehicle_id(m.vehicle_id());
   s->set_active_controller(asciiOnly(m.active_controller().c_str()));
+  s->set_instance_name(asciiOnly(m.instance_name().c_str()));
+  s->set_ownership_strength(m.ownership_strength());
   s->set_law_generation(m.law_generation());
   s->set_active_since_seq(m.active_since_seq());
   s->set_active_since_valid(m.active_since_valid());
@@ -141,6 +143,13 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
   r->set_deadline_misses(m.deadline_misses());
   r->set_dds_deadline_misses(m.dds_deadline_misses());
   r->set_sim_time_s(m.sim_time_s());
+  r->set_in_command(asciiOnly(m.in_command().c_str()));
+  r->set_in_command_strength(m.in_command_strength());
+  r->set_in_command_since_seq(m.in_command_since_seq());
+  r->set_in_command_since_ns(m.in_command_since_ns());
+  r->set_takeovers(m.takeovers());
+  r->set_takeover_max_cycles_without_control(m.takeover_max_cycles_without_control());
+  r->set_ownership_conflicts(m.ownership_conflicts());
   r->set_source_time_ns(toNanoseconds(info.source_timestamp));
   r->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));
 }
@@ -265,7 +274,8 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
     : sink_(std::move(sink)),
       listeners_(std::make_unique<Listeners>(&sink_, options.fallback_vehicle_id)),
       node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor")),
-      input_(node_->inputCounters()) {
+      input_(node_->inputCounters()),
+      control_writers_(node_->controlWriters()) {
   const services::Deadline deadline{options.deadline_s *
                                     static_cast<double>(options.every_nth_cycle)};
   const dds::StatusMask data_and_deadline = dds::StatusMask::data_available()

@@ -55,6 +55,10 @@ class MonitorNode {
   /// shutdown().
   uint64_t malformedSamples() const { return input_->malformedSamples(); }
   uint64_t contractMismatches() const { return input_->contractMismatches(); }
+  /// Control writers discovered, and pairs of them of one vehicle with equal ownership strength
+  /// (each logged as a warning naming both controllers); also after shutdown().
+  uint64_t controlWritersSeen() const { return control_writers_->seen(); }
+  uint64_t ownershipConflicts() const { return control_writers_->conflicts(); }
 
  private:
   class Listeners;
@@ -62,6 +66,7 @@ class MonitorNode {
   std::unique_ptr<Listeners> listeners_;  // must outlive node_ (destroyed after it)
   std::unique_ptr<services::DdsNode> node_;
   std::shared_ptr<const services::DdsInputCounters> input_;  // node_'s, kept after shutdown()
+  std::shared_ptr<const services::ControlWriterRegistry> control_writers_;  // likewise
 };
 
 }  // namespace quad::monitor

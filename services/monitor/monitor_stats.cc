@@ -1,5 +1,8 @@
 #include "services/monitor/monitor_stats.h"
 
+#include <spdlog/spdlog.h>
+#include <cstdio>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -22,6 +25,15 @@ struct MonitorStats::Vehicle {
   TransientMeter transient;   // of swaps_[transient.swapIndex()] while open
   int active_controller = 0;  // law the records are attributed to
   bool controller_from_control = false;
+  // Exclusive ownership, from the plant's reports: the controller in command ("" until known),
+  // the plant's takeover count, its longest gap across one, its ownership conflicts. Swaps are
+  // tracked from the status of the controller in command only (before it is known, of the
+  // first controller heard), so that a standby running another law is no swap.
+  std::string in_command;
+  uint64_t plant_takeovers = 0;
+  uint64_t takeover_max_gap = 0;
+  uint64_t plant_conflicts = 0;
+  std::string status_source;
 };
 
 MonitorStats::MonitorStats(const MonitorStatsOptions& options) : options_(options) {
@@ -169,6 +181,10 @@ MonitorStats::Vehicle* MonitorStats::onControl(const pb::ControlRecord& c) {
 
 MonitorStats::Vehicle* MonitorStats::onStatus(const pb::StatusRecord& s, int64_t monitor_time_ns) {
   Vehicle& v = vehicle(s.vehicle_id());
+  if (!s.instance_name().empty()) {
+    if (v.status_source.empty()) v.status_source = s.instance_name();
+    if (s.instance_name() != v.status_source) return &v;  // not in command: no swap of the flight
+  }
   const int idx = controllerIndex(s.active_controller());
   if (!v.controller_from_control && idx >= 0) v.active_controller = idx;
 
@@ -225,6 +241,29 @@ MonitorStats::Vehicle* MonitorStats::onPlantReport(const pb::PlantReportRecord& 
     v.figures.record(ctl, Figure::kControlOneWayPlant, s.control_one_way_ns());
   }
   v.plant.update(r, v.figures.counters);
+  v.plant_takeovers = std::max(v.plant_takeovers, r.takeovers());
+  v.takeover_max_gap = std::max(v.takeover_max_gap, r.takeover_max_cycles_without_control());
+  v.plant_conflicts = std::max(v.plant_conflicts, r.ownership_conflicts());
+  if (!r.in_command().empty() && r.in_command() != v.in_command) {
+    if (!v.in_command.empty()) {
+      spdlog::warn(
+          "takeover on vehicle {}: controller '{}' (strength {}) in command from state {}, "
+          "after '{}' ({} takeovers so far, the plant says)",
+          v.figures.id, r.in_command(), r.in_command_strength(), r.in_command_since_seq(),
+          v.in_command, r.takeovers());
+      if (takeovers_.size() < kMaxTakeoversKept) {
+        takeovers_.push_back({v.figures.id, v.in_command, r.in_command(),
+                              r.in_command_strength(), r.in_command_since_seq(),
+                              r.in_command_since_ns()});
+      }
+    } else {
+      spdlog::info("vehicle {}: controller '{}' (strength {}) in command since state {}",
+                   v.figures.id, r.in_command(), r.in_command_strength(),
+                   r.in_command_since_seq());
+    }
+    v.in_command = r.in_command();
+    v.status_source = v.in_command;
+  }
   return &v;
 }
 
@@ -334,6 +373,20 @@ std::string MonitorStats::finalSummary() const {
              " further vehicle ids, dropped (monitor.max_vehicles = " +
              std::to_string(options_.max_vehicles) + ")\n";
   }
+  for (const auto& [id, v] : vehicles_) {
+    if (v->in_command.empty()) continue;
+    table += "vehicle " + std::to_string(id) + ": controller in command '" + v->in_command +
+             "', " + std::to_string(v->plant_takeovers) + " takeovers (longest " +
+             std::to_string(v->takeover_max_gap) + " cycles without a control), " +
+             std::to_string(v->plant_conflicts) + " ownership conflicts\n";
+  }
+  for (const TakeoverSummary& t : takeovers_) {
+    char when[32];
+    std::snprintf(when, sizeof when, "%.3f", static_cast<double>(t.since_ns) * 1e-9);
+    table += "takeover: vehicle " + std::to_string(t.vehicle_id) + " '" + t.from + "' -> '" +
+             t.to + "' (strength " + std::to_string(t.strength) + ") from state " +
+             std::to_string(t.since_seq) + " at t " + when + " s (Unix)\n";
+  }
   return table;
 }
 
@@ -342,6 +395,19 @@ std::string MonitorStats::keyValues(uint64_t records_written) const {
   refused.count("max_vehicles", options_.max_vehicles)
       .count("vehicles_refused", vehiclesRefused())
       .count("vehicles_refused_samples", refused_samples_);
+  uint64_t takeovers = 0, conflicts = 0, gap = 0;
+  std::string in_command = "none";
+  for (const auto& [id, v] : vehicles_) {
+    takeovers += v->plant_takeovers;
+    conflicts += v->plant_conflicts;
+    gap = std::max(gap, v->takeover_max_gap);
+    if (!v->in_command.empty() && in_command == "none") in_command = v->in_command;
+  }
+  refused.count("takeovers", takeovers)
+      .count("takeovers_logged", takeovers_.size())
+      .count("takeover_max_cycles_without_control", gap)
+      .count("ownership_conflicts_plant", conflicts)
+      .text("controller_in_command", in_command);
   return formatKeyValues(vehicleList(), run_.present, records_written) + refused.str();
 }
 

@@ -126,6 +126,19 @@ class MonitorStats {
   const MonitorStatsOptions& options() const { return options_; }
   /// Distinct vehicle ids refused (saturates at kMaxRefusedIdsTracked).
   uint64_t vehiclesRefused() const { return refused_ids_.size(); }
+
+  /// A change of the controller in command of a vehicle, seen in its plant's reports.
+  struct TakeoverSummary {
+    uint32_t vehicle_id = 0;
+    std::string from;  ///< instance name in command before
+    std::string to;    ///< instance name in command from since_seq on
+    uint32_t strength = 0;
+    uint64_t since_seq = 0;
+    int64_t since_ns = 0;  ///< [ns, plant system clock, Unix]
+  };
+  /// Takeovers kept (the first kMaxTakeoversKept; the plants' own counts go on in keyValues).
+  static constexpr std::size_t kMaxTakeoversKept = 64;
+  const std::vector<TakeoverSummary>& takeovers() const { return takeovers_; }
   /// Records refused because their vehicle was not tracked (max_vehicles reached).
   uint64_t vehiclesRefusedSamples() const { return refused_samples_; }
 
@@ -153,6 +166,7 @@ class MonitorStats {
   std::unordered_set<uint32_t> refused_ids_;  // at most kMaxRefusedIdsTracked
   uint64_t refused_samples_ = 0;
   std::vector<SwapSummary> swaps_;
+  std::vector<TakeoverSummary> takeovers_;  // <= kMaxTakeoversKept
   std::vector<pb::Record> derived_;
   RunSummary run_;
   std::array<uint64_t, 16> records_by_body_{};
