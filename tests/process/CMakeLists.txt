@@ -140,3 +140,16 @@ target_compile_definitions(quadlab_realtime_test PRIVATE
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(quadlab_realtime_test quadlab quad_plant quad_controller)
 endif()
+
+# Exclusive ownership of the control topic and a hot standby (domains 213-218; serial: real
+# time at 1 kHz).
+if(QUAD_BUILD_DDS_TESTS)
+quad_add_gtest(ownership_test SRC ownership_test.cc LABELS dds RUN_SERIAL)
+target_compile_definitions(ownership_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(ownership_test quad_plant quad_controller quad_monitor quadctl)
+endif()

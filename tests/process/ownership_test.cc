@@ -1,0 +1,379 @@
+// Exactly one controller in command (exclusive ownership of quad/control_command) and a hot
+// standby that takes over, over real processes and real Fast DDS (docs/architecture.md,
+// Exclusive ownership). Domains 213-218; every wait is bounded.
+//
+// Real time at 1 kHz, so the tests are for the optimised build: under the sanitizers the
+// services run several times slower and the bounds would measure the instrumentation.
+//
+// On the loaded 2-core VM a process can be kept off the CPU for tens of milliseconds
+// (docs/benchmarks.md): both controllers silent that long would enter the failsafe, and a
+// primary silent for more than the deadline hands the vehicle to the standby until its next
+// command (the mechanism working, and counted as two takeovers). So every test here sets
+// plant.failsafe_after_periods to 50, as late_control_test does, and the two tests with two
+// live controllers set loop.deadline_periods to 10. The SIGKILL tests keep the default deadline
+// (5 periods) and check the takeover against the default failsafe threshold (20 periods) as the
+// plant measures it: the cycles without a control across the takeover.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "process_util.h"
+#include "summary_util.h"
+
+namespace {
+
+using quad::testing::ChildProcess;
+using quad::testing::KeyValues;
+using quad::testing::number;
+using quad::testing::parseKeyValues;
+using quad::testing::readFile;
+using quad::testing::waitForFileContains;
+using namespace std::chrono_literals;
+
+using Row = quad::testing::TrajectoryCsvRow;
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define QUAD_SKIP_UNDER_SANITIZERS() \
+  GTEST_SKIP() << "real-time bounds at 1 kHz are for the optimised build"
+#else
+#define QUAD_SKIP_UNDER_SANITIZERS() (void)0
+#endif
+
+// Two controllers alive at once.
+constexpr const char* kTwoControllerConfig = R"(
+loop { deadline_periods: 10 }
+plant { duration_s: 2 failsafe_after_periods: 50 }
+)";
+// Default deadline.
+constexpr const char* kTakeoverConfig = R"(
+plant { duration_s: 3 failsafe_after_periods: 50 }
+)";
+// The default failsafe threshold, which a takeover must beat.
+constexpr double kDefaultFailsafePeriods = 20;
+
+class OwnershipTest : public ::testing::Test {
+ protected:
+  void setUp(const std::string& config_text) {
+    dir_ = quad::testing::makeTempDir("quad_ownership_");
+    config_ = dir_ + "/system.pb.txt";
+    std::ofstream(config_) << config_text;
+  }
+  void TearDown() override {
+    if (dir_.empty()) return;
+    if (HasFailure()) {
+      std::printf("outputs kept in %s\n", dir_.c_str());
+      return;
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  void start(ChildProcess* p, const char* bin, int domain, const std::string& tag,
+             const std::vector<std::string>& extra) {
+    std::vector<std::string> argv = {bin,          "--config",        config_,
+                                     "--domain",   std::to_string(domain), "--profiles",
+                                     QUAD_PROFILES_FILE};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    p->start(argv, {}, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
+  }
+  void startController(ChildProcess* p, int domain, const std::string& name,
+                       const std::string& law, int strength) {
+    start(p, QUAD_CONTROLLER_BIN, domain, name,
+          {"--name", name, "--controller", law, "--ownership-strength", std::to_string(strength)});
+  }
+  void startPlant(ChildProcess* p, int domain, const std::string& tag = "plant") {
+    start(p, QUAD_PLANT_BIN, domain, tag, {"--trajectory", dir_ + "/" + tag + ".csv"});
+  }
+  void startMonitor(ChildProcess* p, int domain) {
+    start(p, QUAD_MONITOR_BIN, domain, "monitor", {"--log", dir_ + "/run.qlog"});
+  }
+  /// Stops a service with SIGINT and returns its summary.
+  KeyValues stop(ChildProcess* p, const std::string& tag) {
+    p->signal(SIGINT);
+    EXPECT_EQ(p->waitFor(30s), std::optional<int>(0)) << tag << diagnostics();
+    return parseKeyValues(file(tag + ".out"));
+  }
+  quad::testing::RunResult quadctl(int domain, const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {QUAD_QUADCTL_BIN,   "--domain",  std::to_string(domain),
+                                     "--profiles",       QUAD_PROFILES_FILE, "--timeout", "5"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return quad::testing::runToCompletion(argv, {}, 20s);
+  }
+  std::string file(const std::string& name) const { return readFile(dir_ + "/" + name); }
+  std::string diagnostics() const {
+    std::string out;
+    for (const auto& entry : std::filesystem::directory_iterator(dir_)) {
+      const std::string name = entry.path().filename().string();
+      if (name.size() > 4 && name.substr(name.size() - 4) == ".err") {
+        out += "\n--- " + name + "\n" + file(name);
+      }
+    }
+    return out;
+  }
+
+  std::string dir_;
+  std::string config_;
+};
+
+/// Changes of the law column between consecutive rows that carry a law.
+int lawChanges(const std::vector<Row>& rows) {
+  int changes = 0;
+  std::string last;
+  for (const Row& r : rows) {
+    if (r.controller == "none") continue;
+    if (!last.empty() && r.controller != last) ++changes;
+    last = r.controller;
+  }
+  return changes;
+}
+
+/// Rows whose law is `law`.
+long rowsOf(const std::vector<Row>& rows, const std::string& law) {
+  return std::count_if(rows.begin(), rows.end(), [&](const Row& r) { return r.controller == law; });
+}
+
+/// Max over the common seqs of max |x_i - y_i| over the attitude angles phi, theta, psi [rad].
+double maxAttitudeDeviation(const std::vector<Row>& a, const std::vector<Row>& b) {
+  double max_dev = 0.0;
+  const std::size_t n = std::min(a.size(), b.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (a[i].seq != b[i].seq) break;
+    for (int k : {6, 8, 10}) max_dev = std::max(max_dev, std::abs(a[i].x[k] - b[i].x[k]));
+  }
+  return max_dev;
+}
+
+/// Longest run of consecutive rows without an on-time control (answered_seq != seq).
+long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq) {
+  long longest = 0, run = 0;
+  for (const Row& r : rows) {
+    if (r.seq < from_seq) continue;
+    run = r.answered_seq == r.seq ? 0 : run + 1;
+    longest = std::max(longest, run);
+  }
+  return longest;
+}
+
+// GIVEN a primary (strength 100, classic) and a standby (strength 50, modified) of one vehicle
+// WHEN the plant flies THEN the primary's law flies: the standby's commands are applied only
+// while the primary has missed its deadline (none on an idle machine; the first state may be
+// answered by whichever command arrives first, see docs/architecture.md), the plant names the
+// primary in command at the end, and the standby answers every state all the same (its law
+// stays warm). Without exclusive ownership about half the cycles fly the standby's law.
+TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
+  QUAD_SKIP_UNDER_SANITIZERS();
+  setUp(kTwoControllerConfig);
+  ChildProcess primary, standby, plant;
+  startController(&primary, 213, "primary", "classic", 100);
+  startController(&standby, 213, "standby", "modified", 50);
+  startPlant(&plant, 213);
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  const KeyValues p = parseKeyValues(file("plant.out"));
+  const KeyValues s = stop(&standby, "standby");
+  const KeyValues c = stop(&primary, "primary");
+  const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
+  ASSERT_EQ(rows.size(), 2001u);
+
+  const long standby_rows = rowsOf(rows, "modified");
+  std::printf("standby law in %ld of %zu cycles, %.0f takeovers\n", standby_rows, rows.size(),
+              number(p, "takeovers"));
+  EXPECT_LT(standby_rows, 40) << "the standby's law flew";
+  EXPECT_GT(rowsOf(rows, "classic"), 1900);
+  EXPECT_EQ(p.at("controller_in_command"), "primary");
+  EXPECT_EQ(number(p, "in_command_strength"), 100);
+  // Each hand-over to the standby is followed by one back (plus one at the start if the
+  // standby's first command came first).
+  EXPECT_LE(number(p, "takeovers"), 2 * standby_rows + 1);
+  if (standby_rows == 0) {
+    EXPECT_EQ(number(p, "takeovers"), 0);
+    // The exclusive reader delivers none of the standby's commands: no duplicates.
+    EXPECT_EQ(number(p, "controls_duplicate"), 0);
+  }
+  EXPECT_EQ(number(p, "control_writers_seen"), 2);
+  EXPECT_EQ(number(p, "ownership_conflicts"), 0);
+  EXPECT_EQ(number(p, "failsafe_entries"), 0);
+  // The standby is hot: it answered (almost) every state the primary answered.
+  EXPECT_GT(number(s, "controls_published"), 0.95 * number(c, "controls_published"));
+  EXPECT_EQ(s.at("instance_name"), "standby");
+  EXPECT_EQ(number(s, "ownership_strength"), 50);
+  EXPECT_EQ(number(s, "ownership_conflicts"), 0);
+  EXPECT_EQ(number(c, "control_writers_seen"), 2);
+}
+
+// GIVEN two controllers of one vehicle with the same strength (classic and modified)
+// WHEN the plant flies THEN the conflict is reported by the plant, both controllers and the
+// monitor, naming both and the strength; exactly one controller's commands are applied in
+// every cycle: the law never alternates (at most one change, at the start, when the controller
+// of the lower writer GUID's first command arrives after the other's), and from then on the
+// winner is the one Fast DDS's tie rule picks.
+TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
+  QUAD_SKIP_UNDER_SANITIZERS();
+  setUp(kTwoControllerConfig);
+  ChildProcess a, b, monitor, plant;
+  startController(&a, 214, "ctl-a", "classic", 100);
+  startController(&b, 214, "ctl-b", "modified", 100);
+  startMonitor(&monitor, 214);
+  ASSERT_TRUE(waitForFileContains(dir_ + "/ctl-a.err", "ownership conflict", 20s))
+      << diagnostics();
+  ASSERT_TRUE(waitForFileContains(dir_ + "/ctl-b.err", "ownership conflict", 20s))
+      << diagnostics();
+  startPlant(&plant, 214);
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  const KeyValues p = parseKeyValues(file("plant.out"));
+  std::this_thread::sleep_for(500ms);  // the last reports reach the monitor
+  const KeyValues m = stop(&monitor, "monitor");
+  const KeyValues kb = stop(&b, "ctl-b");
+  const KeyValues ka = stop(&a, "ctl-a");
+  const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
+  ASSERT_EQ(rows.size(), 2001u);
+
+  // Reported everywhere, naming both controllers and the strength.
+  const std::string plant_err = file("plant.err");
+  EXPECT_NE(plant_err.find("ownership conflict"), std::string::npos) << plant_err;
+  EXPECT_NE(plant_err.find("'ctl-a'"), std::string::npos);
+  EXPECT_NE(plant_err.find("'ctl-b'"), std::string::npos);
+  EXPECT_NE(plant_err.find("strength 100"), std::string::npos);
+  EXPECT_EQ(number(p, "ownership_conflicts"), 1);
+  EXPECT_EQ(number(ka, "ownership_conflicts"), 1);
+  EXPECT_EQ(number(kb, "ownership_conflicts"), 1);
+  EXPECT_EQ(number(m, "ownership_conflicts"), 1) << file("monitor.out");
+  EXPECT_EQ(number(m, "ownership_conflicts_plant"), 1) << file("monitor.out");
+
+  // One controller per cycle, no interleaving.
+  const int changes = lawChanges(rows);
+  EXPECT_LE(changes, 1);
+  EXPECT_LE(number(p, "takeovers"), 1);
+  if (changes == 1) {
+    EXPECT_LE(number(p, "in_command_since_seq"), 2) << "a change after the start";
+  }
+  EXPECT_EQ(number(p, "failsafe_entries"), 0);
+  const std::string winner = p.at("controller_in_command");
+  ASSERT_TRUE(winner == "ctl-a" || winner == "ctl-b") << winner;
+  EXPECT_EQ(rowsOf(rows, winner == "ctl-a" ? "modified" : "classic"), changes)
+      << "the loser's law flew beyond one start-up cycle";
+  // The tie rule: the lower writer GUID wins; on one host the GUID prefix after the host id is
+  // the process id, low byte first (Fast DDS 2.9, GuidUtils), so the PIDs predict it unless
+  // their low 16 bits are equal (then a random part decides).
+  const auto pid_a = static_cast<unsigned>(a.pid()), pid_b = static_cast<unsigned>(b.pid());
+  const unsigned key_a = ((pid_a & 0xffu) << 8) | ((pid_a >> 8) & 0xffu);
+  const unsigned key_b = ((pid_b & 0xffu) << 8) | ((pid_b >> 8) & 0xffu);
+  if (key_a != key_b) {
+    EXPECT_EQ(winner, key_a < key_b ? "ctl-a" : "ctl-b")
+        << "pids " << pid_a << " and " << pid_b;
+  }
+}
+
+// GIVEN a primary and a hot standby flying the same law at 1 kHz WHEN the primary is SIGKILLed
+// mid-flight THEN the standby takes over before the failsafe threshold (no failsafe entry), the
+// plant and the monitor name it in command and log the takeover, and the attitude stays close to
+// an uninterrupted flight of the same law.
+TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
+  QUAD_SKIP_UNDER_SANITIZERS();
+  setUp(kTakeoverConfig);
+  // Uninterrupted reference flight, one controller.
+  {
+    ChildProcess ctl, plant;
+    startController(&ctl, 216, "reference", "classic", 100);
+    startPlant(&plant, 216, "reference_plant");
+    ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+    stop(&ctl, "reference");
+  }
+  const auto reference = quad::testing::readTrajectoryCsv(dir_ + "/reference_plant.csv");
+  ASSERT_EQ(reference.size(), 3001u);
+
+  ChildProcess primary, standby, monitor, plant;
+  startController(&primary, 215, "primary", "classic", 100);
+  startController(&standby, 215, "standby", "classic", 50);
+  startMonitor(&monitor, 215);
+  startPlant(&plant, 215);
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "in command from state", 30s))
+      << diagnostics();
+  std::this_thread::sleep_for(1s);
+  primary.killAndWait();
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  const KeyValues p = parseKeyValues(file("plant.out"));
+  std::this_thread::sleep_for(500ms);
+  const KeyValues m = stop(&monitor, "monitor");
+  stop(&standby, "standby");
+  const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
+  ASSERT_EQ(rows.size(), 3001u);
+
+  EXPECT_EQ(number(p, "failsafe_entries"), 0) << file("plant.err");
+  EXPECT_GE(number(p, "takeovers"), 1);
+  EXPECT_EQ(p.at("controller_in_command"), "standby");
+  EXPECT_EQ(number(p, "in_command_strength"), 50);
+  const double gap = number(p, "takeover_max_cycles_without_control");
+  EXPECT_LT(gap, kDefaultFailsafePeriods) << "the takeover took as long as the failsafe";
+  const long since = static_cast<long>(number(p, "in_command_since_seq"));
+  const long longest = longestRunWithoutControl(rows, since - 50);
+  const double deviation = maxAttitudeDeviation(rows, reference);
+  std::printf(
+      "takeover at state %ld: %.0f cycles without a control (plant), longest run without an "
+      "on-time control around it %ld cycles, max attitude deviation from the uninterrupted "
+      "flight %.3g rad\n",
+      since, gap, longest, deviation);
+  EXPECT_LT(longest, kDefaultFailsafePeriods);
+  // Both flights start at eq. (82) and fly the same law; they differ by the cycles the
+  // controllers missed. 0.05 rad (~3 deg) is far above a few held cycles' effect and far below
+  // what a failsafe hover from mid-flight would give.
+  EXPECT_LT(deviation, 0.05);
+  EXPECT_EQ(m.at("controller_in_command"), "standby") << file("monitor.out");
+  EXPECT_GE(number(m, "takeovers"), 1) << file("monitor.out");
+  const std::string monitor_out = file("monitor.out");
+  EXPECT_NE(monitor_out.find("takeover: vehicle 1 'primary' -> 'standby'"), std::string::npos)
+      << monitor_out;
+}
+
+// GIVEN a primary and a standby flying classic WHEN the operator swaps to modified and then the
+// primary is SIGKILLed THEN the standby, which followed the swap, flies modified: the takeover
+// keeps the operator's law.
+TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
+  QUAD_SKIP_UNDER_SANITIZERS();
+  setUp(kTakeoverConfig);
+  ChildProcess primary, standby, plant;
+  startController(&primary, 217, "primary", "classic", 100);
+  startController(&standby, 217, "standby", "classic", 50);
+  startPlant(&plant, 217);
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "in command from state", 30s))
+      << diagnostics();
+  const auto swap = quadctl(217, {"swap", "modified"});
+  ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
+  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "applied: modified", 10s))
+      << diagnostics();
+  std::this_thread::sleep_for(300ms);
+  primary.killAndWait();
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  const KeyValues p = parseKeyValues(file("plant.out"));
+  const KeyValues s = stop(&standby, "standby");
+  const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
+  ASSERT_EQ(rows.size(), 3001u);
+
+  EXPECT_EQ(p.at("controller_in_command"), "standby");
+  EXPECT_EQ(s.at("active_controller"), "modified");
+  EXPECT_EQ(number(s, "swaps_applied"), 1);
+  EXPECT_EQ(number(p, "failsafe_entries"), 0);
+  const long since = static_cast<long>(number(p, "in_command_since_seq"));
+  long after = 0, classic_after = 0;
+  for (const Row& r : rows) {
+    if (r.seq < since) continue;
+    ++after;
+    if (r.controller == "classic") ++classic_after;
+  }
+  EXPECT_GT(after, 500);
+  EXPECT_EQ(classic_after, 0) << "the standby flew the law from before the swap";
+  // classic, then modified (swap), and no change back at the takeover.
+  EXPECT_EQ(lawChanges(rows), 1);
+}
+
+}  // namespace
