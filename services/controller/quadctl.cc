@@ -105,12 +105,14 @@ int run(int argc, char** argv) {
 
   quad::services::DdsNode node(o.dds, "quadctl");
   auto* status_reader = node.createReader(quad::services::kControllerStatusTopic);
+  // The plant's reports name the controller in command (exclusive ownership).
+  auto* report_reader = node.createReader(quad::services::kPlantReportTopic);
   int status = 0;
   if (o.command == "status") {
-    status = quad::controller::runStatus(o, status_reader);
+    status = quad::controller::runStatus(o, status_reader, report_reader);
   } else {
     auto* swap_writer = node.createWriter(quad::services::kSwapRequestTopic);
-    status = quad::controller::runSwap(o, status_reader, swap_writer);
+    status = quad::controller::runSwap(o, status_reader, report_reader, swap_writer);
   }
   // Said on stderr (stdout carries the status lines): what was dropped or refused on the way.
   if (const uint64_t n = node.malformedSamples(); n > 0) {

@@ -39,6 +39,9 @@ void printStatus(const quad::msg::ControllerStatus& s) {
   }
   quad::services::KeyValueSummary kv;
   kv.count("vehicle_id", s.vehicle_id())
+      .text("instance_name", s.instance_name().size() == 0 ? "unknown" : s.instance_name().c_str())
+      .count("ownership_strength", s.ownership_strength())
+      .count("ownership_conflicts", s.ownership_conflicts())
       .text("active_controller", s.active_controller().c_str())
       .count("law_generation", s.law_generation())
       .count("active_since_seq", s.active_since_seq())
@@ -94,6 +97,24 @@ std::optional<quad::msg::ControllerStatus> takeStatus(fdds::DataReader* reader, 
   return latest;
 }
 
+/// The newest plant report of `vehicle` received, if any (takes every sample there is).
+void takeReports(fdds::DataReader* reader, uint32_t vehicle,
+                 std::optional<quad::msg::PlantReport>* latest) {
+  if (reader == nullptr) return;
+  quad::msg::PlantReport sample;
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data && sample.vehicle_id() == vehicle) *latest = sample;
+  }
+}
+
+int matchedWriters(fdds::DataReader* reader) {
+  if (reader == nullptr) return 0;
+  fdds::SubscriptionMatchedStatus status;
+  reader->get_subscription_matched_status(status);
+  return status.current_count;
+}
+
 /// The outcome of request `id` in the status's recent list, or REQUEST_NONE if it is not there.
 uint32_t recentResult(const quad::msg::ControllerStatus& s, uint64_t id) {
   for (std::size_t i = 0; i < s.recent_request_ids().size(); ++i) {
@@ -104,15 +125,90 @@ uint32_t recentResult(const quad::msg::ControllerStatus& s, uint64_t id) {
 
 }  // namespace
 
-int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader) {
+void ControllerRoster::add(const quad::msg::ControllerStatus& s) {
+  for (auto& c : controllers_) {
+    if (c.instance_name().to_string() == s.instance_name().to_string()) {
+      c = s;
+      return;
+    }
+  }
+  if (controllers_.size() < kMaxControllers) controllers_.push_back(s);
+}
+
+const quad::msg::ControllerStatus* ControllerRoster::find(const std::string& name) const {
+  for (const auto& c : controllers_) {
+    if (c.instance_name().to_string() == name) return &c;
+  }
+  return nullptr;
+}
+
+const quad::msg::ControllerStatus* ControllerRoster::principal(
+    const std::string& in_command) const {
+  if (const auto* c = find(in_command)) return c;
+  const quad::msg::ControllerStatus* best = nullptr;
+  for (const auto& c : controllers_) {
+    if (best == nullptr || c.ownership_strength() > best->ownership_strength()) best = &c;
+  }
+  return best;
+}
+
+std::string ControllerRoster::role(const quad::msg::ControllerStatus& s,
+                                   const std::string& in_command) {
+  if (in_command.empty()) return "unknown";
+  return s.instance_name().to_string() == in_command ? "in_command" : "standby";
+}
+
+int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader,
+              fdds::DataReader* report_reader) {
   const Clock::time_point deadline = deadlineAfter(o.timeout_s);
+  // Every controller of the vehicle (one status writer each, transient-local: their current
+  // status arrives at once) and, if a plant flies, one report naming the controller in command
+  // (every plant.report_period_ms). Settled when every matched status writer has been heard and
+  // a report is in (if a plant is matched), or kSettle after the first status.
+  constexpr auto kSettle = std::chrono::milliseconds(400);
+  ControllerRoster roster;
+  std::optional<quad::msg::PlantReport> report;
+  std::optional<Clock::time_point> first;
   while (!quad::services::Shutdown::requested()) {
-    if (const auto s = takeStatus(status_reader, o.vehicle)) {
-      printStatus(*s);
-      return 0;
+    quad::msg::ControllerStatus sample;
+    fdds::SampleInfo info;
+    while (status_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data && sample.vehicle_id() == o.vehicle) roster.add(sample);
+    }
+    takeReports(report_reader, o.vehicle, &report);
+    if (!roster.empty() && !first) first = Clock::now();
+    if (first) {
+      const bool all_heard =
+          static_cast<int>(roster.size()) >= matchedWriters(status_reader) &&
+          (report.has_value() || matchedWriters(report_reader) == 0);
+      if (all_heard || Clock::now() >= *first + kSettle || Clock::now() >= deadline) break;
     }
     if (Clock::now() >= deadline) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (!roster.empty()) {
+    const std::string in_command = report ? report->in_command().to_string() : std::string();
+    printStatus(*roster.principal(in_command));
+    quad::services::KeyValueSummary kv;
+    kv.count("controllers", roster.size())
+        .text("controller_in_command", in_command.empty() ? "unknown" : in_command);
+    if (report) {
+      kv.count("in_command_strength", report->in_command_strength())
+          .count("in_command_since_seq", report->in_command_since_seq())
+          .text("in_command_since_ns", std::to_string(report->in_command_since_ns()))
+          .count("takeovers", report->takeovers())
+          .count("plant_ownership_conflicts", report->ownership_conflicts());
+    }
+    std::size_t i = 0;
+    for (const auto& c : roster.controllers()) {
+      kv.text("controller_" + std::to_string(i++),
+              "name:" + (c.instance_name().size() == 0 ? std::string("unknown") : c.instance_name().to_string()) +
+                  ",strength:" + std::to_string(c.ownership_strength()) +
+                  ",law:" + c.active_controller().to_string() +
+                  ",role:" + ControllerRoster::role(c, in_command));
+    }
+    kv.print(stdout);
+    return 0;
   }
   std::fprintf(stderr,
                "quadctl: no controller status for vehicle %u on DDS domain %d within %g s (is "
@@ -122,7 +218,7 @@ int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader) {
 }
 
 int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
-            fdds::DataWriter* swap_writer) {
+            fdds::DataReader* report_reader, fdds::DataWriter* swap_writer) {
   const Clock::time_point deadline = deadlineAfter(o.timeout_s);
   // A reliable sample written before the controller's reader is matched would go nowhere.
   if (!quad::services::waitForReaders(swap_writer, 1, secondsLeft(deadline))) {
@@ -163,19 +259,77 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
   // and answers a resend again with the outcome it already has (docs/architecture.md, Hot
   // swap). A write that times out (the controller's request queue is full: the reliable writer
   // holds it back) is tried again at the next resend.
+  //
+  // Every controller of the vehicle gets the request (a standby follows the swap). The result
+  // reported is the one of the controller in command, named by the plant's reports; the other
+  // controllers' answers heard by then are listed first (other_answer_<name>=...). Without a
+  // plant (no report writer matched), or when the controller in command has not answered
+  // kOthersWait after the first final answer, the first final answer is the result.
   constexpr auto kResend = std::chrono::milliseconds(250);
+  constexpr auto kOthersWait = std::chrono::milliseconds(1000);
   auto next_send = Clock::now();
   bool seen_pending = false;
   bool sent = false;
+  std::optional<quad::msg::PlantReport> report;
+  struct Answer {
+    std::string name;
+    uint32_t result;
+    quad::msg::ControllerStatus status;
+  };
+  std::vector<Answer> answers;  // final answers, one per controller (<= kMaxControllers)
+  std::optional<Clock::time_point> first_answer;
+  const auto resultOf = [&](const quad::msg::ControllerStatus& st) {
+    if (st.last_request_id() == request.request_id()) return st.last_request_result();
+    return recentResult(st, request.request_id());
+  };
   while (!quad::services::Shutdown::requested()) {
     if (Clock::now() >= next_send) {
       if (swap_writer->write(&request)) sent = true;
       next_send = Clock::now() + kResend;
     }
-    quad::msg::ControllerStatus s;
-    fdds::SampleInfo info;
-    while (status_reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data || s.vehicle_id() != o.vehicle) continue;
+    takeReports(report_reader, o.vehicle, &report);
+    quad::msg::ControllerStatus st;
+    fdds::SampleInfo st_info;
+    while (status_reader->take_next_sample(&st, &st_info) == ReturnCode_t::RETCODE_OK) {
+      if (!st_info.valid_data || st.vehicle_id() != o.vehicle) continue;
+      const uint32_t result = resultOf(st);
+      if (result == quad::msg::REQUEST_PENDING) seen_pending = true;
+      if (result != quad::msg::REQUEST_APPLIED && result != quad::msg::REQUEST_REJECTED &&
+          result != quad::msg::REQUEST_SUPERSEDED) {
+        continue;
+      }
+      const std::string name = st.instance_name().to_string();
+      const bool known = std::any_of(answers.begin(), answers.end(),
+                                     [&](const Answer& a) { return a.name == name; });
+      if (!known && answers.size() < ControllerRoster::kMaxControllers) {
+        answers.push_back({name, result, st});
+      }
+      if (!first_answer) first_answer = Clock::now();
+    }
+    // Which answer decides.
+    const Answer* decisive = nullptr;
+    const std::string in_command = report ? report->in_command().to_string() : std::string();
+    for (const Answer& a : answers) {
+      if (!in_command.empty() && a.name == in_command) decisive = &a;
+    }
+    if (decisive == nullptr && !answers.empty() &&
+        ((in_command.empty() && matchedWriters(report_reader) == 0) ||
+         Clock::now() >= *first_answer + kOthersWait)) {
+      decisive = &answers.front();
+    }
+    if (decisive == nullptr) {
+      if (Clock::now() >= deadline) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      continue;
+    }
+    for (const Answer& a : answers) {
+      if (&a == decisive) continue;
+      std::printf("other_answer_%s=%s\n", a.name.empty() ? "unknown" : a.name.c_str(),
+                  quad::contract::requestResultName(a.result));
+    }
+    std::printf("answer_of=%s\n", decisive->name.empty() ? "unknown" : decisive->name.c_str());
+    {
+      const quad::msg::ControllerStatus& s = decisive->status;
       const auto id = static_cast<unsigned long long>(request.request_id());
       if (s.last_request_id() == request.request_id()) {
         switch (s.last_request_result()) {
@@ -187,10 +341,8 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
           case quad::msg::REQUEST_REJECTED:
             std::fprintf(stderr, "rejected: %s\n", s.last_request_message().c_str());
             return 3;
-          case quad::msg::REQUEST_PENDING: seen_pending = true; break;
           default: break;
         }
-        continue;
       }
       // A status about a later request: this one's outcome is in the recent list.
       switch (recentResult(s, request.request_id())) {
@@ -214,14 +366,10 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
                        id, s.active_controller().c_str(),
                        static_cast<unsigned long long>(s.active_since_seq()));
           return 4;
-        case quad::msg::REQUEST_PENDING:
-          seen_pending = true;
-          break;
         default: break;
       }
     }
-    if (Clock::now() >= deadline) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    break;  // not reached: a decisive answer is final
   }
   if (!sent && !quad::services::Shutdown::requested()) {
     std::fprintf(stderr, "quadctl: cannot write the swap request\n");

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "idl/controller_swap.h"
+#include "idl/plant_report.h"
 #include "services/dds/dds_node.h"
 
 namespace quad::controller {
@@ -30,8 +31,30 @@ struct QuadctlOptions {
   services::DdsOptions dds;
 };
 
-int runStatus(const QuadctlOptions& o, eprosima::fastdds::dds::DataReader* status_reader);
+/// The controllers of one vehicle by instance name, as their statuses tell (bounded).
+class ControllerRoster {
+ public:
+  static constexpr std::size_t kMaxControllers = 16;
+  /// Adds or replaces the status of s.instance_name(); beyond kMaxControllers names, ignored.
+  void add(const quad::msg::ControllerStatus& s);
+  const quad::msg::ControllerStatus* find(const std::string& name) const;
+  /// The status of the controller `in_command`, else of the strongest controller; null if empty.
+  const quad::msg::ControllerStatus* principal(const std::string& in_command) const;
+  /// "in_command", "standby", or "unknown" (no plant report named the controller in command).
+  static std::string role(const quad::msg::ControllerStatus& s, const std::string& in_command);
+  const std::vector<quad::msg::ControllerStatus>& controllers() const { return controllers_; }
+  std::size_t size() const { return controllers_.size(); }
+  bool empty() const { return controllers_.empty(); }
+
+ private:
+  std::vector<quad::msg::ControllerStatus> controllers_;
+};
+
+/// `report_reader` (quad/plant_report; may be null) names the controller in command.
+int runStatus(const QuadctlOptions& o, eprosima::fastdds::dds::DataReader* status_reader,
+              eprosima::fastdds::dds::DataReader* report_reader);
 int runSwap(const QuadctlOptions& o, eprosima::fastdds::dds::DataReader* status_reader,
+            eprosima::fastdds::dds::DataReader* report_reader,
             eprosima::fastdds::dds::DataWriter* swap_writer);
 
 /// "v" or "v1,...,vN" -> N values; nullopt if a token is not a number or the count is wrong.

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "config_test_util.h"
 
 namespace {
@@ -221,6 +223,29 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
   EXPECT_EQ(hi.controller.control_thread_priority, 99);
   EXPECT_EQ(lo.controller.swap_request_burst, 1u);
   EXPECT_EQ(hi.controller.max_swap_requests_per_s, 1000.0);
+}
+
+TEST(SystemConfig, OwnershipStrengthAndInstanceName) {
+  const SystemConfig d = defaultSystemConfig();
+  EXPECT_EQ(d.controller.ownership_strength, quad::config::kDefaultOwnershipStrength);
+  EXPECT_EQ(d.controller.ownership_strength, 100u);
+  EXPECT_TRUE(d.controller.instance_name.empty());  // the service picks <host>-<pid>
+  const SystemConfig lo = parseSystemConfig(
+      "controller { ownership_strength: 1 instance_name: 'a' }", kSource);
+  EXPECT_EQ(lo.controller.ownership_strength, 1u);
+  EXPECT_EQ(lo.controller.instance_name, "a");
+  const SystemConfig hi = parseSystemConfig(
+      "controller { ownership_strength: 1000000 "
+      "instance_name: 'standby-2.rack_A-0123456789012345678901234567890' }",
+      kSource);
+  EXPECT_EQ(hi.controller.ownership_strength, 1000000u);
+  EXPECT_EQ(hi.controller.instance_name.size(), quad::config::kMaxInstanceNameLength);
+}
+
+TEST(SystemConfig, DefaultInstanceNameIsValidAndNamesThisProcess) {
+  const std::string name = quad::config::defaultInstanceName();
+  EXPECT_EQ(quad::config::instanceNameError(name), "") << name;
+  EXPECT_NE(name.find(std::to_string(static_cast<long>(getpid()))), std::string::npos) << name;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -457,6 +482,16 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
        "controller.max_swap_requests_per_s = 1001: must be in [0.01, 1000]"},
       {"controller { swap_request_burst: 0 }",
        "controller.swap_request_burst = 0: must be in [1, 1000]"},
+      {"controller { ownership_strength: 0 }",
+       "controller.ownership_strength = 0: must be in [1, 1000000]"},
+      {"controller { ownership_strength: 1000001 }",
+       "controller.ownership_strength = 1000001: must be in [1, 1000000]"},
+      {"controller { instance_name: '' }",
+       "controller.instance_name = '': must have 1 to 48 characters, has 0"},
+      {"controller { instance_name: 'a b' }",
+       "controller.instance_name = 'a b': allowed characters are A-Z a-z 0-9 . _ -"},
+      {"controller { instance_name: '0123456789012345678901234567890123456789012345678' }",
+       "must have 1 to 48 characters, has 49"},
       {"monitor { every_nth_cycle: 0 }", "monitor.every_nth_cycle = 0: must be in [1, 1000000]"},
       {"monitor { every_nth_cycle: 1000001 }",
        "monitor.every_nth_cycle = 1000001: must be in [1, 1000000]"},
