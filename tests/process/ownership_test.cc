@@ -347,8 +347,24 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   startPlant(&plant, 217);
   ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "in command from state", 30s))
       << diagnostics();
+  // quadctl status: every controller, and the one in command.
+  const auto status = quadctl(217, {"status"});
+  ASSERT_EQ(status.exit_code, 0) << status.out << status.err;
+  const KeyValues st = parseKeyValues(status.out);
+  EXPECT_EQ(number(st, "controllers"), 2) << status.out;
+  EXPECT_EQ(st.at("controller_in_command"), "primary") << status.out;
+  EXPECT_EQ(st.at("instance_name"), "primary") << status.out;  // its status comes first
+  EXPECT_NE(status.out.find("name:primary,strength:100,law:classic,role:in_command"),
+            std::string::npos)
+      << status.out;
+  EXPECT_NE(status.out.find("name:standby,strength:50,law:classic,role:standby"),
+            std::string::npos)
+      << status.out;
+  // The swap reaches both; quadctl reports the primary's answer and says what the standby said.
   const auto swap = quadctl(217, {"swap", "modified"});
   ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
+  EXPECT_NE(swap.out.find("answer_of=primary"), std::string::npos) << swap.out;
+  EXPECT_NE(swap.out.find("applied: modified"), std::string::npos) << swap.out;
   ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "applied: modified", 10s))
       << diagnostics();
   std::this_thread::sleep_for(300ms);
