@@ -21,7 +21,8 @@ namespace {
 namespace pb = quad::config::pb;
 
 std::string usage() {
-  return R"(usage: quad_controller [--config FILE] [--controller classic|modified] [common flags]
+  return R"(usage: quad_controller [--config FILE] [--controller classic|modified]
+                       [--ownership-strength N] [--name NAME] [common flags]
 
 The SDRE controller service: answers every state of quad/vehicle_state with a control on
 quad/control_command, computed by the active law (classic: Riccati equation solved at every
