@@ -60,7 +60,8 @@ class ControllerCli : public ::testing::Test {
 TEST_F(ControllerCli, HelpOfBothBinariesNamesEveryFlag) {
   const RunResult c = runToCompletion({kController, "--help"}, {}, 10s);
   EXPECT_EQ(c.exit_code, 0);
-  for (const char* flag : {"--config", "--controller", "--domain", "--profiles", "--log-level"}) {
+  for (const char* flag : {"--config", "--controller", "--ownership-strength", "--name",
+                           "--domain", "--profiles", "--log-level"}) {
     EXPECT_THAT(c.out, HasSubstr(flag));
   }
   EXPECT_THAT(c.out, HasSubstr("states_received"));
@@ -79,6 +80,11 @@ TEST_F(ControllerCli, BadArgumentsExitTwoNamingTheFlag) {
       {{kController, "--bogus"}, "--bogus"},
       {{kController, "--controller", "pid"}, "--controller"},
       {{kController, "--domain", "400"}, "--domain"},
+      {{kController, "--ownership-strength", "0"}, "--ownership-strength '0': must be an integer in [1, 1000000]"},
+      {{kController, "--ownership-strength", "1000001"}, "--ownership-strength"},
+      {{kController, "--ownership-strength", "50x"}, "--ownership-strength"},
+      {{kController, "--name", "a b"}, "--name 'a b': allowed characters are"},
+      {{kController, "--name", std::string(49, 'n')}, "must have 1 to 48 characters"},
       {{kController, "--log-level", "loud"}, "--log-level"},
       {{kController, "--config", bad_config}, "status_period_ms"},
       {{kController, "--config", dir_ + "/missing.pb.txt"}, "missing.pb.txt"},
