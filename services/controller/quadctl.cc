@@ -104,6 +104,7 @@ int run(int argc, char** argv) {
   o.dds = quad::services::ddsOptions(startup);
 
   quad::services::DdsNode node(o.dds, "quadctl");
+  o.control_writers = node.controlWriters();
   auto* status_reader = node.createReader(quad::services::kControllerStatusTopic);
   // The plant's reports name the controller in command (exclusive ownership).
   auto* report_reader = node.createReader(quad::services::kPlantReportTopic);

@@ -108,6 +108,16 @@ void takeReports(fdds::DataReader* reader, uint32_t vehicle,
   }
 }
 
+/// Control writers of o.vehicle this quadctl has discovered (0 without a registry).
+std::size_t controlWritersOf(const QuadctlOptions& o) {
+  if (!o.control_writers) return 0;
+  std::size_t n = 0;
+  for (const auto& w : o.control_writers->writers()) {
+    if (w.has_vehicle && w.vehicle_id == o.vehicle) ++n;
+  }
+  return n;
+}
+
 int matchedWriters(fdds::DataReader* reader) {
   if (reader == nullptr) return 0;
   fdds::SubscriptionMatchedStatus status;
@@ -165,7 +175,8 @@ int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader,
   // status arrives at once) and, if a plant flies, one report naming the controller in command
   // (every plant.report_period_ms). Settled when every matched status writer has been heard and
   // a report is in (if a plant is matched), or kSettle after the first status.
-  constexpr auto kSettle = std::chrono::milliseconds(400);
+  constexpr auto kSettle = std::chrono::milliseconds(1000);
+  constexpr auto kMinSettle = std::chrono::milliseconds(150);
   ControllerRoster roster;
   std::optional<quad::msg::PlantReport> report;
   std::optional<Clock::time_point> first;
@@ -178,9 +189,14 @@ int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader,
     takeReports(report_reader, o.vehicle, &report);
     if (!roster.empty() && !first) first = Clock::now();
     if (first) {
-      const bool all_heard =
-          static_cast<int>(roster.size()) >= matchedWriters(status_reader) &&
-          (report.has_value() || matchedWriters(report_reader) == 0);
+      // Discovery may still be matching: every controller's control writer seen in discovery
+      // (o.control_writers) must have been heard too.
+      const std::size_t expected =
+          std::max(static_cast<std::size_t>(std::max(matchedWriters(status_reader), 0)),
+                   controlWritersOf(o));
+      const bool all_heard = roster.size() >= expected &&
+                             (report.has_value() || matchedWriters(report_reader) == 0) &&
+                             Clock::now() >= *first + kMinSettle;
       if (all_heard || Clock::now() >= *first + kSettle || Clock::now() >= deadline) break;
     }
     if (Clock::now() >= deadline) break;
@@ -219,6 +235,7 @@ int runStatus(const QuadctlOptions& o, fdds::DataReader* status_reader,
 
 int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
             fdds::DataReader* report_reader, fdds::DataWriter* swap_writer) {
+  const Clock::time_point started = Clock::now();
   const Clock::time_point deadline = deadlineAfter(o.timeout_s);
   // A reliable sample written before the controller's reader is matched would go nowhere.
   if (!quad::services::waitForReaders(swap_writer, 1, secondsLeft(deadline))) {
@@ -227,6 +244,29 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
                  "s (is quad_controller running on this domain?)\n",
                  o.dds.domain_id, o.timeout_s);
     return 1;
+  }
+  // Every controller of the vehicle must get the request (a standby follows swaps), and the
+  // request is volatile: a controller matched after the last resend never sees it. So give
+  // discovery kDiscoverySettle from quadctl's start, then wait, up to 1 s more, until the writer
+  // has matched a reader per controller known (status writers matched, control writers
+  // discovered).
+  {
+    constexpr auto kDiscoverySettle = std::chrono::milliseconds(500);
+    const auto settled = started + kDiscoverySettle;
+    const auto until = std::min(deadline, std::max(settled, Clock::now()) + std::chrono::seconds(1));
+    while (Clock::now() < until) {
+      if (Clock::now() < settled) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
+      fdds::PublicationMatchedStatus matched;
+      swap_writer->get_publication_matched_status(matched);
+      const std::size_t known =
+          std::max(static_cast<std::size_t>(std::max(matchedWriters(status_reader), 1)),
+                   controlWritersOf(o));
+      if (static_cast<std::size_t>(matched.current_count) >= known) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
   quad::msg::SwapRequest request;
   request.vehicle_id(o.vehicle);
@@ -263,8 +303,10 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
   // Every controller of the vehicle gets the request (a standby follows the swap). The result
   // reported is the one of the controller in command, named by the plant's reports; the other
   // controllers' answers heard by then are listed first (other_answer_<name>=...). Without a
-  // plant (no report writer matched), or when the controller in command has not answered
-  // kOthersWait after the first final answer, the first final answer is the result.
+  // plant report (no report writer matched) once every controller known (matched status
+  // writers, control writers discovered) has answered, or when the controller in command has
+  // not answered kOthersWait after the first final answer, the first final answer decides; a
+  // controller in command whose status quadctl hears is waited for until the timeout.
   constexpr auto kResend = std::chrono::milliseconds(250);
   constexpr auto kOthersWait = std::chrono::milliseconds(1000);
   auto next_send = Clock::now();
@@ -277,6 +319,7 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
     quad::msg::ControllerStatus status;
   };
   std::vector<Answer> answers;  // final answers, one per controller (<= kMaxControllers)
+  std::vector<std::string> heard;  // controllers whose status arrived (<= kMaxControllers)
   std::optional<Clock::time_point> first_answer;
   const auto resultOf = [&](const quad::msg::ControllerStatus& st) {
     if (st.last_request_id() == request.request_id()) return st.last_request_result();
@@ -294,6 +337,10 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
       if (!st_info.valid_data || st.vehicle_id() != o.vehicle) continue;
       const uint32_t result = resultOf(st);
       if (result == quad::msg::REQUEST_PENDING) seen_pending = true;
+      if (std::find(heard.begin(), heard.end(), st.instance_name().to_string()) == heard.end() &&
+          heard.size() < ControllerRoster::kMaxControllers) {
+        heard.push_back(st.instance_name().to_string());
+      }
       if (result != quad::msg::REQUEST_APPLIED && result != quad::msg::REQUEST_REJECTED &&
           result != quad::msg::REQUEST_SUPERSEDED) {
         continue;
@@ -312,10 +359,25 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
     for (const Answer& a : answers) {
       if (!in_command.empty() && a.name == in_command) decisive = &a;
     }
-    if (decisive == nullptr && !answers.empty() &&
-        ((in_command.empty() && matchedWriters(report_reader) == 0) ||
-         Clock::now() >= *first_answer + kOthersWait)) {
+    const std::size_t known =
+        std::max(static_cast<std::size_t>(std::max(matchedWriters(status_reader), 1)),
+                 controlWritersOf(o));
+    // No plant: no report writer matched 300 ms after the first answer (discovery of a plant's
+    // report writer can lag that of the controllers' status writers).
+    const bool no_plant = !report && matchedWriters(report_reader) == 0 &&
+                          answers.size() >= known &&
+                          Clock::now() >= *first_answer + std::chrono::milliseconds(300);
+    // A controller in command whose status quadctl hears is waited for until the timeout.
+    const bool in_command_heard =
+        !in_command.empty() && std::find(heard.begin(), heard.end(), in_command) != heard.end();
+    if (decisive == nullptr && !answers.empty() && !in_command_heard &&
+        (no_plant || Clock::now() >= *first_answer + kOthersWait)) {
       decisive = &answers.front();
+    }
+    // Then wait for the others' answers too (up to kOthersWait after the first).
+    if (decisive != nullptr && answers.size() < std::max(known, heard.size()) &&
+        Clock::now() < *first_answer + kOthersWait && Clock::now() < deadline) {
+      decisive = nullptr;
     }
     if (decisive == nullptr) {
       if (Clock::now() >= deadline) break;

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -29,6 +30,9 @@ struct QuadctlOptions {
   uint32_t vehicle = 1;
   double timeout_s = 5.0;  ///< [s]
   services::DdsOptions dds;
+  /// The control writers quadctl's participant discovered (DdsNode::controlWriters): how many
+  /// controllers the vehicle has. May be null.
+  std::shared_ptr<const services::ControlWriterRegistry> control_writers;
 };
 
 /// The controllers of one vehicle by instance name, as their statuses tell (bounded).

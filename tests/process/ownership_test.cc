@@ -165,19 +165,22 @@ long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq) {
   return longest;
 }
 
-// GIVEN a primary (strength 100, classic) and a standby (strength 50, modified) of one vehicle
-// WHEN the plant flies THEN the primary's law flies: the standby's commands are applied only
-// while the primary has missed its deadline (none on an idle machine; the first state may be
-// answered by whichever command arrives first, see docs/architecture.md), the plant names the
+// GIVEN a primary (strength 100, classic) flying a vehicle WHEN a standby (strength 50,
+// modified) joins THEN the primary's law flies on: the standby's commands are applied only
+// while the primary has missed its deadline (never on an idle machine), the plant names the
 // primary in command at the end, and the standby answers every state all the same (its law
-// stays warm). Without exclusive ownership about half the cycles fly the standby's law.
+// stays warm). Without exclusive ownership about half the cycles fly the standby's law. (Both
+// started at once, whichever the plant matches first flies until the other's commands arrive:
+// docs/architecture.md, Exclusive ownership; the SIGKILL tests start that way.)
 TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   QUAD_SKIP_UNDER_SANITIZERS();
   setUp(kTwoControllerConfig);
   ChildProcess primary, standby, plant;
   startController(&primary, 213, "primary", "classic", 100);
-  startController(&standby, 213, "standby", "modified", 50);
   startPlant(&plant, 213);
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
+      << diagnostics();
+  startController(&standby, 213, "standby", "modified", 50);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   const KeyValues p = parseKeyValues(file("plant.out"));
   const KeyValues s = stop(&standby, "standby");
@@ -192,9 +195,8 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_GT(rowsOf(rows, "classic"), 1900);
   EXPECT_EQ(p.at("controller_in_command"), "primary");
   EXPECT_EQ(number(p, "in_command_strength"), 100);
-  // Each hand-over to the standby is followed by one back (plus one at the start if the
-  // standby's first command came first).
-  EXPECT_LE(number(p, "takeovers"), 2 * standby_rows + 1);
+  // Each hand-over to the standby is followed by one back.
+  EXPECT_LE(number(p, "takeovers"), 2 * standby_rows);
   if (standby_rows == 0) {
     EXPECT_EQ(number(p, "takeovers"), 0);
     // The exclusive reader delivers none of the standby's commands: no duplicates.
@@ -203,8 +205,10 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_EQ(number(p, "control_writers_seen"), 2);
   EXPECT_EQ(number(p, "ownership_conflicts"), 0);
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
-  // The standby is hot: it answered (almost) every state the primary answered.
-  EXPECT_GT(number(s, "controls_published"), 0.95 * number(c, "controls_published"));
+  // The standby is hot: it answered every state from its start on (it joined within the first
+  // second of the 2 s flight on a loaded machine; well within, on an idle one).
+  EXPECT_GT(number(s, "controls_published"), 1000);
+  EXPECT_GT(number(c, "controls_published"), 1990);
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
   EXPECT_EQ(number(s, "ownership_conflicts"), 0);
@@ -340,17 +344,27 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
 // keeps the operator's law.
 TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   QUAD_SKIP_UNDER_SANITIZERS();
-  setUp(kTakeoverConfig);
+  // Deadline 10 periods: a hand-over under host load between the two controllers' switches
+  // (they apply the request at their own next state) would fly one cycle of each law.
+  setUp("loop { deadline_periods: 10 }\nplant { duration_s: 3 failsafe_after_periods: 50 }\n");
   ChildProcess primary, standby, plant;
   startController(&primary, 217, "primary", "classic", 100);
-  startController(&standby, 217, "standby", "classic", 50);
   startPlant(&plant, 217);
-  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "in command from state", 30s))
+  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
       << diagnostics();
-  // quadctl status: every controller, and the one in command.
-  const auto status = quadctl(217, {"status"});
-  ASSERT_EQ(status.exit_code, 0) << status.out << status.err;
-  const KeyValues st = parseKeyValues(status.out);
+  startController(&standby, 217, "standby", "classic", 50);
+  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the classic law", 20s))
+      << diagnostics();
+  // quadctl status: every controller, and the one in command (asked again while quadctl's own
+  // discovery has not yet found both).
+  quad::testing::RunResult status;
+  KeyValues st;
+  for (int attempt = 0; attempt < 10; ++attempt) {
+    status = quadctl(217, {"status"});
+    ASSERT_EQ(status.exit_code, 0) << status.out << status.err;
+    st = parseKeyValues(status.out);
+    if (st.count("controllers") != 0 && st.at("controllers") == "2") break;
+  }
   EXPECT_EQ(number(st, "controllers"), 2) << status.out;
   EXPECT_EQ(st.at("controller_in_command"), "primary") << status.out;
   EXPECT_EQ(st.at("instance_name"), "primary") << status.out;  // its status comes first
@@ -364,6 +378,7 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   const auto swap = quadctl(217, {"swap", "modified"});
   ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
   EXPECT_NE(swap.out.find("answer_of=primary"), std::string::npos) << swap.out;
+  EXPECT_NE(swap.out.find("other_answer_standby=applied"), std::string::npos) << swap.out;
   EXPECT_NE(swap.out.find("applied: modified"), std::string::npos) << swap.out;
   ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "applied: modified", 10s))
       << diagnostics();
