@@ -51,7 +51,8 @@ int run(int argc, char** argv) {
   };
   const unsigned ids = integer("--ids", ids_flag, 1000);
   const unsigned rounds = integer("--rounds", rounds_flag, 100000);
-  quad::services::DdsNode node(quad::services::ddsOptions(startup), "fake_vehicles");
+  quad::services::DdsNode node(quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant),
+                               "fake_vehicles", quad::services::VehicleScope::every());
   fdds::DataWriter* writers[4] = {node.createWriter(quad::services::kVehicleStateTopic),
                                   node.createWriter(quad::services::kControlCommandTopic),
                                   node.createWriter(quad::services::kControllerStatusTopic),

@@ -12,6 +12,7 @@ packages=(
   libbenchmark-dev
   libslicot-dev  # SLICOT SB02MD, the reference CARE solver of bench/sdre_bench.cc (bench only)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  openssl libssl-dev  # DDS-Security keystores (deploy/make_keystore.sh) and their check
   iproute2  # ip netns + veth: the two-host system test
   clang-14 libclang-rt-14-dev  # libFuzzer targets (deploy/fuzz.sh)
   python3 python3-matplotlib  # figures: deploy/plot.py (run with /usr/bin/python3)

@@ -7,7 +7,8 @@
 # failure), or the plotter's if quadlab passed and the plotting failed.
 #
 # Environment: CAMPAIGN, OUT_DIR, BUILD_DIR, SKIP_BUILD=1 (use an existing build),
-# QUAD_DDS_DOMAIN (REALTIME campaigns), PLOTS_CHECK=1 (also the plots' --check sidecars).
+# QUAD_DDS_DOMAIN (REALTIME campaigns), PLOTS_CHECK=1 (also the plots' --check sidecars),
+# QUAD_DDS_KEYSTORE / QUAD_DDS_INSECURE=1 (REALTIME campaigns: as deploy/run_system.sh).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
@@ -16,6 +17,10 @@ if [ "${SKIP_BUILD:-0}" != "1" ]; then
   BUILD_DIR="$build" "$root/deploy/build.sh"
 fi
 out="${OUT_DIR:-$root/results/campaign}"
+if [ "${QUAD_DDS_INSECURE:-0}" != "1" ]; then
+  export QUAD_DDS_KEYSTORE="${QUAD_DDS_KEYSTORE:-$root/results/keystore}"
+  bash "$root/deploy/make_keystore.sh" "$QUAD_DDS_KEYSTORE" >/dev/null
+fi
 status=0
 "$build/services/lab/quadlab" --campaign "${CAMPAIGN:-$root/deploy/config/paper_campaign.pb.txt}" \
   --out "$out" || status=$?

@@ -11,7 +11,9 @@
 # the config's plant.duration_s), SWAP_AT_S (default 3), SWAP_BACK_AT_S (default 3; "none" = no
 # swap back), CHRT (a command prefix for every service, e.g. "taskset -c 1" or "chrt -f 20"),
 # PLOTS=1 (after the run, draw the run report from run.qlog: run_timeline.png, run_latency.png
-# and the CSV export csv/, with deploy/plot.py run; PLOTS_CHECK=1 adds its --check sidecars).
+# and the CSV export csv/, with deploy/plot.py run; PLOTS_CHECK=1 adds its --check sidecars),
+# QUAD_DDS_KEYSTORE (DDS-Security keystore; default results/keystore, made on first use by
+# deploy/make_keystore.sh), QUAD_DDS_INSECURE=1 (without DDS-Security).
 # Each service's summary ends with its CPU use (cpu_percent_of_one_core).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +26,12 @@ config="${CONFIG:-$root/deploy/config/system.pb.txt}"
 out="${OUT_DIR:-$root/results/system}"
 export QUAD_DDS_DOMAIN="${QUAD_DDS_DOMAIN:-0}"
 mkdir -p "$out"
+# DDS-Security (docs/security.md): the keystore $QUAD_DDS_KEYSTORE, by default results/keystore,
+# made on first use; QUAD_DDS_INSECURE=1 flies without DDS-Security.
+if [ "${QUAD_DDS_INSECURE:-0}" != "1" ]; then
+  export QUAD_DDS_KEYSTORE="${QUAD_DDS_KEYSTORE:-$root/results/keystore}"
+  bash "$root/deploy/make_keystore.sh" "$QUAD_DDS_KEYSTORE"
+fi
 bin="$build/services"
 binaries=(plant/quad_plant controller/quad_controller controller/quadctl monitor/quad_monitor)
 if [ "${PLOTS:-0}" = "1" ]; then binaries+=(monitor/quad_runlog); fi
@@ -41,7 +49,8 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo "interrupted"; exit 130' INT TERM
 
-echo "== domain $QUAD_DDS_DOMAIN, config $config, outputs in $out"
+echo "== domain $QUAD_DDS_DOMAIN, config $config, outputs in $out," \
+  "DDS-Security: ${QUAD_DDS_KEYSTORE:-off (QUAD_DDS_INSECURE=1)}"
 ${CHRT:-} "$bin/monitor/quad_monitor" --config "$config" --log "$out/run.qlog" \
   >"$out/monitor.out" 2>"$out/monitor.log" &
 monitor=$!; pids+=("$monitor")

@@ -4,6 +4,19 @@
 # (the whole system over real Fast DDS; serial).
 include(GoogleTest)
 
+# Every test runs with DDS-Security: the keystore of deploy/make_keystore.sh, made at build time
+# in the build tree (never committed), is every test's $QUAD_DDS_KEYSTORE. Tests that need other
+# credentials (expired, foreign, none) make their own.
+set(QUAD_TEST_KEYSTORE ${PROJECT_BINARY_DIR}/test_keystore)
+add_custom_command(
+  OUTPUT ${QUAD_TEST_KEYSTORE}/governance.p7s
+  COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/make_keystore.sh --force ${QUAD_TEST_KEYSTORE}
+  DEPENDS ${PROJECT_SOURCE_DIR}/deploy/make_keystore.sh
+  COMMENT "DDS-Security keystore of the tests (deploy/make_keystore.sh)"
+  VERBATIM)
+add_custom_target(quad_test_keystore ALL DEPENDS ${QUAD_TEST_KEYSTORE}/governance.p7s)
+set(QUAD_TEST_ENV "QUAD_DDS_KEYSTORE=${QUAD_TEST_KEYSTORE}")
+
 function(quad_add_gtest name)
   cmake_parse_arguments(ARG "RUN_SERIAL" "" "SRC;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SRC})
@@ -22,8 +35,9 @@ function(quad_add_gtest name)
   if(label_count GREATER 1)
     message(FATAL_ERROR "quad_add_gtest(${name}): one label only, got ${ARG_LABELS}")
   endif()
+  add_dependencies(${name} quad_test_keystore)
   gtest_discover_tests(${name} PROPERTIES RUN_SERIAL ${serial} LABELS ${ARG_LABELS}
-                       DISCOVERY_TIMEOUT 60)
+                       ENVIRONMENT ${QUAD_TEST_ENV} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(tools)

@@ -70,7 +70,8 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
         config::kStateToControllerStream, "state_to_controller",
         [this](const ReceivedState& r) { deliverState(r); });
   }
-  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller");
+  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller",
+                                             services::VehicleScope::of(config_.vehicle_id));
   const services::Deadline deadline{config_.loop.deadline_s};
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
   // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.

@@ -56,6 +56,7 @@ class ControllerNode {
   /// Malformed state and swap samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return dds_->malformedSamples(); }
   uint64_t contractMismatches() const { return dds_->contractMismatches(); }
+  uint64_t unauthorizedParticipants() const { return dds_->unauthorizedParticipants(); }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
   /// flies (off both ways: services/runtime/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {

@@ -66,7 +66,7 @@ int run(int argc, char** argv) {
                          }});
   }
   const quad::config::SystemConfig config = startup.systemConfig(overrides);
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup);
+  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kController);
 
   std::unique_ptr<quad::controller::ControllerNode> node;
   try {
@@ -121,7 +121,8 @@ int run(int argc, char** argv) {
       .count("dds_deadline_misses", node->ddsDeadlineMisses())
       .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3)
       .count("malformed_samples", node->malformedSamples())
-      .count("contract_mismatches", node->contractMismatches());
+      .count("contract_mismatches", node->contractMismatches())
+      .count("unauthorized_participants", node->unauthorizedParticipants());
   if (const auto injected = node->injectionReport()) {
     quad::services::addInjectionSummary("state_to_controller",
                                         *config.injection.state_to_controller, *injected,

@@ -101,9 +101,9 @@ int run(int argc, char** argv) {
                          }});
   }
   o.vehicle = startup.systemConfig(overrides).vehicle_id;
-  o.dds = quad::services::ddsOptions(startup);
+  o.dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kOperator);
 
-  quad::services::DdsNode node(o.dds, "quadctl");
+  quad::services::DdsNode node(o.dds, "quadctl", quad::services::VehicleScope::of(o.vehicle));
   auto* status_reader = node.createReader(quad::services::kControllerStatusTopic);
   int status = 0;
   if (o.command == "status") {

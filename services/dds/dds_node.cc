@@ -9,12 +9,15 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <system_error>
 #include <thread>
 
@@ -44,14 +47,53 @@ int parseDomain(const std::string& text, const std::string& source) {
   return static_cast<int>(value);
 }
 
+// The keystore directory, or "" for an explicit run without DDS-Security.
+std::string resolveKeystore(const std::string& keystore_flag, bool insecure_flag) {
+  if (insecure_flag && !keystore_flag.empty()) {
+    throw std::invalid_argument("--keystore '" + keystore_flag +
+                                "' and --insecure: give one of them, not both");
+  }
+  if (insecure_flag) return {};
+  std::string source = "--keystore";
+  std::string dir = keystore_flag;
+  if (dir.empty()) {
+    const char* insecure = std::getenv(kInsecureEnv);
+    const std::string insecure_text = insecure != nullptr ? insecure : "";
+    if (insecure_text == "1") return {};
+    if (!insecure_text.empty() && insecure_text != "0") {
+      throw std::invalid_argument(std::string("$") + kInsecureEnv + " = '" + insecure_text +
+                                  "': allowed values are 1 (without DDS-Security) and 0");
+    }
+    const char* env = std::getenv(kKeystoreEnv);
+    if (env != nullptr) dir = env;
+    source = std::string("$") + kKeystoreEnv;
+  }
+  if (dir.empty()) {
+    throw std::invalid_argument(
+        std::string("DDS-Security is on and no keystore is given: pass --keystore DIR or set $") +
+        kKeystoreEnv + " (create one with: bash deploy/make_keystore.sh DIR), or run without "
+        "DDS-Security with --insecure or $" + kInsecureEnv + "=1");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw std::invalid_argument(source + " = '" + dir +
+                                "': not a keystore directory (create one with: bash "
+                                "deploy/make_keystore.sh " + dir + ")");
+  }
+  return dir;
+}
+
 bool hasDeadline(Deadline d) {
   return d.period_s > 0.0 && std::isfinite(d.period_s);
 }
 
 }  // namespace
 
-DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag) {
+DdsOptions resolveDdsOptions(DdsRole role, const std::string& domain_flag,
+                             const std::string& profiles_flag, const std::string& keystore_flag,
+                             bool insecure_flag) {
   DdsOptions options;
+  options.role = role;
   const char* env_domain = std::getenv(kDomainEnv);
   if (!domain_flag.empty()) {
     options.domain_id = parseDomain(domain_flag, "--domain");
@@ -93,6 +135,8 @@ DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& 
     throw std::invalid_argument(what + "has no participant profile '" + kParticipantProfile +
                                 "' (see deploy/dds/quad_qos.xml)");
   }
+  options.keystore = resolveKeystore(keystore_flag, insecure_flag);
+  if (options.secure()) checkKeystore(keystoreFiles(options.keystore, role));
   return options;
 }
 
@@ -151,14 +195,34 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
     }
   }
 
+  void onParticipantAuthentication(
+      dds::DomainParticipant*,
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo;
+    if (info.status != Info::UNAUTHORIZED_PARTICIPANT) return;
+    counters_->countUnauthorized();
+    uint64_t suppressed = 0;
+    if (auth_warning_.allow(steadyNowNs(), &suppressed)) {
+      std::ostringstream guid;
+      guid << info.guid;
+      spdlog::warn(
+          "participant {} failed DDS-Security authentication (no valid identity of this "
+          "keystore's CA, or not allowed on this domain): not matched ({} more not logged)",
+          guid.str(), suppressed);
+    }
+  }
+
  private:
   const std::string ours_;
   const std::shared_ptr<DdsInputCounters> counters_;
   RateLimiter warning_;
+  RateLimiter auth_warning_;
 };
 
-DdsNode::DdsNode(const DdsOptions& options, const std::string& name, std::string_view contract)
+DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
+                 std::string_view contract)
     : options_(options),
+      scope_(scope),
       counters_(std::make_shared<DdsInputCounters>()),
       contract_listener_(std::make_unique<ContractListener>(std::string(contract), counters_)) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
@@ -176,12 +240,20 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, std::string
   const std::string user_data = std::string(kContractUserDataPrefix) + std::string(contract);
   qos.user_data().setValue(
       std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  if (options.secure()) {
+    addSecurityProperties(keystoreFiles(options.keystore, options.role), &qos.properties());
+  }
   // Mask none: the listener gets the discovery callbacks (never masked) and no entity status.
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id), qos,
                                              contract_listener_.get(), dds::StatusMask::none());
   if (participant_ == nullptr) {
+    dds::Log::Flush();  // Fast DDS's reason first
     throw DdsError("cannot create the DDS participant on domain " +
-                   std::to_string(options.domain_id));
+                   std::to_string(options.domain_id) +
+                   (options.secure() ? std::string(" with DDS-Security (keystore '") +
+                                           options.keystore + "', role " +
+                                           roleName(options.role) + "; Fast DDS's message is above)"
+                                     : std::string(" (without DDS-Security)")));
   }
   // Before any writer exists: a writer filters for a filtered reader only if its own
   // participant knows the filter class.
@@ -190,8 +262,14 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, std::string
     shutdown();
     throw DdsError(std::string("cannot register the content filter ") + kEveryNthFilterClass);
   }
-  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  // Per-vehicle scoping: a writer and a reader match only if their partitions do, so a plant and
+  // a controller never receive another vehicle's samples (docs/security.md, Partitions).
+  dds::PublisherQos pub_qos = dds::PUBLISHER_QOS_DEFAULT;
+  pub_qos.partition().push_back(scope_.partition().c_str());
+  dds::SubscriberQos sub_qos = dds::SUBSCRIBER_QOS_DEFAULT;
+  sub_qos.partition().push_back(scope_.partition().c_str());
+  publisher_ = participant_->create_publisher(pub_qos);
+  subscriber_ = participant_->create_subscriber(sub_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     shutdown();
     throw DdsError("cannot create the DDS publisher/subscriber");
@@ -224,6 +302,13 @@ void DdsNode::shutdown() {
   topics_.clear();
 }
 
+std::string DdsNode::refusalHint() const {
+  if (!options_.secure()) return "inconsistent QoS?";
+  return std::string("not allowed by the DDS-Security permissions of role ") +
+         roleName(options_.role) + " (" + keystoreFiles(options_.keystore, options_.role).permissions +
+         "), or inconsistent QoS; Fast DDS's message is above";
+}
+
 dds::Topic* DdsNode::topic(const TopicSpec& spec) {
   auto it = topics_.find(spec.name);
   if (it != topics_.end()) return it->second;
@@ -251,8 +336,9 @@ dds::DataWriter* DdsNode::createWriter(const TopicSpec& spec, Deadline deadline,
   if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
   dds::DataWriter* w = publisher_->create_datawriter(t, qos, listener, mask);
   if (w == nullptr) {
+    dds::Log::Flush();
     throw DdsError("cannot create the writer of " + t->get_name() + " with profile '" + profile +
-                   "' (inconsistent QoS?)");
+                   "' (" + refusalHint() + ")");
   }
   return w;
 }
@@ -287,8 +373,9 @@ dds::DataReader* DdsNode::createReader(const TopicSpec& spec, Deadline deadline,
   if (hasDeadline(deadline)) qos.deadline().period = toDuration(deadline.period_s);
   dds::DataReader* r = subscriber_->create_datareader(t, qos, listener, mask);
   if (r == nullptr) {
+    dds::Log::Flush();
     throw DdsError("cannot create the reader of " + t->get_name() + " with profile '" + profile +
-                   "' (inconsistent QoS?)");
+                   "' (" + refusalHint() + ")");
   }
   return r;
 }
@@ -321,7 +408,7 @@ eprosima::fastrtps::Duration_t toDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole), nanos);
 }
 
-DdsOptions ddsOptions(const Startup& startup) {
+DdsOptions ddsOptions(const Startup& startup, DdsRole role) {
   // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs
   // (first: loading the profiles below may log the XML parser's errors).
   auto consumer = std::make_unique<dds::StdoutErrConsumer>();
@@ -329,10 +416,13 @@ DdsOptions ddsOptions(const Startup& startup) {
   dds::Log::ClearConsumers();
   dds::Log::RegisterConsumer(std::move(consumer));
   try {
-    return resolveDdsOptions(startup.domainFlag(), startup.profilesFlag());
+    return resolveDdsOptions(role, startup.domainFlag(), startup.profilesFlag(),
+                             startup.keystoreFlag(), startup.insecureFlag());
   } catch (const std::invalid_argument& e) {
     dds::Log::Flush();  // the parser's messages before ours
     throw UsageError(e.what());
+  } catch (const KeystoreError& e) {
+    throw UsageError(std::string("DDS-Security (role ") + roleName(role) + "): " + e.what());
   }
 }
 

@@ -19,26 +19,48 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "services/dds/guarded_type.h"
+#include "services/dds/security.h"
 #include "services/dds/topics.h"
 #include "services/runtime/startup.h"
 
 namespace quad::services {
 
-/// Where a process finds its DDS domain and QoS profiles: flag, else environment, else default.
+/// Where a process finds its DDS domain, QoS profiles and DDS-Security identity: flag, else
+/// environment, else default.
 struct DdsOptions {
   int domain_id = 0;          ///< [0, 232] (RTPS port mapping limit)
   std::string profiles_file;  ///< Fast DDS XML profiles file
+  DdsRole role = DdsRole::kMonitor;  ///< the identity taken from the keystore
+  /// DDS-Security keystore directory (deploy/make_keystore.sh); empty: without DDS-Security,
+  /// only when asked for explicitly (--insecure, $QUAD_DDS_INSECURE=1).
+  std::string keystore;
+  bool secure() const { return !keystore.empty(); }
 };
 
 /// Environment variable names read by resolveDdsOptions.
 inline constexpr const char* kDomainEnv = "QUAD_DDS_DOMAIN";
 inline constexpr const char* kProfilesEnv = "QUAD_DDS_PROFILES";
+inline constexpr const char* kKeystoreEnv = "QUAD_DDS_KEYSTORE";
+inline constexpr const char* kInsecureEnv = "QUAD_DDS_INSECURE";
+
+/// The vehicles a participant's topics are scoped to (its publisher's and subscriber's DDS
+/// partition, security.h): one vehicle, or every vehicle (a monitor of a fleet, test tools).
+struct VehicleScope {
+  std::optional<uint32_t> vehicle_id;  ///< nullopt: every vehicle
+  static VehicleScope of(uint32_t id) { return {id}; }
+  static VehicleScope every() { return {std::nullopt}; }
+  /// The partition name or expression of the scope.
+  std::string partition() const {
+    return vehicle_id ? vehiclePartition(*vehicle_id) : std::string(kEveryVehiclePartition);
+  }
+};
 
 /// Thrown for a DDS entity that cannot be created, a profile that does not exist or does not
 /// load. what() names the entity, the profile and the file.
@@ -47,18 +69,26 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Resolves the options: `domain_flag` / `profiles_flag` (empty = not given), else
-/// $QUAD_DDS_DOMAIN / $QUAD_DDS_PROFILES, else domain 0 and the profiles file installed beside
-/// the sources (deploy/dds/quad_qos.xml). Loads the profiles file into Fast DDS. Throws
-/// std::invalid_argument for a domain that is not an integer in [0, 232] or a profiles file that
+/// Resolves the options of a participant of `role`: `domain_flag` / `profiles_flag` (empty = not
+/// given), else $QUAD_DDS_DOMAIN / $QUAD_DDS_PROFILES, else domain 0 and the profiles file
+/// installed beside the sources (deploy/dds/quad_qos.xml). Loads the profiles file into Fast
+/// DDS. DDS-Security: `insecure_flag`, else `keystore_flag`, else $QUAD_DDS_INSECURE=1, else
+/// $QUAD_DDS_KEYSTORE; none of them is an error (security is on by default and needs a
+/// keystore). The keystore's files of `role` are checked (checkKeystore). Throws
+/// std::invalid_argument for a domain that is not an integer in [0, 232], a profiles file that
 /// is a directory, is not readable, does not load as Fast DDS XML (garbage, empty, binary) or
-/// lacks the participant profile, naming the source (flag or environment) of the bad value.
-DdsOptions resolveDdsOptions(const std::string& domain_flag, const std::string& profiles_flag);
+/// lacks the participant profile, both --keystore and --insecure, no keystore, or a
+/// $QUAD_DDS_INSECURE other than 0 or 1, naming the source (flag or environment) of the bad
+/// value; KeystoreError for a bad keystore file, naming the file.
+DdsOptions resolveDdsOptions(DdsRole role, const std::string& domain_flag,
+                             const std::string& profiles_flag, const std::string& keystore_flag = "",
+                             bool insecure_flag = false);
 
-/// The DDS options of an executable from its --domain / --profiles flags (startup.h), with
-/// Fast DDS's own log messages routed to stderr (stdout carries the key=value summary). Throws
-/// UsageError naming the flag or variable of a bad value.
-DdsOptions ddsOptions(const Startup& startup);
+/// The DDS options of an executable of `role` from its --domain / --profiles / --keystore /
+/// --insecure flags (startup.h), with Fast DDS's own log messages routed to stderr (stdout
+/// carries the key=value summary). Throws UsageError naming the flag, variable or keystore file
+/// of a bad value.
+DdsOptions ddsOptions(const Startup& startup, DdsRole role);
 
 /// The participant USER_DATA prefix that carries the IDL contract hash: "quad-idl=<hash>".
 inline constexpr const char* kContractUserDataPrefix = "quad-idl=";
@@ -77,11 +107,16 @@ class DdsInputCounters {
   /// Remote participants discovered with another IDL contract than this build's, or none.
   uint64_t contractMismatches() const { return contract_mismatches_.load(); }
   void countContractMismatch() { contract_mismatches_.fetch_add(1); }
+  /// Remote participants that failed DDS-Security authentication (no identity of this
+  /// keystore's CA, expired, or refused by the permissions): never matched.
+  uint64_t unauthorizedParticipants() const { return unauthorized_.load(); }
+  void countUnauthorized() { unauthorized_.fetch_add(1); }
 
  private:
   mutable std::mutex mutex_;
   std::vector<std::shared_ptr<MalformedSampleCounter>> topics_;  // one per topic (<= 5 + tests)
   std::atomic<uint64_t> contract_mismatches_{0};
+  std::atomic<uint64_t> unauthorized_{0};
 };
 
 /// Deadline of a topic [s]; <= 0 or infinite means none.
@@ -93,11 +128,13 @@ class DdsNode {
  public:
   /// Loads the profiles file and creates the participant (profile quad_participant) on the
   /// domain, named `name` in discovery, with USER_DATA "quad-idl=<contract>" (default: this
-  /// build's kIdlContractHash; another value only for tests that play an other build). A remote
+  /// build's kIdlContractHash; another value only for tests that play an other build), with
+  /// DDS-Security's builtin plugins and the options' role identity when options.secure(), and
+  /// its publisher and subscriber in the partition of `scope`. A remote
   /// participant whose USER_DATA names another contract, or none, is logged (rate-limited, both
   /// contracts named) and counted (contractMismatches()); its endpoints do not match ours,
   /// because the registered type names carry the contract (topics.h). Throws DdsError.
-  DdsNode(const DdsOptions& options, const std::string& name,
+  DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
           std::string_view contract = msg::kIdlContractHash);
   ~DdsNode();
   DdsNode(const DdsNode&) = delete;
@@ -131,10 +168,13 @@ class DdsNode {
   uint64_t malformedSamples() const { return counters_->malformedSamples(); }
   /// Remote participants of another IDL contract (see the constructor).
   uint64_t contractMismatches() const { return counters_->contractMismatches(); }
+  /// Remote participants refused by DDS-Security authentication (logged, rate-limited).
+  uint64_t unauthorizedParticipants() const { return counters_->unauthorizedParticipants(); }
   /// Both counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
 
   int domainId() const { return options_.domain_id; }
+  const VehicleScope& scope() const { return scope_; }
   const DdsOptions& options() const { return options_; }
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
 
@@ -143,8 +183,11 @@ class DdsNode {
                                                           uint64_t n);
 
   class ContractListener;
+  /// Why an entity may have been refused, for its error message.
+  std::string refusalHint() const;
 
   DdsOptions options_;
+  VehicleScope scope_;
   std::shared_ptr<DdsInputCounters> counters_;
   std::unique_ptr<ContractListener> contract_listener_;  // outlives participant_
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;

@@ -32,7 +32,7 @@ namespace {
 
 constexpr const char* kUsage =
     R"(usage: quadlab --campaign FILE [--out DIR] [--bin-dir DIR] [--domain N]
-               [--profiles FILE]
+               [--profiles FILE] [--keystore DIR | --insecure]
 
 Runs a latency campaign: every case of its groups (laws x weight sets x delays x jitter x loss x
 repetitions) flown from the campaign's scenario, each judged by its group's pass criteria.
@@ -47,6 +47,9 @@ repetitions) flown from the campaign's scenario, each judged by its group's pass
                    $QUAD_DDS_DOMAIN, else 0)
   --profiles FILE  CAMPAIGN_REALTIME: Fast DDS QoS profiles (default: $QUAD_DDS_PROFILES, else
                    the services' own default, deploy/dds/quad_qos.xml)
+  --keystore DIR   CAMPAIGN_REALTIME: the services' DDS-Security keystore (default
+                   $QUAD_DDS_KEYSTORE; deploy/make_keystore.sh makes one)
+  --insecure       CAMPAIGN_REALTIME: the services run without DDS-Security
   -h, --help       this text
 
 Modes (campaign field mode):
@@ -93,7 +96,8 @@ void writeFile(const std::string& path, const std::string& text) {
 /// Where and how the real-time cases fly.
 struct RealtimeSetup {
   int domain = 0;
-  std::string bin_dir, profiles;
+  std::string bin_dir, profiles, keystore;
+  bool insecure = false;
 };
 
 /// build/services: the folder above the one holding this executable (build/services/lab).
@@ -121,6 +125,8 @@ RealtimeSetup realtimeSetup(const quad::services::Startup& startup, const std::s
   }
   r.bin_dir = bin_dir.empty() ? defaultBinDir() : bin_dir;
   r.profiles = startup.profilesFlag();
+  r.keystore = startup.keystoreFlag();
+  r.insecure = startup.insecureFlag();
   return r;
 }
 
@@ -133,6 +139,8 @@ quad::lab::CaseOutcome flyRealtime(const quad::config::CampaignConfig& campaign,
   run.domain_id = setup.domain;
   run.bin_dir = setup.bin_dir;
   run.profiles = setup.profiles;
+  run.keystore = setup.keystore;
+  run.insecure = setup.insecure;
   run.work_dir = out + "/runs/case_" + std::to_string(spec.index);
   run.timeout_s = campaign.scenario.duration_s * 3.0 + campaign.system.plant.start_timeout_s + 30.0;
   run.cancelled = [] { return quad::services::Shutdown::requested(); };
@@ -164,6 +172,8 @@ void measureRealtimeMargin(const quad::config::CampaignConfig& campaign,
   m.base.domain_id = setup.domain;
   m.base.bin_dir = setup.bin_dir;
   m.base.profiles = setup.profiles;
+  m.base.keystore = setup.keystore;
+  m.base.insecure = setup.insecure;
   m.base.work_dir =
       out + "/runs/margin_" + std::string(quad::control::toString(row->law)) + "_" + weights.name;
   m.base.timeout_s =

@@ -67,7 +67,7 @@ int run(int argc, char** argv) {
   startup.args().option("--log", &log_path);
   startup.parse(argc, argv);
   const quad::config::SystemConfig config = startup.systemConfig();
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup);
+  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kMonitor);
   const auto& mon = config.monitor;
 
   quad::runlog::RunLogWriter writer(log_path, mon.flush_period_s);
@@ -130,7 +130,8 @@ int run(int argc, char** argv) {
   std::cout << summary << std::flush;
   quad::services::KeyValueSummary cpu;
   cpu.count("malformed_samples", node.malformedSamples())
-      .count("contract_mismatches", node.contractMismatches());
+      .count("contract_mismatches", node.contractMismatches())
+      .count("unauthorized_participants", node.unauthorizedParticipants());
   // The injection the shared config sets up in the plant and the controller: the loop latency
   // figures above include it (measured); these are the configured distributions.
   const std::pair<const char*, const std::optional<quad::impair::ImpairmentConfig>*> links[] = {

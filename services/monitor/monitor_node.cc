@@ -264,7 +264,8 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
                          RecordSink sink)
     : sink_(std::move(sink)),
       listeners_(std::make_unique<Listeners>(&sink_, options.fallback_vehicle_id)),
-      node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor")),
+      node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor",
+                                               services::VehicleScope::every())),
       input_(node_->inputCounters()) {
   const services::Deadline deadline{options.deadline_s *
                                     static_cast<double>(options.every_nth_cycle)};

@@ -55,6 +55,7 @@ class MonitorNode {
   /// shutdown().
   uint64_t malformedSamples() const { return input_->malformedSamples(); }
   uint64_t contractMismatches() const { return input_->contractMismatches(); }
+  uint64_t unauthorizedParticipants() const { return input_->unauthorizedParticipants(); }
 
  private:
   class Listeners;

@@ -83,7 +83,7 @@ int run(int argc, char** argv) {
   startup.args().option("--trajectory", &trajectory);
   startup.parse(argc, argv);
   const SystemConfig cfg = startup.systemConfig(overrides(mode, duration));
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup);
+  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant);
 
   const bool lockstep = cfg.plant.mode == PlantMode::kLockstep;
   std::unique_ptr<quad::plant::TrajectoryWriter> csv;
@@ -149,7 +149,8 @@ int run(int argc, char** argv) {
     quad::services::KeyValueSummary summary;
     quad::plant::addSummary(cfg, *core, counters, &summary);
     summary.count("malformed_samples", node.malformedSamples())
-        .count("contract_mismatches", node.contractMismatches());
+        .count("contract_mismatches", node.contractMismatches())
+        .count("unauthorized_participants", node.unauthorizedParticipants());
     if (const auto injected = node.injectionReport()) {
       quad::services::addInjectionSummary("control_to_plant", *cfg.injection.control_to_plant,
                                           *injected, &summary);

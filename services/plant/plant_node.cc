@@ -135,7 +135,7 @@ PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
                            config::kControlToPlantStream, "control_to_plant",
                            [l = listener_.get()](const ControlSample& s) { l->deliver(s); })
                      : nullptr),
-      node_(options.dds, "quad_plant") {
+      node_(options.dds, "quad_plant", services::VehicleScope::of(options.vehicle_id)) {
   listener_->setInjection(injection_.get());
   state_writer_ =
       node_.createWriter(services::kVehicleStateTopic, {options.state_deadline_s},

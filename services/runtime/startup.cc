@@ -31,7 +31,11 @@ std::string commonFlagsHelp(const CommonFlags& flags) {
     help +=
         "  --domain N        DDS domain id in [0, 232] (default $QUAD_DDS_DOMAIN, else 0)\n"
         "  --profiles FILE   Fast DDS XML QoS profiles (default $QUAD_DDS_PROFILES, else\n"
-        "                    deploy/dds/quad_qos.xml)\n";
+        "                    deploy/dds/quad_qos.xml)\n"
+        "  --keystore DIR    DDS-Security keystore made by deploy/make_keystore.sh (default\n"
+        "                    $QUAD_DDS_KEYSTORE); DDS-Security is on unless --insecure\n"
+        "  --insecure        run without DDS-Security (also $QUAD_DDS_INSECURE=1): any\n"
+        "                    participant on the domain can then read and command\n";
   }
   if (flags.default_log_level != nullptr) {
     help += "  --log-level L     trace, debug, info, warn, error or off (default " +
@@ -47,6 +51,8 @@ Startup::Startup(std::string program, std::string usage, CommonFlags flags)
   if (flags_.dds) {
     args_.option("--domain", &domain_);
     args_.option("--profiles", &profiles_);
+    args_.option("--keystore", &keystore_);
+    args_.flag("--insecure", &insecure_);
   }
   if (flags_.default_log_level != nullptr) args_.option("--log-level", &log_level_);
 }

@@ -1,7 +1,7 @@
 #pragma once
 
 // The one start-up path of every executable: the common flags (--config --domain --profiles
-// --log-level --help), logging on stderr, the system config (file or built-in defaults, the
+// --keystore --insecure --log-level --help), logging on stderr, the system config (file or built-in defaults, the
 // command-line overrides applied to the config message before its one validation), and the exit
 // statuses: 0 done, 1 runtime failure, 2 bad command line or config.
 
@@ -56,12 +56,16 @@ class Startup {
   /// "--domain" / "--profiles" values, "" when not given.
   const std::string& domainFlag() const { return domain_; }
   const std::string& profilesFlag() const { return profiles_; }
+  /// "--keystore" value ("" when not given) and whether --insecure was given.
+  const std::string& keystoreFlag() const { return keystore_; }
+  bool insecureFlag() const { return insecure_; }
   const std::string& program() const { return args_.program(); }
 
  private:
   CommonFlags flags_;
   ArgParser args_;
-  std::string config_path_, domain_, profiles_, log_level_;
+  std::string config_path_, domain_, profiles_, keystore_, log_level_;
+  bool insecure_ = false;
   std::string config_text_;
 };
 

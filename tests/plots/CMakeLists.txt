@@ -1,7 +1,7 @@
 # Figures of deploy/plot.py (matplotlib). Shell drivers around the real executables; the
 # interpreter is Debian's, which python3-matplotlib installs into (deploy/install_deps.sh).
 set(QUAD_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with matplotlib, for deploy/plot.py")
-set(plots_env "PYTHON=${QUAD_PYTHON}")
+set(plots_env "PYTHON=${QUAD_PYTHON}" ${QUAD_TEST_ENV})
 
 add_test(NAME plots_bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_plots_test.sh ${PROJECT_SOURCE_DIR})

@@ -140,3 +140,15 @@ target_compile_definitions(quadlab_realtime_test PRIVATE
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(quadlab_realtime_test quadlab quad_plant quad_controller)
 endif()
+
+# DDS-Security: an outsider without a certificate, each role's permissions, bad keystores
+# (domains 100-104). Lockstep flights and start-up checks: label process (no real-time bound).
+quad_add_gtest(security_test SRC security_test.cc
+               LIBS quad_service_dds quad_sim quad_control quad_config LABELS process)
+target_compile_definitions(security_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
+  QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(security_test quad_plant quad_controller quad_hostile)

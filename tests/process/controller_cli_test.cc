@@ -212,7 +212,8 @@ class TestPlant {
  public:
   explicit TestPlant(int domain) {
     node_ = std::make_unique<quad::services::DdsNode>(
-        quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_plant");
+        quad::services::resolveDdsOptions(quad::services::DdsRole::kPlant, std::to_string(domain), ""),
+        "test_plant", quad::services::VehicleScope::of(1));
     // Offers the default config's 5 ms deadline, as the plant does (the controller requests none).
     writer_ = node_->createWriter(quad::services::kVehicleStateTopic, {0.005});
     reader_ = node_->createReader(quad::services::kControlCommandTopic);

@@ -93,10 +93,11 @@ class InputAnomalyTest : public ::testing::Test {
     return "\n--- plant.err\n" + file("plant.err") + "\n--- controller.err\n" +
            file("controller.err") + "\n--- monitor.err\n" + file("monitor.err");
   }
-  std::unique_ptr<quad::services::DdsNode> node() const {
+  /// A participant of this test process with the identity of `role`, on vehicle 1.
+  std::unique_ptr<quad::services::DdsNode> node(quad::services::DdsRole role) const {
     return std::make_unique<quad::services::DdsNode>(
-        quad::services::resolveDdsOptions(std::to_string(domain_), QUAD_PROFILES_FILE),
-        "foreign_participant");
+        quad::services::resolveDdsOptions(role, std::to_string(domain_), QUAD_PROFILES_FILE),
+        "foreign_participant", quad::services::VehicleScope::of(1));
   }
 
   int domain_ = 0;
@@ -178,7 +179,7 @@ void expectLoopSurvivedAnomalies(const KeyValues& plant, const KeyValues& ctl,
 TEST_F(InputAnomalyTest, ForeignStatesWithSeqJumpsAt1kHzKeepTheLoopFlying) {
   QUAD_SKIP_UNDER_SANITIZERS();
   setUpRun(140, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
-  auto foreign = node();
+  auto foreign = node(quad::services::DdsRole::kPlant);
   dds::DataWriter* writer =
       foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
   startAll();
@@ -211,7 +212,7 @@ InputAnomalyTest::FloodRun InputAnomalyTest::flood(int domain, std::chrono::micr
                                                   std::chrono::milliseconds duration) {
   FloodRun r;
   setUpRun(domain, "plant { mode: PLANT_REALTIME duration_s: 8 }\n");
-  auto foreign = node();
+  auto foreign = node(quad::services::DdsRole::kPlant);
   dds::DataWriter* writer =
       foreign->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
   startAll();
@@ -297,7 +298,7 @@ TEST_F(InputAnomalyTest, SwapRequestFloodEveryRequestAnsweredAndRateLimited) {
   setUpRun(142,
            "plant { mode: PLANT_REALTIME duration_s: 10 }\n"
            "controller { max_swap_requests_per_s: 10 swap_request_burst: 8 }\n");
-  auto requester = node();
+  auto requester = node(quad::services::DdsRole::kOperator);
   dds::DataWriter* writer = requester->createWriter(quad::services::kSwapRequestTopic);
   dds::DataReader* status = requester->createReader(quad::services::kControllerStatusTopic);
   startAll();
@@ -415,12 +416,15 @@ TEST_F(InputAnomalyTest, HostileParticipantEverythingAtOnceWhileFlying) {
            "loop { rate_hz: 200 }\n"
            "plant { mode: PLANT_REALTIME duration_s: 0 }\n"
            "monitor { max_vehicles: 4 }\n");
-  auto hostile = node();
+  // An insider: valid identities (DDS-Security), so each attack reaches the services; one
+  // participant per role, as the permissions allow (plant: states; operator: swap requests).
+  auto hostile = node(quad::services::DdsRole::kPlant);
+  auto hostile_operator = node(quad::services::DdsRole::kOperator);
   // Offers a 1 ms deadline: the monitor's state reader requests one in real time and would not
   // match a writer that offers none.
   dds::DataWriter* states =
       hostile->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
-  dds::DataWriter* swaps = hostile->createWriter(quad::services::kSwapRequestTopic);
+  dds::DataWriter* swaps = hostile_operator->createWriter(quad::services::kSwapRequestTopic);
   startAll();
   ASSERT_TRUE(waitForLoop(dir_ + "/plant.err")) << diagnostics();
   ASSERT_TRUE(quad::services::waitForReaders(swaps, 1, 20.0)) << diagnostics();
@@ -452,30 +456,47 @@ TEST_F(InputAnomalyTest, HostileParticipantEverythingAtOnceWhileFlying) {
       if (written) ++swap_requests;
     }
   });
-  // Every malformed kind, the five topics at once.
-  const std::vector<std::string> kinds = {"bad-encapsulation",    "truncated",  "random",
-                                          "oversized", "huge-sequence-length", "long-string"};
-  for (const auto& kind : kinds) {
-    std::vector<ChildProcess> senders(quad::services::kTopics.size());
-    for (std::size_t t = 0; t < senders.size(); ++t) {
-      senders[t].start({QUAD_HOSTILE_BIN, "--domain", std::to_string(domain_), "--profiles",
-                        QUAD_PROFILES_FILE, "--topic", quad::services::kTopics[t]->name,
-                        "--kind", kind, "--count", "5", "--rate", "100", "--wait", "30",
-                        "--readers", "1", "--seed", "11"},
-                       {}, dir_ + "/hostile_" + std::to_string(t) + ".out",
-                       dir_ + "/hostile_" + std::to_string(t) + ".err");
+  // Every malformed kind (5 samples of each, in turn), the five topics at once: one sender
+  // process per topic, each a new participant to authenticate.
+  std::vector<ChildProcess> senders(quad::services::kTopics.size());
+  const auto start_sender = [&](std::size_t t) {
+    // Every reader of the topic matched first (a secure match takes its handshake): the loop
+    // topics have two (plant or controller, and the monitor), the others one.
+    const auto* spec = quad::services::kTopics[t];
+    const bool loop_topic =
+        spec == &quad::services::kVehicleStateTopic || spec == &quad::services::kControlCommandTopic;
+    senders[t].start({QUAD_HOSTILE_BIN, "--domain", std::to_string(domain_), "--profiles",
+                      QUAD_PROFILES_FILE, "--topic", spec->name, "--kind", "every", "--count",
+                      "30", "--rate", "100", "--wait", "20", "--readers", loop_topic ? "2" : "1",
+                      "--seed", "11"},
+                     {}, dir_ + "/hostile_" + std::to_string(t) + ".out",
+                     dir_ + "/hostile_" + std::to_string(t) + ".err");
+  };
+  for (std::size_t t = 0; t < senders.size(); ++t) start_sender(t);
+  for (std::size_t t = 0; t < senders.size(); ++t) {
+    std::optional<int> status = senders[t].waitFor(60s);
+    // Fast DDS 2.9: when several new participants authenticate at once while the system flies,
+    // one of them now and then never matches a reader (its DDS-Security handshake with that
+    // participant does not complete; seen in 2 of about 8 runs). A new participant, that is a
+    // new handshake, is tried once; docs/security.md, Known limits.
+    if (status == std::optional<int>(1) &&
+        file("hostile_" + std::to_string(t) + ".err").find("readers of") != std::string::npos) {
+      std::printf("sender on %s matched too few readers: started again\n",
+                  quad::services::kTopics[t]->name);
+      start_sender(t);
+      status = senders[t].waitFor(60s);
     }
-    for (std::size_t t = 0; t < senders.size(); ++t) {
-      EXPECT_EQ(senders[t].waitFor(60s), std::optional<int>(0))
-          << kind << " on " << quad::services::kTopics[t]->name << ":\n"
-          << file("hostile_" + std::to_string(t) + ".err");
-    }
+    EXPECT_EQ(status, std::optional<int>(0))
+        << "on " << quad::services::kTopics[t]->name << ":\n"
+        << file("hostile_" + std::to_string(t) + ".err");
   }
   typed.join();
-  std::this_thread::sleep_for(1s);
+  // Time to converge after the last attack (the attitude bound below).
+  std::this_thread::sleep_for(6s);
   plant_.signal(SIGINT);
   finish();
   hostile->shutdown();
+  hostile_operator->shutdown();
 
   const auto plant = parseKeyValues(file("plant.out"));
   const auto ctl = parseKeyValues(file("controller.out"));

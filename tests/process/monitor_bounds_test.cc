@@ -54,16 +54,26 @@ uint64_t rssKb(int pid) {
 }
 
 /// A state and a control writer of the topic table on `domain`, as a plant's and a controller's
-/// (no deadline: the monitor runs with a lockstep config, whose readers request none).
+/// (no deadline: the monitor runs with a lockstep config, whose readers request none), each on
+/// a participant with that role's identity, in every vehicle's partition.
 class StatePublisher {
  public:
   explicit StatePublisher(int domain) {
-    node_ = std::make_unique<quad::services::DdsNode>(
-        quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_publisher");
+    using quad::services::DdsRole;
+    const auto make = [domain](DdsRole role, const char* name) {
+      return std::make_unique<quad::services::DdsNode>(
+          quad::services::resolveDdsOptions(role, std::to_string(domain), ""), name,
+          quad::services::VehicleScope::every());
+    };
+    node_ = make(DdsRole::kPlant, "test_plant");
+    control_node_ = make(DdsRole::kController, "test_controller");
     writer_ = node_->createWriter(quad::services::kVehicleStateTopic);
-    control_writer_ = node_->createWriter(quad::services::kControlCommandTopic);
+    control_writer_ = control_node_->createWriter(quad::services::kControlCommandTopic);
   }
-  ~StatePublisher() { node_->shutdown(); }
+  ~StatePublisher() {
+    node_->shutdown();
+    control_node_->shutdown();
+  }
   bool waitForReader(std::chrono::milliseconds timeout) {
     const auto end = Clock::now() + timeout;
     dds::PublicationMatchedStatus st;
@@ -94,7 +104,7 @@ class StatePublisher {
   }
 
  private:
-  std::unique_ptr<quad::services::DdsNode> node_;
+  std::unique_ptr<quad::services::DdsNode> node_, control_node_;
   dds::DataWriter* writer_ = nullptr;
   dds::DataWriter* control_writer_ = nullptr;
 };

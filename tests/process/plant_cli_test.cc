@@ -83,7 +83,8 @@ class TestController : public dds::DataReaderListener {
         law_(quad::model::QuadrotorParams{}, quad::control::SdreWeights{},
              quad::control::AltitudeConfig{}) {
     node_ = std::make_unique<quad::services::DdsNode>(
-        quad::services::resolveDdsOptions(std::to_string(domain), ""), "test_controller");
+        quad::services::resolveDdsOptions(quad::services::DdsRole::kController, std::to_string(domain), ""),
+        "test_controller", quad::services::VehicleScope::of(1));
     writer_ = node_->createWriter(quad::services::kControlCommandTopic, {deadline_s});
     reader_ = node_->createReader(quad::services::kVehicleStateTopic, {}, this,
                                   dds::StatusMask::data_available());

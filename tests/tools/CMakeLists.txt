@@ -28,4 +28,5 @@ add_executable(quad_skew_publisher quad_skew_publisher.cc ${QUAD_SKEW_GEN_DIR}/v
 target_include_directories(quad_skew_publisher SYSTEM PRIVATE ${QUAD_SKEW_GEN_DIR})
 target_compile_definitions(quad_skew_publisher PRIVATE
   QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}")
-target_link_libraries(quad_skew_publisher PRIVATE quad_service_runtime fastrtps fastcdr)
+target_link_libraries(quad_skew_publisher PRIVATE quad_service_runtime quad_dds_security fastrtps
+                                                  fastcdr)

@@ -20,7 +20,7 @@
 //                         variable-length field (right after the key for the fixed-size types)
 //   long-string           a 2000-character string at that field
 //
-// stdout: key=value lines at exit: samples_sent, readers_matched. Exit 0 when every sample was
+// stdout: key=value lines at exit: samples_sent, readers_matched, unauthorized_participants. Exit 0 when every sample was
 // written, 1 if fewer than --readers readers matched within --wait or a write failed, 2 for bad
 // usage.
 
@@ -204,17 +204,20 @@ int run(int argc, char** argv) {
       "quad_hostile",
       "quad_hostile: publishes raw malformed samples on one topic of the system (a test tool)\n"
       "usage: quad_hostile [--domain N] [--profiles FILE] --topic NAME --kind KIND [--count N]\n"
-      "                    [--rate HZ] [--seed S] [--vehicle ID] [--wait S] [--linger S]\n"
+      "                    [--rate HZ] [--seed S] [--vehicle ID] [--role R] [--wait S] [--linger S]\n"
       "  --topic NAME   one of:" +
           topics +
           "\n"
           "  --kind KIND    one of:" +
           kinds +
-          "\n"
+          ", or every (the kinds in turn, sample i of kind i mod 6)\n"
           "  --count N      samples to send, [1, 1000000] (default 10)\n"
           "  --rate HZ      samples per second, (0, 100000] (default 100)\n"
           "  --seed S       seed of the random kind, an integer >= 0 (default 1)\n"
-          "  --vehicle ID   key (vehicle_id) of the samples, [0, 2^31) (default 1)\n"
+          "  --vehicle ID   key (vehicle_id) of the samples and the vehicle partition, [0, 2^31)\n"
+          "                 (default 1)\n"
+          "  --role R       DDS-Security identity: plant, controller, monitor or operator\n"
+          "                 (default: the role allowed to publish --topic)\n"
           "  --wait S       wait up to S s for --readers matched readers first, [0, 3600]\n"
           "                 (default 10; 0 = do not wait)\n"
           "  --readers N    readers to wait for, [1, 1000] (default 1)\n"
@@ -223,7 +226,7 @@ int run(int argc, char** argv) {
           "  --type-name T  register the raw type as T instead of the topic's registered type "
           "name\n"
           "                 (e.g. the bare IDL name, as a build without the contract hash has it)\n"
-          "stdout: samples_sent=, readers_matched= at exit. Exit 0 all sent, 1 too few readers "
+          "stdout: samples_sent=, readers_matched=, unauthorized_participants= at exit. Exit 0 all sent, 1 too few readers "
           "matched\n"
           "within --wait or a write failed, 2 bad usage.\n" +
           quad::services::commonFlagsHelp(common),
@@ -239,14 +242,17 @@ int run(int argc, char** argv) {
   args.option("--linger", &linger_text);
   args.option("--type-name", &type_name);
   args.option("--readers", &readers_text);
+  std::string role_text;
+  args.option("--role", &role_text);
   startup.parse(argc, argv);
 
   const quad::services::TopicSpec* spec = findTopic(topic_name);
   if (spec == nullptr) {
     throw UsageError("--topic '" + topic_name + "': must be one of" + topics);
   }
-  if (std::find(std::begin(kKinds), std::end(kKinds), kind) == std::end(kKinds)) {
-    throw UsageError("--kind '" + kind + "': must be one of" + kinds);
+  if (kind != "every" &&
+      std::find(std::begin(kKinds), std::end(kKinds), kind) == std::end(kKinds)) {
+    throw UsageError("--kind '" + kind + "': must be one of" + kinds + ", every");
   }
   auto integer = [](const std::string& flag, const std::string& text, double lo, double hi,
                     const std::string& rule) {
@@ -269,13 +275,28 @@ int run(int argc, char** argv) {
       quad::services::parseNumber("--linger", linger_text, 0.0, 3600.0, "seconds in [0, 3600]");
   const auto readers =
       static_cast<int>(integer("--readers", readers_text, 1, 1000, "an integer in [1, 1000]"));
-  const quad::services::DdsOptions dds_options = quad::services::ddsOptions(startup);
+  // The identity: by default the role whose permissions allow publishing the topic (an insider
+  // with valid credentials); --role plays another one (refused by access control).
+  using quad::services::DdsRole;
+  DdsRole role = spec == &quad::services::kVehicleStateTopic || spec == &quad::services::kPlantReportTopic
+                     ? DdsRole::kPlant
+                 : spec == &quad::services::kSwapRequestTopic ? DdsRole::kOperator
+                                                              : DdsRole::kController;
+  if (!role_text.empty()) {
+    const auto r = quad::services::roleOfName(role_text);
+    if (!r) {
+      throw UsageError("--role '" + role_text + "': allowed plant, controller, monitor, operator");
+    }
+    role = *r;
+  }
+  const quad::services::DdsOptions dds_options = quad::services::ddsOptions(startup, role);
 
   g_shape = shapeOf(*spec);
   if (!type_name.empty()) g_shape.type_name = type_name;
   quad::services::TopicSpec raw_spec = *spec;
   raw_spec.make_type = &makeRawType;
-  quad::services::DdsNode node(dds_options, "quad_hostile");
+  quad::services::DdsNode node(dds_options, "quad_hostile",
+                               quad::services::VehicleScope::of(g_vehicle));
   // The loop topics' readers may request a DEADLINE (the monitor's do): offer a 1 ms one, which
   // satisfies any they request.
   const bool loop_topic =
@@ -298,7 +319,9 @@ int run(int argc, char** argv) {
         std::chrono::duration<double>(1.0 / rate));
     auto next = std::chrono::steady_clock::now();
     for (uint64_t i = 0; i < count && !quad::services::Shutdown::requested(); ++i) {
-      Bytes payload = makePayload(kind, g_shape, g_vehicle, &rng);
+      const std::string this_kind =
+          kind == "every" ? std::string(kKinds[i % std::size(kKinds)]) : kind;
+      Bytes payload = makePayload(this_kind, g_shape, g_vehicle, &rng);
       if (!writer->write(&payload)) {
         std::fprintf(stderr, "quad_hostile: write %llu of %zu bytes on %s failed\n",
                      static_cast<unsigned long long>(i), payload.size(), spec->name);
@@ -319,7 +342,8 @@ int run(int argc, char** argv) {
   dds::PublicationMatchedStatus matched;
   writer->get_publication_matched_status(matched);
   summary.count("samples_sent", sent)
-      .count("readers_matched", static_cast<uint64_t>(std::max(0, matched.current_count)));
+      .count("readers_matched", static_cast<uint64_t>(std::max(0, matched.current_count)))
+      .count("unauthorized_participants", node.unauthorizedParticipants());
   summary.print(stdout);
   node.shutdown();
   return status;

@@ -11,12 +11,14 @@
 // stdout: samples_sent=, readers_matched= at exit. Exit 0, 2 for bad usage, 1 for a DDS error.
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <stdexcept>
@@ -24,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "services/dds/security.h"
 #include "services/runtime/cli.h"
 #include "vehicle_statePubSubTypes.h"  // the skewed type (build tree, tests/tools/skew_gen)
 
@@ -79,6 +82,18 @@ int run(int argc, char** argv) {
     pqos.user_data().setValue(
         std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
   }
+  // The identity of a plant from $QUAD_DDS_KEYSTORE (unless $QUAD_DDS_INSECURE=1): another
+  // build on the same network has valid credentials; only its contract differs.
+  const char* insecure = std::getenv("QUAD_DDS_INSECURE");
+  const char* keystore = std::getenv("QUAD_DDS_KEYSTORE");
+  if (insecure == nullptr || std::string(insecure) != "1") {
+    if (keystore == nullptr || *keystore == '\0') {
+      throw std::runtime_error("no keystore: set $QUAD_DDS_KEYSTORE, or $QUAD_DDS_INSECURE=1");
+    }
+    const auto files = quad::services::keystoreFiles(keystore, quad::services::DdsRole::kPlant);
+    quad::services::checkKeystore(files);
+    quad::services::addSecurityProperties(files, &pqos.properties());
+  }
   dds::DomainParticipant* participant = factory->create_participant(domain, pqos);
   if (participant == nullptr) throw std::runtime_error("cannot create the participant");
   auto* pubsub = new quad::msg::VehicleStatePubSubType();
@@ -88,7 +103,9 @@ int run(int argc, char** argv) {
   type.register_type(participant);
   dds::Topic* topic =
       participant->create_topic("quad/vehicle_state", type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-  dds::Publisher* publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  dds::PublisherQos pub_qos = dds::PUBLISHER_QOS_DEFAULT;
+  pub_qos.partition().push_back(quad::services::vehiclePartition(1).c_str());
+  dds::Publisher* publisher = participant->create_publisher(pub_qos);
   dds::DataWriterQos wqos;
   publisher->get_datawriter_qos_from_profile("state_writer", wqos);
   wqos.deadline().period = eprosima::fastrtps::Duration_t(0, 1000000);  // 1 ms: matches any

@@ -30,7 +30,10 @@ TEST(Topics, EveryTopicHasAUniqueNameAndTheIdlTypeItNames) {
 
 TEST(Topics, TheQosProfilesFileHasTheWriterAndReaderProfilesOfEveryTopic) {
   // GIVEN the installed profiles on a domain of this test's own
-  DdsNode node(resolveDdsOptions("211", ""), "topics_test");
+  // Without DDS-Security: one participant here writes and reads every topic, which no single
+  // role's permissions allow (the permissions are tested by security_test).
+  DdsNode node(resolveDdsOptions(DdsRole::kMonitor, "211", "", "", /*insecure_flag=*/true),
+               "topics_test", VehicleScope::of(1));
   for (const TopicSpec* spec : kTopics) {
     // WHEN a writer and a reader of the topic are made from its profiles THEN both exist
     EXPECT_NE(node.createWriter(*spec), nullptr) << spec->name;
@@ -39,7 +42,8 @@ TEST(Topics, TheQosProfilesFileHasTheWriterAndReaderProfilesOfEveryTopic) {
 }
 
 TEST(Topics, AnEveryNthReaderExistsForTheLoopTopicsOnly) {
-  DdsNode node(resolveDdsOptions("212", ""), "topics_test");
+  DdsNode node(resolveDdsOptions(DdsRole::kMonitor, "212", "", "", /*insecure_flag=*/true),
+               "topics_test", VehicleScope::of(1));
   EXPECT_NE(node.createReader(kVehicleStateTopic, {}, nullptr, dds::StatusMask::all(), 10),
             nullptr);
   EXPECT_NE(node.createReader(kControlCommandTopic, {}, nullptr, dds::StatusMask::all(), 10),

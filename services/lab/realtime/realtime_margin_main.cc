@@ -39,6 +39,8 @@ quarter of the run than over the third (common/sim/delay_margin.h).
   --resolution-ms X    stop when the bracket is this narrow [ms], > 0; default one loop period
   --domain N           DDS domain of every run (default $QUAD_DDS_DOMAIN, else 0)
   --profiles FILE      QoS profiles (deploy/dds/quad_qos.xml)
+  --keystore DIR       the services' DDS-Security keystore (default $QUAD_DDS_KEYSTORE)
+  --insecure           the services run without DDS-Security
   -h, --help           this text
 
 A run whose plant overran (woke more than a period late, so that simulated time fell behind and
@@ -123,6 +125,8 @@ int run(int argc, char** argv) {
   }
   spec.base.bin_dir = bin_dir;
   spec.base.profiles = startup.profilesFlag();
+  spec.base.keystore = startup.keystoreFlag();
+  spec.base.insecure = startup.insecureFlag();
   spec.base.work_dir = out_dir;
   spec.base.timeout_s = cfg.plant.duration_s + 60.0;
   spec.base.cancelled = [] { return quad::services::Shutdown::requested(); };

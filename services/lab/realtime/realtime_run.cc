@@ -186,6 +186,11 @@ RealtimeRunResult runRealtime(const RealtimeRunSpec& spec) {
   const auto argv = [&](const std::string& bin) {
     std::vector<std::string> a = {spec.bin_dir + "/" + bin, "--config", config_path, "--domain",
                                   std::to_string(spec.domain_id)};
+    if (!spec.keystore.empty()) {
+      a.push_back("--keystore");
+      a.push_back(spec.keystore);
+    }
+    if (spec.insecure) a.push_back("--insecure");
     if (!spec.profiles.empty()) {
       a.push_back("--profiles");
       a.push_back(spec.profiles);

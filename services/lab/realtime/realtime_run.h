@@ -25,6 +25,10 @@ struct RealtimeRunSpec {
   int domain_id = 0;     ///< DDS domain of the run, in [0, 232]
   std::string bin_dir;   ///< build/services: plant/quad_plant, controller/quad_controller
   std::string profiles;  ///< QoS profile XML (deploy/dds/quad_qos.xml), may be empty
+  /// DDS-Security of both services: --keystore DIR when not empty, --insecure when insecure,
+  /// else neither (the services then read $QUAD_DDS_KEYSTORE / $QUAD_DDS_INSECURE).
+  std::string keystore;
+  bool insecure = false;
   /// The run's files, created if missing: system.pb.txt, trajectory.csv, plant.out, plant.log,
   /// controller.out, controller.log.
   std::string work_dir;
