@@ -8,7 +8,9 @@
 # attitude deviation max(|dphi|, |dtheta|, |dpsi|) of the trajectory against the uninterrupted
 # flight, seq by seq. Target: no failsafe entry (fewer than 20 cycles without a control).
 # Environment: BUILD_DIR (default build), QUAD_DDS_DOMAIN (default 219), OUT_DIR, RUNS, KILL_AT_S,
-# CONFIG (default: a 3 s flight with every other field at its default).
+# CONFIG (default: a 3 s flight with every other field at its default), QUAD_DDS_KEYSTORE
+# (DDS-Security keystore; default results/keystore, made on first use by deploy/make_keystore.sh)
+# or QUAD_DDS_INSECURE=1 (without DDS-Security), as deploy/run_system.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
@@ -17,6 +19,10 @@ runs="${RUNS:-5}"
 kill_at="${KILL_AT_S:-1.5}"
 out="${OUT_DIR:-$root/results/bench_takeover}"
 mkdir -p "$out"
+if [ "${QUAD_DDS_INSECURE:-0}" != "1" ]; then
+  export QUAD_DDS_KEYSTORE="${QUAD_DDS_KEYSTORE:-$root/results/keystore}"
+  bash "$root/deploy/make_keystore.sh" "$QUAD_DDS_KEYSTORE" >/dev/null
+fi
 config="${CONFIG:-$out/system.pb.txt}"
 [[ -n "${CONFIG:-}" ]] || echo 'plant { duration_s: 3 }' >"$config"
 common=(--config "$config" --domain "$domain" --profiles "$root/deploy/dds/quad_qos.xml")
@@ -43,6 +49,7 @@ deviation() {
 key() { grep -E "^$2=" "$1" | cut -d= -f2; }
 
 echo "== takeover at 1 kHz: $runs runs, primary SIGKILLed ${kill_at} s into a 3 s flight (outputs in $out)"
+echo "   DDS-Security: ${QUAD_DDS_KEYSTORE:-off (QUAD_DDS_INSECURE=1)}"
 printf '%-4s %-12s %-26s %-16s %-16s %-10s %s\n' run takeovers cycles_without_control \
   controls_missing failsafe_entries in_command max_attitude_dev_rad
 for i in $(seq 1 "$runs"); do

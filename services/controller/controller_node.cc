@@ -73,7 +73,8 @@ ControllerNode::ControllerNode(const config::SystemConfig& config, control::Cont
         [this](const ReceivedState& r) { deliverState(r); });
   }
   // The participant's name carries the instance name, so that discovery tools name it too.
-  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller/" + instance_name_);
+  dds_ = std::make_unique<services::DdsNode>(dds, "quad_controller/" + instance_name_,
+                                             services::VehicleScope::of(config_.vehicle_id));
   const services::Deadline deadline{config_.loop.deadline_s};
   command_.vehicle_id(config_.vehicle_id);  // before the state listener can run
   // The control writer offers the loop's DEADLINE (the monitor requests it) and counts its misses.

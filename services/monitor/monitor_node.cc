@@ -273,7 +273,8 @@ MonitorNode::MonitorNode(const services::DdsOptions& dds_options, const MonitorN
                          RecordSink sink)
     : sink_(std::move(sink)),
       listeners_(std::make_unique<Listeners>(&sink_, options.fallback_vehicle_id)),
-      node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor")),
+      node_(std::make_unique<services::DdsNode>(dds_options, "quad_monitor",
+                                               services::VehicleScope::every())),
       input_(node_->inputCounters()),
       control_writers_(node_->controlWriters()) {
   const services::Deadline deadline{options.deadline_s *

@@ -59,6 +59,7 @@ class MonitorNode {
   /// (each logged as a warning naming both controllers); also after shutdown().
   uint64_t controlWritersSeen() const { return control_writers_->seen(); }
   uint64_t ownershipConflicts() const { return control_writers_->conflicts(); }
+  uint64_t unauthorizedParticipants() const { return input_->unauthorizedParticipants(); }
 
  private:
   class Listeners;

@@ -83,7 +83,7 @@ int run(int argc, char** argv) {
   startup.args().option("--trajectory", &trajectory);
   startup.parse(argc, argv);
   const SystemConfig cfg = startup.systemConfig(overrides(mode, duration));
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup);
+  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant);
 
   const bool lockstep = cfg.plant.mode == PlantMode::kLockstep;
   std::unique_ptr<quad::plant::TrajectoryWriter> csv;
@@ -154,6 +154,7 @@ int run(int argc, char** argv) {
     const quad::plant::CommandReport command = node.commandReport();
     summary.count("malformed_samples", node.malformedSamples())
         .count("contract_mismatches", node.contractMismatches())
+        .count("unauthorized_participants", node.unauthorizedParticipants())
         .text("controller_in_command", command.in_command.valid ? command.name : "none")
         .count("in_command_strength", command.strength)
         .count("in_command_since_seq", command.in_command.since_seq)

@@ -199,8 +199,9 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_LE(number(p, "takeovers"), 2 * standby_rows);
   if (standby_rows == 0) {
     EXPECT_EQ(number(p, "takeovers"), 0);
-    // The exclusive reader delivers none of the standby's commands: no duplicates.
-    EXPECT_EQ(number(p, "controls_duplicate"), 0);
+    // The exclusive reader delivers none of the standby's commands: no duplicates beyond the
+    // primary's answers to the first state, resent every 10 ms until the loop starts.
+    EXPECT_LE(number(p, "controls_duplicate"), number(p, "states_resent"));
   }
   EXPECT_EQ(number(p, "control_writers_seen"), 2);
   EXPECT_EQ(number(p, "ownership_conflicts"), 0);
