@@ -251,7 +251,7 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
   // has matched a reader per controller known (status writers matched, control writers
   // discovered).
   {
-    constexpr auto kDiscoverySettle = std::chrono::milliseconds(500);
+    constexpr auto kDiscoverySettle = std::chrono::milliseconds(1000);
     const auto settled = started + kDiscoverySettle;
     const auto until = std::min(deadline, std::max(settled, Clock::now()) + std::chrono::seconds(1));
     while (Clock::now() < until) {
@@ -374,9 +374,10 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
         (no_plant || Clock::now() >= *first_answer + kOthersWait)) {
       decisive = &answers.front();
     }
-    // Then wait for the others' answers too (up to kOthersWait after the first).
+    // Then wait, resending, for every other controller known to answer too (until the timeout:
+    // a standby that missed the request would fly the old law after a takeover).
     if (decisive != nullptr && answers.size() < std::max(known, heard.size()) &&
-        Clock::now() < *first_answer + kOthersWait && Clock::now() < deadline) {
+        Clock::now() < deadline) {
       decisive = nullptr;
     }
     if (decisive == nullptr) {
@@ -388,6 +389,13 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
       if (&a == decisive) continue;
       std::printf("other_answer_%s=%s\n", a.name.empty() ? "unknown" : a.name.c_str(),
                   quad::contract::requestResultName(a.result));
+    }
+    for (const std::string& name : heard) {
+      const bool answered = std::any_of(answers.begin(), answers.end(),
+                                        [&](const Answer& a) { return a.name == name; });
+      if (!answered) {
+        std::printf("other_answer_%s=none\n", name.empty() ? "unknown" : name.c_str());
+      }
     }
     std::printf("answer_of=%s\n", decisive->name.empty() ? "unknown" : decisive->name.c_str());
     {

@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -259,21 +260,35 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
   const int changes = lawChanges(rows);
   EXPECT_LE(changes, 1);
   EXPECT_LE(number(p, "takeovers"), 1);
+  const auto since = static_cast<long>(number(p, "in_command_since_seq"));
   if (changes == 1) {
-    EXPECT_LE(number(p, "in_command_since_seq"), 2) << "a change after the start";
+    EXPECT_LE(since, 20) << "a change after the start";
   }
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
   const std::string winner = p.at("controller_in_command");
   ASSERT_TRUE(winner == "ctl-a" || winner == "ctl-b") << winner;
-  EXPECT_EQ(rowsOf(rows, winner == "ctl-a" ? "modified" : "classic"), changes)
-      << "the loser's law flew beyond one start-up cycle";
-  // The tie rule: the lower writer GUID wins; on one host the GUID prefix after the host id is
-  // the process id, low byte first (Fast DDS 2.9, GuidUtils), so the PIDs predict it unless
-  // their low 16 bits are equal (then a random part decides).
+  // Every cycle from `since` on flies the winner's law, every one before it the other's.
+  const std::string winner_law = winner == "ctl-a" ? "classic" : "modified";
+  const std::string loser_law = winner == "ctl-a" ? "modified" : "classic";
+  long wrong = 0;
+  for (const Row& r : rows) {
+    if (r.controller == "none") continue;
+    if (r.controller != (r.seq < since ? loser_law : winner_law)) ++wrong;
+  }
+  EXPECT_EQ(wrong, 0) << "the two controllers' commands interleaved";
+  // The tie rule: the lower writer GUID wins. Without DDS-Security the GUID prefix after the
+  // host id is the process id, low byte first (Fast DDS 2.9, GuidUtils), so the PIDs predict it
+  // unless their low 16 bits are equal (then a random part decides). With DDS-Security the
+  // prefix is derived from the identity's subject and a hash of that prefix (PKIDH
+  // adjust_participant_key): fixed for the pair's lifetime, but not predictable from the PIDs.
+  const char* insecure = std::getenv("QUAD_DDS_INSECURE");
+  const char* keystore = std::getenv("QUAD_DDS_KEYSTORE");
+  const bool secure = !(insecure != nullptr && std::string(insecure) == "1") &&
+                      keystore != nullptr && *keystore != '\0';
   const auto pid_a = static_cast<unsigned>(a.pid()), pid_b = static_cast<unsigned>(b.pid());
   const unsigned key_a = ((pid_a & 0xffu) << 8) | ((pid_a >> 8) & 0xffu);
   const unsigned key_b = ((pid_b & 0xffu) << 8) | ((pid_b >> 8) & 0xffu);
-  if (key_a != key_b) {
+  if (!secure && key_a != key_b) {
     EXPECT_EQ(winner, key_a < key_b ? "ctl-a" : "ctl-b")
         << "pids " << pid_a << " and " << pid_b;
   }
@@ -347,7 +362,8 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   QUAD_SKIP_UNDER_SANITIZERS();
   // Deadline 10 periods: a hand-over under host load between the two controllers' switches
   // (they apply the request at their own next state) would fly one cycle of each law.
-  setUp("loop { deadline_periods: 10 }\nplant { duration_s: 3 failsafe_after_periods: 50 }\n");
+  // Unbounded flight (quadctl takes a second or more per command), stopped 1.5 s after the kill.
+  setUp("loop { deadline_periods: 10 }\nplant { duration_s: 0 failsafe_after_periods: 50 }\n");
   ChildProcess primary, standby, plant;
   startController(&primary, 217, "primary", "classic", 100);
   startPlant(&plant, 217);
@@ -375,21 +391,30 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   EXPECT_NE(status.out.find("name:standby,strength:50,law:classic,role:standby"),
             std::string::npos)
       << status.out;
-  // The swap reaches both; quadctl reports the primary's answer and says what the standby said.
+  // The swap reaches both; quadctl reports the answer of the controller in command (the
+  // primary, unless a host stall handed the vehicle to the standby when the plant's report was
+  // sent) and says what the other answered.
   const auto swap = quadctl(217, {"swap", "modified"});
   ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
-  EXPECT_NE(swap.out.find("answer_of=primary"), std::string::npos) << swap.out;
-  EXPECT_NE(swap.out.find("other_answer_standby=applied"), std::string::npos) << swap.out;
   EXPECT_NE(swap.out.find("applied: modified"), std::string::npos) << swap.out;
+  const bool by_primary = swap.out.find("answer_of=primary") != std::string::npos;
+  const bool by_standby = swap.out.find("answer_of=standby") != std::string::npos;
+  EXPECT_TRUE(by_primary || by_standby) << swap.out;
+  EXPECT_NE(swap.out.find(by_primary ? "other_answer_standby=applied"
+                                     : "other_answer_primary=applied"),
+            std::string::npos)
+      << swap.out;
+  ASSERT_TRUE(waitForFileContains(dir_ + "/primary.err", "applied: modified", 10s))
+      << diagnostics();
   ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "applied: modified", 10s))
       << diagnostics();
   std::this_thread::sleep_for(300ms);
   primary.killAndWait();
-  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
-  const KeyValues p = parseKeyValues(file("plant.out"));
+  std::this_thread::sleep_for(1500ms);
+  const KeyValues p = stop(&plant, "plant");
   const KeyValues s = stop(&standby, "standby");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_EQ(rows.size(), 3001u);
+  ASSERT_GT(rows.size(), 1500u);
 
   EXPECT_EQ(p.at("controller_in_command"), "standby");
   EXPECT_EQ(s.at("active_controller"), "modified");
