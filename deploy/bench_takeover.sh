@@ -2,7 +2,7 @@
 # Hot-standby takeover benchmark (not a test): RUNS (default 5) times, a 3 s real-time flight at
 # 1 kHz with the default config (loop.deadline_periods 5, plant.failsafe_after_periods 20) and a
 # primary (strength 100) and a standby (strength 50) flying the classic law, the primary
-# SIGKILLed KILL_AT_S (default 1.5) seconds after the plant started; and, before each, the same
+# SIGKILLed KILL_AT_S (default 1.5) seconds after it is in command; and, before each, the same
 # flight with the primary alone (uninterrupted). Prints per run the plant's takeover figures
 # (cycles without a control across the takeover, controls missing, failsafe entries) and the max
 # attitude deviation max(|dphi|, |dtheta|, |dpsi|) of the trajectory against the uninterrupted
@@ -70,7 +70,7 @@ for i in $(seq 1 "$runs"); do
   standby=$!; pids+=("$standby")
   "$plant" "${common[@]}" --trajectory "$d/plant.csv" >"$d/plant.out" 2>"$d/plant.err" &
   pl=$!; pids+=("$pl")
-  for _ in $(seq 1 300); do grep -q 'in command from state' "$d/plant.err" && break; sleep 0.1; done
+  for _ in $(seq 1 300); do grep -q "'primary' in command from state" "$d/plant.err" && break; sleep 0.1; done
   sleep "$kill_at"
   kill -9 "$primary"; wait "$primary" 2>/dev/null || true
   wait "$pl"
