@@ -141,8 +141,9 @@ target_compile_definitions(quadlab_realtime_test PRIVATE
 add_dependencies(quadlab_realtime_test quadlab quad_plant quad_controller)
 endif()
 
-# DDS-Security: an outsider without a certificate, each role's permissions, bad keystores
-# (domains 100-104). Lockstep flights and start-up checks: label process (no real-time bound).
+# DDS-Security: an outsider without a certificate, each role's permissions, bad keystores,
+# partitions per vehicle (domains 100-105). Lockstep flights and start-up checks: label process
+# (no real-time bound).
 quad_add_gtest(security_test SRC security_test.cc
                LIBS quad_service_dds quad_sim quad_control quad_config LABELS process)
 target_compile_definitions(security_test PRIVATE

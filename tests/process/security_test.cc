@@ -2,7 +2,7 @@
 // changes nothing; each role may publish and subscribe only what its permissions grant; a bad
 // keystore is refused at start-up with the file named. Real processes over real Fast DDS with
 // the tests' keystore ($QUAD_DDS_KEYSTORE, made at build time by deploy/make_keystore.sh);
-// domains 100-104.
+// domains 100-105.
 
 #include <gtest/gtest.h>
 
@@ -384,6 +384,39 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
             1);
   const std::string logs = readFile(tmp.path() + "/controller.err") + r.err;
   EXPECT_NE(logs.find("failed DDS-Security authentication"), std::string::npos) << logs;
+}
+
+// GIVEN a lockstep flight of vehicle 1 and, on the same domain, a controller of vehicle 2
+// WHEN vehicle 1 flies 1 s THEN the controller of vehicle 2 has received no state at all (its
+// partition, quad_vehicle_2, matches no writer of vehicle 1), while vehicle 1's controller
+// answered every one.
+TEST(Security, AControllerReceivesOnlyItsOwnVehiclesStates) {
+  ScopedTempDir tmp("quad_partition_");
+  const auto config = [&](int vehicle) {
+    const std::string path = tmp.path() + "/v" + std::to_string(vehicle) + ".pb.txt";
+    std::ofstream(path) << "vehicle_id: " << vehicle
+                        << "\nplant { mode: PLANT_LOCKSTEP duration_s: 1 }\n";
+    return path;
+  };
+  const std::string v1 = config(1), v2 = config(2);
+  ChildProcess c1, c2, plant;
+  c1.start({QUAD_CONTROLLER_BIN, "--domain", "105", "--config", v1}, {}, tmp.path() + "/c1.out",
+           tmp.path() + "/c1.err");
+  c2.start({QUAD_CONTROLLER_BIN, "--domain", "105", "--config", v2}, {}, tmp.path() + "/c2.out",
+           tmp.path() + "/c2.err");
+  ASSERT_TRUE(quad::testing::waitForFileContains(tmp.path() + "/c2.err", "law at start-up", 30s));
+  plant.start({QUAD_PLANT_BIN, "--domain", "105", "--config", v1}, {}, tmp.path() + "/p.out",
+              tmp.path() + "/p.err");
+  ASSERT_EQ(plant.waitFor(120s), std::optional<int>(0)) << readFile(tmp.path() + "/p.err");
+  c1.signal(SIGINT);
+  c2.signal(SIGINT);
+  ASSERT_EQ(c1.waitFor(20s), std::optional<int>(0));
+  ASSERT_EQ(c2.waitFor(20s), std::optional<int>(0));
+  const auto k1 = parseKeyValues(readFile(tmp.path() + "/c1.out"));
+  const auto k2 = parseKeyValues(readFile(tmp.path() + "/c2.out"));
+  EXPECT_GE(number(k1, "states_received"), 1000);
+  EXPECT_EQ(number(k2, "states_received"), 0);
+  EXPECT_EQ(number(k2, "states_rejected"), 0);
 }
 
 }  // namespace
