@@ -1,0 +1,55 @@
+# Sourced by the benchmark scripts (deploy/bench_latency.sh, deploy/bench_vehicles.sh): sets the
+# environment through which the DDS services choose DDS-Security, for one run.
+#
+#   security_mode MODE KEYSTORE
+#     secure    QUAD_DDS_KEYSTORE = the caller's $QUAD_DDS_KEYSTORE if it was set when this file
+#               was sourced, else KEYSTORE, created with deploy/make_keystore.sh when it does not
+#               exist yet; QUAD_DDS_INSECURE unset
+#     insecure  QUAD_DDS_INSECURE=1; QUAD_DDS_KEYSTORE unset
+#     default   the caller's environment as it was when this file was sourced (the services'
+#               own default)
+#   Any other MODE is an error (return status 2, message on stderr).
+#
+# Every service (quad_plant, quad_controller, quad_monitor, quadctl) reads these two variables
+# (docs/services.md); a flag given on the command line overrides them.
+security_mode_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+security_mode_user_keystore="${QUAD_DDS_KEYSTORE:-}"
+security_mode_user_insecure="${QUAD_DDS_INSECURE:-}"
+
+security_mode() {
+  local mode="$1" keystore="$2"
+  case "$mode" in
+    secure)
+      unset QUAD_DDS_INSECURE
+      if [ -n "$security_mode_user_keystore" ]; then
+        keystore="$security_mode_user_keystore"
+      elif [ ! -d "$keystore" ]; then
+        local make="$security_mode_root/deploy/make_keystore.sh"
+        if [ ! -x "$make" ]; then
+          echo "security_mode secure: no keystore at $keystore and no $make to create one" \
+               "(set QUAD_DDS_KEYSTORE to an existing keystore)" >&2
+          return 2
+        fi
+        "$make" "$keystore" >"$keystore.make.log" 2>&1 || {
+          echo "security_mode secure: $make $keystore failed:" >&2
+          cat "$keystore.make.log" >&2
+          return 2
+        }
+      fi
+      export QUAD_DDS_KEYSTORE="$keystore"
+      ;;
+    insecure)
+      unset QUAD_DDS_KEYSTORE
+      export QUAD_DDS_INSECURE=1
+      ;;
+    default)
+      unset QUAD_DDS_KEYSTORE QUAD_DDS_INSECURE
+      if [ -n "$security_mode_user_keystore" ]; then export QUAD_DDS_KEYSTORE="$security_mode_user_keystore"; fi
+      if [ -n "$security_mode_user_insecure" ]; then export QUAD_DDS_INSECURE="$security_mode_user_insecure"; fi
+      ;;
+    *)
+      echo "security mode '$mode': allowed secure, insecure, default" >&2
+      return 2
+      ;;
+  esac
+}
