@@ -13,6 +13,8 @@
 #   CPU per pair            plant + controller cpu_percent_of_one_core (each over its process's
 #                           lifetime: the flight plus discovery and shutdown): mean and max over
 #                           pairs, and the sum over all processes [% of one core]
+#   plant wall              each plant's wall_s: its flight of DURATION_S s at 1 kHz, stretched
+#                           when the loop cannot keep the rate, plus its wait for a first control
 #   load average            uptime before and after the N pairs flew
 # Environment: SKIP_BUILD=1 (use an existing build), BUILD_DIR (default build), OUT_DIR (default
 # results/bench_vehicles), QUAD_DDS_DOMAIN (default 224), NS, DURATION_S, SECURITY (secure,
@@ -132,23 +134,24 @@ for n in $ns; do
     pc="$(v cpu_percent_of_one_core "$po")" cc="$(v cpu_percent_of_one_core "$co")"
     pair_cpu=-
     if [ "$pc" != - ] && [ "$cc" != - ]; then pair_cpu="$(awk -v a="$pc" -v b="$cc" 'BEGIN { printf "%.1f", a + b }')"; fi
-    printf '%s %s %s %s %s %s %s %s %s %s %s\n' "$k" "${plant_rc[$((k - 1))]}" \
+    printf '%s %s %s %s %s %s %s %s %s %s %s %s\n' "$k" "${plant_rc[$((k - 1))]}" \
       "$(v loop_latency_p50_us "$po")" "$(v loop_latency_p99_us "$po")" \
       "$(v failsafe_entries "$po")" "$(v overruns "$po")" "$(v controls_missing "$po")" \
-      "$(v states_rejected "$co")" "${ignored:-0}" "$pc $cc" "$pair_cpu" >>"$dir/pairs.txt"
+      "$(v states_rejected "$co")" "${ignored:-0}" "$pc $cc" "$pair_cpu" "$(v wall_s "$po")" >>"$dir/pairs.txt"
   done
-  while read -r k rc p50 p99 fs ov miss srej cign pc cc pair; do
-    printf '  vehicle %2s: exit %s  loop latency p50 %7s  p99 %8s us  failsafe %3s  overruns %4s  missing %5s  foreign states %7s  foreign controls %7s  CPU plant %5s + controller %5s = %5s %%\n' \
-      "$k" "$rc" "$p50" "$p99" "$fs" "$ov" "$miss" "$srej" "$cign" "$pc" "$cc" "$pair"
+  while read -r k rc p50 p99 fs ov miss srej cign pc cc pair wall; do
+    printf '  vehicle %2s: exit %s  plant wall %6s s  loop latency p50 %7s  p99 %8s us  failsafe %3s  overruns %4s  missing %5s  foreign states %7s  foreign controls %7s  CPU plant %5s + controller %5s = %5s %%\n' \
+      "$k" "$rc" "$wall" "$p50" "$p99" "$fs" "$ov" "$miss" "$srej" "$cign" "$pc" "$cc" "$pair"
   done <"$dir/pairs.txt"
   col() { awk -v c="$1" '$c != "" && $c != "-" { print $c }' "$dir/pairs.txt"; }
   sum() { col "$1" | awk '{ s += $1 } END { printf "%g", s }'; }
   read -r p50_med _ p50_max < <(col 3 | stats)
   read -r p99_med _ p99_max < <(col 4 | stats)
   read -r _ cpu_mean cpu_max < <(col 12 | stats)
+  read -r _ _ wall_max < <(col 13 | stats)
   cpu_total="$(col 12 | awk '{ s += $1 } END { printf "%.1f", s }')"
-  printf '  N = %s: loop latency p50 median %s max %s us, p99 median %s max %s us; failsafe entries %s; overruns %s; controls missing %s; foreign states %s, foreign controls %s; CPU per pair mean %s max %s %%, all %s %% of one core\n' \
-    "$n" "$p50_med" "$p50_max" "$p99_med" "$p99_max" "$(sum 5)" "$(sum 6)" "$(sum 7)" "$(sum 8)" \
+  printf '  N = %s: plant wall max %s s; loop latency p50 median %s max %s us, p99 median %s max %s us; failsafe entries %s; overruns %s; controls missing %s; foreign states %s, foreign controls %s; CPU per pair mean %s max %s %%, all %s %% of one core\n' \
+    "$n" "$wall_max" "$p50_med" "$p50_max" "$p99_med" "$p99_max" "$(sum 5)" "$(sum 6)" "$(sum 7)" "$(sum 8)" \
     "$(sum 9)" "$cpu_mean" "$cpu_max" "$cpu_total"
   sleep 1  # the sockets of this N's participants are gone before the next N starts
 done
