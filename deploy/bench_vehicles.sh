@@ -10,9 +10,13 @@
 #   foreign samples         states of other vehicles the controllers received and dropped
 #                           (states_rejected) and controls of other vehicles the plants ignored
 #                           (their log): what per-vehicle scoping removes
-#   CPU per pair            plant + controller cpu_percent_of_one_core (each over its process's
-#                           lifetime: the flight plus discovery and shutdown): mean and max over
-#                           pairs, and the sum over all processes [% of one core]
+#   CPU per pair in flight  plant + controller CPU time over a window inside the flight (from
+#                           /proc/PID/stat: from 1 s after the last plant's loop started, for
+#                           DURATION_S - 3 s; needs DURATION_S >= 4): mean and max over the pairs,
+#                           and the sum over all processes [% of one core]
+#   CPU per pair, lifetime  the same from the summaries' cpu_percent_of_one_core (each over its
+#                           process's lifetime: the flight plus discovery, security handshakes
+#                           and shutdown)
 #   plant wall              each plant's wall_s: its flight of DURATION_S s at 1 kHz, stretched
 #                           when the loop cannot keep the rate, plus its wait for a first control
 #   load average            uptime before and after the N pairs flew
@@ -74,6 +78,27 @@ wait_bounded() {
 }
 # v KEY FILE: the value of KEY in a key=value summary, "-" when absent.
 v() { local x; x="$(grep -E "^$1=" "$2" 2>/dev/null | tail -1 | cut -d= -f2)" || true; echo "${x:--}"; }
+clk_tck="$(getconf CLK_TCK)"
+# cpu_ticks PID: user + system CPU time of a running process [clock ticks], "-" when it has ended.
+cpu_ticks() {
+  local st f
+  st="$(cat "/proc/$1/stat" 2>/dev/null)" || { echo -; return; }
+  read -r -a f <<<"${st##*) }"  # f[0] is field 3 (state): utime and stime are fields 14 and 15
+  echo $((f[11] + f[12]))
+}
+now() { date +%s.%N; }
+declare -A t0=() t1=()  # CPU ticks of each service at the start and the end of the window
+w0=0 w1=0               # the window's start and end [s]
+# window_cpu PID: its CPU in the window [% of one core], "-" without one.
+window_cpu() {
+  local a="${t0[$1]:--}" b="${t1[$1]:--}"
+  if [ "$a" = - ] || [ "$b" = - ]; then echo -; return; fi
+  awk -v a="$a" -v b="$b" -v t="$clk_tck" -v w0="$w0" -v w1="$w1" \
+    'BEGIN { printf "%.1f", 100 * (b - a) / t / (w1 - w0) }'
+}
+plus() {  # plus A B: A + B, "-" when either is "-"
+  if [ "$1" = - ] || [ "$2" = - ]; then echo -; else awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", a + b }'; fi
+}
 # stats: reads numbers, one a line; prints "median mean max" (empty input: "- - -").
 stats() {
   sort -g | awk '{ x[NR] = $1; s += $1 } END {
@@ -104,6 +129,24 @@ for n in $ns; do
       >"$dir/plant$k.out" 2>"$dir/plant$k.log" &
     plants+=($!); live+=($!)
   done
+  # The in-flight CPU window: from 1 s after every plant's loop started, for DURATION_S - 3 s (it
+  # ends inside every flight when the plants started within 2 s of each other).
+  pids=("${plants[@]}" "${controllers[@]}")
+  t0=() t1=()
+  window="$(awk -v d="$duration" 'BEGIN { if (d >= 4) print d - 3; else print "" }')"
+  if [ -n "$window" ]; then
+    end=$((SECONDS + 60))
+    while [ "$(grep -l 'real-time loop starts' "$dir"/plant*.log 2>/dev/null | wc -l)" -lt "$n" ] &&
+          [ "$SECONDS" -lt "$end" ]; do
+      sleep 0.1
+    done
+    sleep 1
+    w0="$(now)"
+    for p in "${pids[@]}"; do t0[$p]="$(cpu_ticks "$p")"; done
+    sleep "$window"
+    w1="$(now)"
+    for p in "${pids[@]}"; do t1[$p]="$(cpu_ticks "$p")"; done
+  fi
   # A plant ends by itself: after its flight, or after plant.start_timeout_s (30 s) without a
   # first control. Past that bound (and 30 s of slack for a loaded machine) it is interrupted.
   if ! wait_bounded $((30 + ${duration%.*} + 30)) "${plants[@]}"; then
@@ -131,28 +174,31 @@ for n in $ns; do
   for k in $(seq 1 "$n"); do
     po="$dir/plant$k.out" co="$dir/controller$k.out"
     ignored="$(sed -nE 's/.*ignored ([0-9]+) controls addressed to other vehicles.*/\1/p' "$dir/plant$k.log" | tail -1)"
-    pc="$(v cpu_percent_of_one_core "$po")" cc="$(v cpu_percent_of_one_core "$co")"
-    pair_cpu=-
-    if [ "$pc" != - ] && [ "$cc" != - ]; then pair_cpu="$(awk -v a="$pc" -v b="$cc" 'BEGIN { printf "%.1f", a + b }')"; fi
-    printf '%s %s %s %s %s %s %s %s %s %s %s %s\n' "$k" "${plant_rc[$((k - 1))]}" \
-      "$(v loop_latency_p50_us "$po")" "$(v loop_latency_p99_us "$po")" \
-      "$(v failsafe_entries "$po")" "$(v overruns "$po")" "$(v controls_missing "$po")" \
-      "$(v states_rejected "$co")" "${ignored:-0}" "$pc $cc" "$pair_cpu" "$(v wall_s "$po")" >>"$dir/pairs.txt"
+    pw="$(window_cpu "${plants[$((k - 1))]}")" cw="$(window_cpu "${controllers[$((k - 1))]}")"
+    pl="$(v cpu_percent_of_one_core "$po")" cl="$(v cpu_percent_of_one_core "$co")"
+    # columns: 1 k, 2 exit, 3 wall, 4 p50, 5 p99, 6 failsafe, 7 overruns, 8 missing, 9 foreign
+    # states, 10 foreign controls, 11-13 in-flight CPU plant / controller / pair, 14-16 lifetime
+    echo "$k ${plant_rc[$((k - 1))]} $(v wall_s "$po") $(v loop_latency_p50_us "$po")" \
+         "$(v loop_latency_p99_us "$po") $(v failsafe_entries "$po") $(v overruns "$po")" \
+         "$(v controls_missing "$po") $(v states_rejected "$co") ${ignored:-0}" \
+         "$pw $cw $(plus "$pw" "$cw") $pl $cl $(plus "$pl" "$cl")" >>"$dir/pairs.txt"
   done
-  while read -r k rc p50 p99 fs ov miss srej cign pc cc pair wall; do
-    printf '  vehicle %2s: exit %s  plant wall %6s s  loop latency p50 %7s  p99 %8s us  failsafe %3s  overruns %4s  missing %5s  foreign states %7s  foreign controls %7s  CPU plant %5s + controller %5s = %5s %%\n' \
-      "$k" "$rc" "$wall" "$p50" "$p99" "$fs" "$ov" "$miss" "$srej" "$cign" "$pc" "$cc" "$pair"
+  while read -r k rc wall p50 p99 fs ov miss srej cign pw cw pairw pl cl pairl; do
+    printf '  vehicle %2s: exit %s, wall %6s s; loop latency p50 %7s p99 %8s us; failsafe %3s, overruns %4s, missing %5s; foreign states %6s, controls %6s; CPU in flight %5s + %5s = %5s %%, lifetime %5s + %5s = %5s %%\n' \
+      "$k" "$rc" "$wall" "$p50" "$p99" "$fs" "$ov" "$miss" "$srej" "$cign" "$pw" "$cw" "$pairw" "$pl" "$cl" "$pairl"
   done <"$dir/pairs.txt"
   col() { awk -v c="$1" '$c != "" && $c != "-" { print $c }' "$dir/pairs.txt"; }
   sum() { col "$1" | awk '{ s += $1 } END { printf "%g", s }'; }
-  read -r p50_med _ p50_max < <(col 3 | stats)
-  read -r p99_med _ p99_max < <(col 4 | stats)
-  read -r _ cpu_mean cpu_max < <(col 12 | stats)
-  read -r _ _ wall_max < <(col 13 | stats)
-  cpu_total="$(col 12 | awk '{ s += $1 } END { printf "%.1f", s }')"
-  printf '  N = %s: plant wall max %s s; loop latency p50 median %s max %s us, p99 median %s max %s us; failsafe entries %s; overruns %s; controls missing %s; foreign states %s, foreign controls %s; CPU per pair mean %s max %s %%, all %s %% of one core\n' \
-    "$n" "$wall_max" "$p50_med" "$p50_max" "$p99_med" "$p99_max" "$(sum 5)" "$(sum 6)" "$(sum 7)" "$(sum 8)" \
-    "$(sum 9)" "$cpu_mean" "$cpu_max" "$cpu_total"
+  read -r _ _ wall_max < <(col 3 | stats)
+  read -r p50_med _ p50_max < <(col 4 | stats)
+  read -r p99_med _ p99_max < <(col 5 | stats)
+  read -r _ cpuw_mean cpuw_max < <(col 13 | stats)
+  read -r _ cpul_mean cpul_max < <(col 16 | stats)
+  echo "  N = $n: longest plant wall $wall_max s; loop latency p50 median $p50_med max $p50_max us," \
+       "p99 median $p99_med max $p99_max us; failsafe entries $(sum 6), overruns $(sum 7)," \
+       "controls missing $(sum 8); foreign states $(sum 9), foreign controls $(sum 10)"
+  echo "  N = $n: CPU per pair in flight mean $cpuw_mean max $cpuw_max %, all pairs $(sum 13) %;" \
+       "lifetime mean $cpul_mean max $cpul_max %, all pairs $(sum 16) % of one core"
   sleep 1  # the sockets of this N's participants are gone before the next N starts
 done
 exit "$status"
