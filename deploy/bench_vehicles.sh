@@ -42,6 +42,10 @@ bin="$build/services"
 for b in plant/quad_plant controller/quad_controller; do
   [ -x "$bin/$b" ] || { echo "bench_vehicles: $bin/$b missing (build first, or set BUILD_DIR)" >&2; exit 1; }
 done
+if ! [[ "$duration" =~ ^[0-9]+(\.[0-9]+)?$ ]] || awk -v d="$duration" 'BEGIN { exit !(d <= 0) }'; then
+  echo "bench_vehicles: DURATION_S '$duration': allowed a number of seconds > 0" >&2
+  exit 2
+fi
 for n in $ns; do
   if ! [[ "$n" =~ ^[1-9][0-9]*$ ]] || [ "$n" -gt 64 ]; then
     echo "bench_vehicles: NS entry '$n': allowed whole numbers in [1, 64]" >&2
@@ -143,7 +147,9 @@ for n in $ns; do
     sleep 1
     w0="$(now)"
     for p in "${pids[@]}"; do t0[$p]="$(cpu_ticks "$p")"; done
-    sleep "$window"
+    sleep "$window" &
+    live+=($!)
+    wait $!  # a signal's trap runs at once, not after the sleep
     w1="$(now)"
     for p in "${pids[@]}"; do t1[$p]="$(cpu_ticks "$p")"; done
   fi
