@@ -22,7 +22,8 @@
 #   load average            uptime before and after the N pairs flew
 # Environment: SKIP_BUILD=1 (use an existing build), BUILD_DIR (default build), OUT_DIR (default
 # results/bench_vehicles), QUAD_DDS_DOMAIN (default 224), NS, DURATION_S, SECURITY (secure,
-# insecure or default: deploy/security_mode.sh; default: default), SERVICE_FLAGS (further flags
+# insecure or default: deploy/security_mode.sh; default: secure, with $QUAD_DDS_KEYSTORE or
+# OUT_DIR/keystore made on first use), SERVICE_FLAGS (further flags
 # for every plant and controller, word-split, e.g. "--log-level warn"), QUAD_DDS_PROFILES.
 # Exit status: 0 when every plant ended with 0, else 1 (the figures are printed either way).
 set -euo pipefail
@@ -36,7 +37,7 @@ out="${OUT_DIR:-$root/results/bench_vehicles}"
 export QUAD_DDS_DOMAIN="${QUAD_DDS_DOMAIN:-224}"
 ns="${NS:-1 2 4 8}"
 duration="${DURATION_S:-10}"
-security="${SECURITY:-default}"
+security="${SECURITY:-secure}"
 read -r -a service_flags <<<"${SERVICE_FLAGS:-}"
 bin="$build/services"
 for b in plant/quad_plant controller/quad_controller; do

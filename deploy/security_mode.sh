@@ -3,8 +3,8 @@
 #
 #   security_mode MODE KEYSTORE
 #     secure    QUAD_DDS_KEYSTORE = the caller's $QUAD_DDS_KEYSTORE if it was set when this file
-#               was sourced, else KEYSTORE, created with deploy/make_keystore.sh when it does not
-#               exist yet; QUAD_DDS_INSECURE unset
+#               was sourced, else KEYSTORE, made with deploy/make_keystore.sh on first use (its
+#               output in KEYSTORE.make.log); QUAD_DDS_INSECURE unset
 #     insecure  QUAD_DDS_INSECURE=1; QUAD_DDS_KEYSTORE unset
 #     default   the caller's environment as it was when this file was sourced (the services'
 #               own default)
@@ -23,15 +23,10 @@ security_mode() {
       unset QUAD_DDS_INSECURE
       if [ -n "$security_mode_user_keystore" ]; then
         keystore="$security_mode_user_keystore"
-      elif [ ! -d "$keystore" ]; then
-        local make="$security_mode_root/deploy/make_keystore.sh"
-        if [ ! -x "$make" ]; then
-          echo "security_mode secure: no keystore at $keystore and no $make to create one" \
-               "(set QUAD_DDS_KEYSTORE to an existing keystore)" >&2
-          return 2
-        fi
-        "$make" "$keystore" >"$keystore.make.log" 2>&1 || {
-          echo "security_mode secure: $make $keystore failed:" >&2
+      else
+        # make_keystore.sh does nothing when the keystore is complete.
+        bash "$security_mode_root/deploy/make_keystore.sh" "$keystore" >"$keystore.make.log" 2>&1 || {
+          echo "security_mode secure: deploy/make_keystore.sh $keystore failed:" >&2
           cat "$keystore.make.log" >&2
           return 2
         }
