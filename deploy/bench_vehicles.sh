@@ -10,10 +10,10 @@
 #   foreign samples         states of other vehicles the controllers received and dropped
 #                           (states_rejected) and controls of other vehicles the plants ignored
 #                           (their log): what per-vehicle scoping removes
-#   CPU per pair in flight  plant + controller CPU time over a window inside the flight (from
-#                           /proc/PID/stat: from 1 s after the last plant's loop started, for
-#                           DURATION_S - 3 s; needs DURATION_S >= 4): mean and max over the pairs,
-#                           and the sum over all processes [% of one core]
+#   CPU per pair in flight  plant + controller CPU time over a window inside every flight (from
+#                           /proc/PID/stat: from 1 s after the last plant's loop started to 1 s
+#                           before the first one's DURATION_S end; none if under 1 s): mean and
+#                           max over the pairs, and the sum over all processes [% of one core]
 #   CPU per pair, lifetime  the same from the summaries' cpu_percent_of_one_core (each over its
 #                           process's lifetime: the flight plus discovery, security handshakes
 #                           and shutdown)
@@ -134,18 +134,40 @@ for n in $ns; do
       >"$dir/plant$k.out" 2>"$dir/plant$k.log" &
     plants+=($!); live+=($!)
   done
-  # The in-flight CPU window: from 1 s after every plant's loop started, for DURATION_S - 3 s (it
-  # ends inside every flight when the plants started within 2 s of each other).
-  pids=("${plants[@]}" "${controllers[@]}")
+  # The in-flight CPU window: from 1 s after the last plant's loop started to 1 s before the
+  # first one's flight of DURATION_S would end (a loop that falls behind only flies longer);
+  # none when that is shorter than 1 s. Plants whose loop has not started 3 s after the first
+  # one's (no first control yet: a slow or failed handshake) and their controllers are left out.
   t0=() t1=()
-  window="$(awk -v d="$duration" 'BEGIN { if (d >= 4) print d - 3; else print "" }')"
-  if [ -n "$window" ]; then
-    end=$((SECONDS + 60))
-    while [ "$(grep -l 'real-time loop starts' "$dir"/plant*.log 2>/dev/null | wc -l)" -lt "$n" ] &&
-          [ "$SECONDS" -lt "$end" ]; do
-      sleep 0.1
+  first="" last="" end=$((SECONDS + 60))
+  declare -A seen=()
+  while [ "${#seen[@]}" -lt "$n" ] && [ "$SECONDS" -lt "$end" ]; do
+    if [ -n "$first" ] && awk -v f="$first" -v t="$(now)" 'BEGIN { exit !(t > f + 3) }'; then break; fi
+    for k in $(seq 1 "$n"); do
+      [ -n "${seen[$k]:-}" ] && continue
+      if grep -q 'real-time loop starts' "$dir/plant$k.log" 2>/dev/null; then
+        seen[$k]=started
+        last="$(now)"
+        first="${first:-$last}"
+      elif ! kill -0 "${plants[$((k - 1))]}" 2>/dev/null; then
+        seen[$k]=ended
+      fi
     done
-    sleep 1
+    sleep 0.05
+  done
+  pids=()
+  for k in $(seq 1 "$n"); do
+    if [ "${seen[$k]:-}" = started ]; then pids+=("${plants[$((k - 1))]}" "${controllers[$((k - 1))]}"); fi
+  done
+  unset seen
+  lead="" window=""
+  if [ -n "$first" ]; then
+    read -r lead window < <(awk -v f="$first" -v l="$last" -v d="$duration" -v t="$(now)" 'BEGIN {
+      ws = (l + 1 > t) ? l + 1 : t; we = f + d - 1
+      if (we - ws >= 1) printf "%.3f %.3f\n", ws - t, we - ws; else print "" }') || true
+  fi
+  if [ -n "$window" ]; then
+    sleep "$lead"
     w0="$(now)"
     for p in "${pids[@]}"; do t0[$p]="$(cpu_ticks "$p")"; done
     sleep "$window" &
@@ -203,7 +225,8 @@ for n in $ns; do
   read -r _ cpul_mean cpul_max < <(col 16 | stats)
   echo "  N = $n: longest plant wall $wall_max s; loop latency p50 median $p50_med max $p50_max us," \
        "p99 median $p99_med max $p99_max us; failsafe entries $(sum 6), overruns $(sum 7)," \
-       "controls missing $(sum 8); foreign states $(sum 9), foreign controls $(sum 10)"
+       "controls missing $(sum 8); foreign states $(sum 9), foreign controls $(sum 10);" \
+       "plants ending other than 0: $(awk '$2 != 0 { printf "%s vehicle %s (exit %s)", n++ ? "," : "", $1, $2 } END { if (!n) printf "none" }' "$dir/pairs.txt")"
   echo "  N = $n: CPU per pair in flight mean $cpuw_mean max $cpuw_max %, all pairs $(sum 13) %;" \
        "lifetime mean $cpul_mean max $cpul_max %, all pairs $(sum 16) % of one core"
   sleep 1  # the sockets of this N's participants are gone before the next N starts
