@@ -226,7 +226,7 @@ for n in $ns; do
   echo "  N = $n: longest plant wall $wall_max s; loop latency p50 median $p50_med max $p50_max us," \
        "p99 median $p99_med max $p99_max us; failsafe entries $(sum 6), overruns $(sum 7)," \
        "controls missing $(sum 8); foreign states $(sum 9), foreign controls $(sum 10);" \
-       "plants ending other than 0: $(awk '$2 != 0 { printf "%s vehicle %s (exit %s)", n++ ? "," : "", $1, $2 } END { if (!n) printf "none" }' "$dir/pairs.txt")"
+       "plants ending other than 0: $(awk '$2 != 0 { printf "%svehicle %s (exit %s)", n++ ? ", " : "", $1, $2 } END { if (!n) printf "none" }' "$dir/pairs.txt")"
   echo "  N = $n: CPU per pair in flight mean $cpuw_mean max $cpuw_max %, all pairs $(sum 13) %;" \
        "lifetime mean $cpul_mean max $cpul_max %, all pairs $(sum 16) % of one core"
   sleep 1  # the sockets of this N's participants are gone before the next N starts
