@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Sourced by the benchmark scripts (deploy/bench_latency.sh, deploy/bench_vehicles.sh): sets the
 # environment through which the DDS services choose DDS-Security, for one run.
 #
