@@ -17,7 +17,9 @@
 # of each service, then per mode the median over its rounds and, with both modes, the ratio
 # secure / insecure of the median p50 (target <= 1.5). A mode is one of deploy/security_mode.sh:
 # secure (the keystore of $QUAD_DDS_KEYSTORE, else OUT_DIR/keystore, created once with
-# deploy/make_keystore.sh), insecure (QUAD_DDS_INSECURE=1) or default (the services' default).
+# deploy/make_keystore.sh), secure-sign / secure-none (RTPS messages authenticated only / not
+# protected: KEYSTORE_PROTECTION of make_keystore.sh), insecure (QUAD_DDS_INSECURE=1) or
+# default (the services' default); each secure-* mode is also compared with insecure.
 # Outputs in OUT_DIR/<mode>.<round>/; the machine floor is measured once, after the last run.
 #
 # Environment: as deploy/run_system.sh (SKIP_BUILD=1, QUAD_DDS_DOMAIN, OUT_DIR, CONFIG,
@@ -74,8 +76,10 @@ mkdir -p "$out"
 # shellcheck source=deploy/security_mode.sh
 source "$root/deploy/security_mode.sh"
 for m in $modes; do
-  case "$m" in secure | insecure | default) ;; *)
-    echo "bench_latency: MODES entry '$m': allowed secure, insecure, default" >&2; exit 2 ;;
+  case "$m" in secure | secure-sign | secure-none | insecure | default) ;; *)
+    echo "bench_latency: MODES entry '$m': allowed secure, secure-sign, secure-none, insecure," \
+      "default" >&2
+    exit 2 ;;
   esac
 done
 echo "== security comparison: ${rounds} rounds of MODES=\"$modes\", ${duration} s each at 1 kHz over" \
@@ -95,7 +99,7 @@ for r in $(seq 1 "$rounds"); do
          "$(v cpu_percent_of_one_core "$dir/monitor.out")" "$(v failsafe_entries "$p")"
          "$(v overruns "$p")")
     echo "${row[*]}" >>"$table"
-    printf '%-8s round %s: loop latency p50 %8s  p99 %9s us;  CPU plant %5s  controller %5s  monitor %5s %%;  failsafe %s  overruns %s;  load average %s\n' \
+    printf '%-11s round %s: loop latency p50 %8s  p99 %9s us;  CPU plant %5s  controller %5s  monitor %5s %%;  failsafe %s  overruns %s;  load average %s\n' \
       "${row[@]}" "$load"
   done
 done
@@ -109,11 +113,14 @@ seen=""
 for m in $modes; do
   case " $seen " in *" $m "*) continue ;; esac
   seen="$seen $m"
-  printf '%-8s loop latency p50 %8s  p99 %9s us;  CPU plant %5s  controller %5s  monitor %5s %%\n' \
+  printf '%-11s loop latency p50 %8s  p99 %9s us;  CPU plant %5s  controller %5s  monitor %5s %%\n' \
     "$m" "$(median "$m" 3)" "$(median "$m" 4)" "$(median "$m" 5)" "$(median "$m" 6)" "$(median "$m" 7)"
 done
-s50="$(median secure 3)" i50="$(median insecure 3)"
-if [ "$s50" != - ] && [ "$i50" != - ]; then
-  awk -v s="$s50" -v i="$i50" 'BEGIN { r = s / i; printf "secure / insecure loop latency p50: %.2f (target <= 1.5: %s)\n", r, (r <= 1.5) ? "met" : "NOT met" }'
-fi
+i50="$(median insecure 3)"
+for m in secure secure-sign secure-none; do
+  s50="$(median "$m" 3)"
+  if [ "$s50" != - ] && [ "$i50" != - ]; then
+    awk -v s="$s50" -v i="$i50" -v m="$m" 'BEGIN { r = s / i; printf "%s / insecure loop latency p50: %.2f (target <= 1.5: %s)\n", m, r, (r <= 1.5) ? "met" : "NOT met" }'
+  fi
+done
 floor "$out/wakeup.out"

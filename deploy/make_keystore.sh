@@ -23,11 +23,16 @@
 #                       YYYYMMDDHHMMSSZ (for tests of expired identities); default: from a
 #                       day ago to DAYS from now
 #   KEYSTORE_CN_PREFIX  common-name prefix of the CA and the identities ("quad_sdre")
+#   KEYSTORE_PROTECTION protection of every RTPS message: ENCRYPT (default: encrypted and
+#                       authenticated), SIGN (authenticated only) or NONE (authentication and
+#                       access control at discovery only; the data travels in clear and
+#                       unauthenticated: for latency tests on a closed network, see
+#                       docs/security.md, Cost)
 # Exit status: 0 done, 2 bad arguments, 1 an openssl step failed.
 set -euo pipefail
 
 usage() {
-  sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"
 }
 
 force=0
@@ -74,6 +79,12 @@ for var in KEYSTORE_NOT_BEFORE KEYSTORE_NOT_AFTER; do
     echo "make_keystore.sh: $var='$val' must be YYYYMMDDHHMMSSZ (UTC)" >&2; exit 2
   fi
 done
+protection="${KEYSTORE_PROTECTION:-ENCRYPT}"
+case "$protection" in
+  ENCRYPT|SIGN|NONE) ;;
+  *) echo "make_keystore.sh: KEYSTORE_PROTECTION='$protection': allowed ENCRYPT, SIGN, NONE" >&2
+     exit 2 ;;
+esac
 cn="${KEYSTORE_CN_PREFIX:-quad_sdre}"
 if ! [[ "$cn" =~ ^[A-Za-z0-9_.-]{1,40}$ ]]; then
   echo "make_keystore.sh: KEYSTORE_CN_PREFIX='$cn' must be 1-40 of [A-Za-z0-9_.-]" >&2; exit 2
@@ -160,7 +171,7 @@ sign() {  # S/MIME-signed document, as the builtin access control plugin reads i
 
 # Governance: only authenticated participants join (join access control), discovery and
 # liveliness are encrypted, every RTPS message is encrypted and authenticated (rtps protection
-# ENCRYPT), and each topic is read and written only as the permissions allow. Payload and
+# ENCRYPT, or as KEYSTORE_PROTECTION says), and each topic is read and written only as the permissions allow. Payload and
 # submessage protection are NONE: the whole message is already protected once.
 cat >"$dir/governance.xml" <<EOF
 <?xml version="1.0" encoding="UTF-8"?>
@@ -173,7 +184,7 @@ cat >"$dir/governance.xml" <<EOF
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <rtps_protection_kind>$protection</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
@@ -243,4 +254,5 @@ chmod 600 "$dir/ca_key.pem" "$dir"/*/key.pem
 chmod 644 "$dir/ca.pem" "$dir/governance.p7s" "$dir/governance.xml" "$dir"/*/cert.pem \
   "$dir"/*/permissions.*
 chmod 755 "$dir" "$dir"/*/
-echo "keystore $dir created: roles $roles, vehicles $vehicles, identities valid $cert_start .. $cert_end"
+echo "keystore $dir created: roles $roles, vehicles $vehicles, RTPS protection $protection," \
+  "identities valid $cert_start .. $cert_end"

@@ -9,6 +9,10 @@
 #     insecure  QUAD_DDS_INSECURE=1; QUAD_DDS_KEYSTORE unset
 #     default   the caller's environment as it was when this file was sourced (the services'
 #               own default)
+#     secure-sign, secure-none  as secure with a keystore KEYSTORE-sign / KEYSTORE-none made
+#               with KEYSTORE_PROTECTION=SIGN / NONE (deploy/make_keystore.sh): RTPS messages
+#               authenticated only, or not protected (authentication and access control at
+#               discovery only)
 #   Any other MODE is an error (return status 2, message on stderr).
 #
 # Every service (quad_plant, quad_controller, quad_monitor, quadctl) reads these two variables
@@ -20,6 +24,19 @@ security_mode_user_insecure="${QUAD_DDS_INSECURE:-}"
 security_mode() {
   local mode="$1" keystore="$2"
   case "$mode" in
+    secure-sign | secure-none)
+      unset QUAD_DDS_INSECURE
+      local protection="SIGN"
+      if [ "$mode" = secure-none ]; then protection="NONE"; fi
+      keystore="$keystore-${mode#secure-}"
+      KEYSTORE_PROTECTION="$protection" bash "$security_mode_root/deploy/make_keystore.sh" \
+        "$keystore" >"$keystore.make.log" 2>&1 || {
+        echo "security_mode $mode: deploy/make_keystore.sh $keystore failed:" >&2
+        cat "$keystore.make.log" >&2
+        return 2
+      }
+      export QUAD_DDS_KEYSTORE="$keystore"
+      ;;
     secure)
       unset QUAD_DDS_INSECURE
       if [ -n "$security_mode_user_keystore" ]; then
@@ -44,7 +61,7 @@ security_mode() {
       if [ -n "$security_mode_user_insecure" ]; then export QUAD_DDS_INSECURE="$security_mode_user_insecure"; fi
       ;;
     *)
-      echo "security mode '$mode': allowed secure, insecure, default" >&2
+      echo "security mode '$mode': allowed secure, secure-sign, secure-none, insecure, default" >&2
       return 2
       ;;
   esac
