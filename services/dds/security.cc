@@ -111,8 +111,8 @@ std::string verifiedDocument(const std::string& file, X509* ca, const std::strin
   }
   X509_VERIFY_PARAM_set_time(X509_STORE_get0_param(store.get()), now);
   Bio out(BIO_new(BIO_s_mem()));
-  if (!out || PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(),
-                           PKCS7_TEXT) != 1) {
+  if (!out ||
+      PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
     fail(file, "is not signed by the keystore's CA '" + ca_file + "'" + opensslError());
   }
   char* data = nullptr;
@@ -134,14 +134,10 @@ std::string element(const std::string& xml, const std::string& tag) {
 
 const char* roleName(DdsRole role) {
   switch (role) {
-    case DdsRole::kPlant:
-      return "plant";
-    case DdsRole::kController:
-      return "controller";
-    case DdsRole::kMonitor:
-      return "monitor";
-    case DdsRole::kOperator:
-      return "operator";
+    case DdsRole::kPlant: return "plant";
+    case DdsRole::kController: return "controller";
+    case DdsRole::kMonitor: return "monitor";
+    case DdsRole::kOperator: return "operator";
   }
   return "unknown";
 }
@@ -164,8 +160,7 @@ SecurityFiles keystoreFiles(const std::string& dir, DdsRole role) {
 
 void checkKeystore(const SecurityFiles& files, std::optional<int64_t> now_unix_s) {
   ERR_clear_error();
-  const std::time_t now =
-      now_unix_s ? static_cast<std::time_t>(*now_unix_s) : std::time(nullptr);
+  const std::time_t now = now_unix_s ? static_cast<std::time_t>(*now_unix_s) : std::time(nullptr);
   Cert ca = readCertificate(files.ca);
   checkValidity(files.ca, ca.get(), now);
 
@@ -174,9 +169,8 @@ void checkKeystore(const SecurityFiles& files, std::optional<int64_t> now_unix_s
   if (X509_check_issued(ca.get(), cert.get()) != X509_V_OK ||
       X509_verify(cert.get(), X509_get0_pubkey(ca.get())) != 1) {
     ERR_clear_error();
-    fail(files.certificate,
-         "identity certificate is not signed by the keystore's CA '" + files.ca +
-             "' (a certificate of another keystore?)");
+    fail(files.certificate, "identity certificate is not signed by the keystore's CA '" + files.ca +
+                                "' (a certificate of another keystore?)");
   }
 
   {
@@ -217,8 +211,7 @@ void addSecurityProperties(const SecurityFiles& files,
   p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(files.ca));
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file(files.governance));
-  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions",
-                 file(files.permissions));
+  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(files.permissions));
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 

@@ -7,8 +7,9 @@
 // cryptography builtin.AES-GCM-GMAC). docs/security.md has the governance, the permissions of
 // each role and the partitions per vehicle.
 
-#include <cstdint>
 #include <fastdds/rtps/attributes/PropertyPolicy.h>
+
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>

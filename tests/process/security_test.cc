@@ -95,14 +95,15 @@ TEST(Security, AnOutsiderWithoutCertificateReadsNothingAndChangesNothing) {
   outsider->createReader(quad::services::kPlantReportTopic, {}, &reports_read, mask);
   dds::DataWriter* state_writer =
       outsider->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
-  dds::DataWriter* control_writer = outsider->createWriter(quad::services::kControlCommandTopic,
-                                                           quad::services::Deadline{0.001});
+  dds::DataWriter* control_writer =
+      outsider->createWriter(quad::services::kControlCommandTopic, quad::services::Deadline{0.001});
   dds::DataWriter* swap_writer = outsider->createWriter(quad::services::kSwapRequestTopic);
   states_read.own = state_writer->get_instance_handle();
   controls_read.own = control_writer->get_instance_handle();
 
-  const std::vector<std::string> common = {"--config", dir.path() + "/system.pb.txt", "--domain",
-                                           domain, "--profiles", QUAD_PROFILES_FILE};
+  const std::vector<std::string> common = {"--config",   dir.path() + "/system.pb.txt",
+                                           "--domain",   domain,
+                                           "--profiles", QUAD_PROFILES_FILE};
   std::vector<std::string> argv = {QUAD_CONTROLLER_BIN};
   argv.insert(argv.end(), common.begin(), common.end());
   ChildProcess controller;
@@ -239,7 +240,7 @@ void makeKeystore(const std::string& dir, const quad::testing::EnvVars& env = {}
 // quad_controller started with `args` (and the environment `env` on top of a clean one): its
 // exit status and stderr. The controller checks its keystore before it joins the domain.
 quad::testing::RunResult controllerWith(const std::vector<std::string>& args,
-                                     const quad::testing::EnvVars& env = {}) {
+                                        const quad::testing::EnvVars& env = {}) {
   std::vector<std::string> argv = {QUAD_CONTROLLER_BIN, "--domain", "102"};
   argv.insert(argv.end(), args.begin(), args.end());
   quad::testing::EnvVars e = env;
@@ -250,7 +251,8 @@ quad::testing::RunResult controllerWith(const std::vector<std::string>& args,
 
 void expectRefused(const quad::testing::RunResult& r, const std::vector<std::string>& needles) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << n << " in:\n" << r.err;
+  for (const auto& n : needles)
+    EXPECT_NE(r.err.find(n), std::string::npos) << n << " in:\n" << r.err;
 }
 
 // GIVEN keystores whose controller identity is expired, not yet valid, of another keystore's CA,
@@ -362,15 +364,15 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
   const std::string other = tmp.path() + "/other";
   makeKeystore(other);
   ChildProcess controller;
-  controller.start({QUAD_CONTROLLER_BIN, "--domain", "104"}, {},
-                   tmp.path() + "/controller.out", tmp.path() + "/controller.err");
-  ASSERT_TRUE(quad::testing::waitForFileContains(tmp.path() + "/controller.err",
-                                                 "law at start-up", 30s))
+  controller.start({QUAD_CONTROLLER_BIN, "--domain", "104"}, {}, tmp.path() + "/controller.out",
+                   tmp.path() + "/controller.err");
+  ASSERT_TRUE(
+      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
       << readFile(tmp.path() + "/controller.err");
-  const auto r = runToCompletion({QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other,
-                                  "--topic", "quad/vehicle_state", "--kind", "random", "--count",
-                                  "5", "--wait", "5", "--readers", "1"},
-                                 {}, 60s);
+  const auto r = runToCompletion(
+      {QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other, "--topic", "quad/vehicle_state",
+       "--kind", "random", "--count", "5", "--wait", "5", "--readers", "1"},
+      {}, 60s);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.err.find("fewer than 1 readers"), std::string::npos) << r.err;
   controller.signal(SIGINT);
@@ -379,9 +381,8 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
   const auto hostile_kv = parseKeyValues(r.out);
   EXPECT_EQ(number(kv, "states_received"), 0);
   EXPECT_EQ(number(kv, "malformed_samples"), 0);
-  EXPECT_GE(number(kv, "unauthorized_participants") +
-                number(hostile_kv, "unauthorized_participants"),
-            1);
+  EXPECT_GE(
+      number(kv, "unauthorized_participants") + number(hostile_kv, "unauthorized_participants"), 1);
   const std::string logs = readFile(tmp.path() + "/controller.err") + r.err;
   EXPECT_NE(logs.find("failed DDS-Security authentication"), std::string::npos) << logs;
 }

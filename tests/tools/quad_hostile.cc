@@ -20,9 +20,9 @@
 //                         variable-length field (right after the key for the fixed-size types)
 //   long-string           a 2000-character string at that field
 //
-// stdout: key=value lines at exit: samples_sent, readers_matched, unauthorized_participants. Exit 0 when every sample was
-// written, 1 if fewer than --readers readers matched within --wait or a write failed, 2 for bad
-// usage.
+// stdout: key=value lines at exit: samples_sent, readers_matched, unauthorized_participants. Exit 0
+// when every sample was written, 1 if fewer than --readers readers matched within --wait or a write
+// failed, 2 for bad usage.
 
 #include <algorithm>
 #include <chrono>
@@ -204,7 +204,8 @@ int run(int argc, char** argv) {
       "quad_hostile",
       "quad_hostile: publishes raw malformed samples on one topic of the system (a test tool)\n"
       "usage: quad_hostile [--domain N] [--profiles FILE] --topic NAME --kind KIND [--count N]\n"
-      "                    [--rate HZ] [--seed S] [--vehicle ID] [--role R] [--wait S] [--linger S]\n"
+      "                    [--rate HZ] [--seed S] [--vehicle ID] [--role R] [--wait S] [--linger "
+      "S]\n"
       "  --topic NAME   one of:" +
           topics +
           "\n"
@@ -226,7 +227,8 @@ int run(int argc, char** argv) {
           "  --type-name T  register the raw type as T instead of the topic's registered type "
           "name\n"
           "                 (e.g. the bare IDL name, as a build without the contract hash has it)\n"
-          "stdout: samples_sent=, readers_matched=, unauthorized_participants= at exit. Exit 0 all sent, 1 too few readers "
+          "stdout: samples_sent=, readers_matched=, unauthorized_participants= at exit. Exit 0 all "
+          "sent, 1 too few readers "
           "matched\n"
           "within --wait or a write failed, 2 bad usage.\n" +
           quad::services::commonFlagsHelp(common),
@@ -278,10 +280,11 @@ int run(int argc, char** argv) {
   // The identity: by default the role whose permissions allow publishing the topic (an insider
   // with valid credentials); --role plays another one (refused by access control).
   using quad::services::DdsRole;
-  DdsRole role = spec == &quad::services::kVehicleStateTopic || spec == &quad::services::kPlantReportTopic
-                     ? DdsRole::kPlant
-                 : spec == &quad::services::kSwapRequestTopic ? DdsRole::kOperator
-                                                              : DdsRole::kController;
+  DdsRole role =
+      spec == &quad::services::kVehicleStateTopic || spec == &quad::services::kPlantReportTopic
+          ? DdsRole::kPlant
+      : spec == &quad::services::kSwapRequestTopic ? DdsRole::kOperator
+                                                   : DdsRole::kController;
   if (!role_text.empty()) {
     const auto r = quad::services::roleOfName(role_text);
     if (!r) {

@@ -11,8 +11,8 @@
 // stdout: samples_sent=, readers_matched= at exit. Exit 0, 2 for bad usage, 1 for a DDS error.
 
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
