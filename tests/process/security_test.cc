@@ -2,7 +2,7 @@
 // changes nothing; each role may publish and subscribe only what its permissions grant; a bad
 // keystore is refused at start-up with the file named. Real processes over real Fast DDS with
 // the tests' keystore ($QUAD_DDS_KEYSTORE, made at build time by deploy/make_keystore.sh);
-// domains 100-104.
+// domains 100-105.
 
 #include <gtest/gtest.h>
 
@@ -95,14 +95,15 @@ TEST(Security, AnOutsiderWithoutCertificateReadsNothingAndChangesNothing) {
   outsider->createReader(quad::services::kPlantReportTopic, {}, &reports_read, mask);
   dds::DataWriter* state_writer =
       outsider->createWriter(quad::services::kVehicleStateTopic, quad::services::Deadline{0.001});
-  dds::DataWriter* control_writer = outsider->createWriter(quad::services::kControlCommandTopic,
-                                                           quad::services::Deadline{0.001});
+  dds::DataWriter* control_writer =
+      outsider->createWriter(quad::services::kControlCommandTopic, quad::services::Deadline{0.001});
   dds::DataWriter* swap_writer = outsider->createWriter(quad::services::kSwapRequestTopic);
   states_read.own = state_writer->get_instance_handle();
   controls_read.own = control_writer->get_instance_handle();
 
-  const std::vector<std::string> common = {"--config", dir.path() + "/system.pb.txt", "--domain",
-                                           domain, "--profiles", QUAD_PROFILES_FILE};
+  const std::vector<std::string> common = {"--config",   dir.path() + "/system.pb.txt",
+                                           "--domain",   domain,
+                                           "--profiles", QUAD_PROFILES_FILE};
   std::vector<std::string> argv = {QUAD_CONTROLLER_BIN};
   argv.insert(argv.end(), common.begin(), common.end());
   ChildProcess controller;
@@ -239,7 +240,7 @@ void makeKeystore(const std::string& dir, const quad::testing::EnvVars& env = {}
 // quad_controller started with `args` (and the environment `env` on top of a clean one): its
 // exit status and stderr. The controller checks its keystore before it joins the domain.
 quad::testing::RunResult controllerWith(const std::vector<std::string>& args,
-                                     const quad::testing::EnvVars& env = {}) {
+                                        const quad::testing::EnvVars& env = {}) {
   std::vector<std::string> argv = {QUAD_CONTROLLER_BIN, "--domain", "102"};
   argv.insert(argv.end(), args.begin(), args.end());
   quad::testing::EnvVars e = env;
@@ -250,7 +251,8 @@ quad::testing::RunResult controllerWith(const std::vector<std::string>& args,
 
 void expectRefused(const quad::testing::RunResult& r, const std::vector<std::string>& needles) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << n << " in:\n" << r.err;
+  for (const auto& n : needles)
+    EXPECT_NE(r.err.find(n), std::string::npos) << n << " in:\n" << r.err;
 }
 
 // GIVEN keystores whose controller identity is expired, not yet valid, of another keystore's CA,
@@ -362,15 +364,15 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
   const std::string other = tmp.path() + "/other";
   makeKeystore(other);
   ChildProcess controller;
-  controller.start({QUAD_CONTROLLER_BIN, "--domain", "104"}, {},
-                   tmp.path() + "/controller.out", tmp.path() + "/controller.err");
-  ASSERT_TRUE(quad::testing::waitForFileContains(tmp.path() + "/controller.err",
-                                                 "law at start-up", 30s))
+  controller.start({QUAD_CONTROLLER_BIN, "--domain", "104"}, {}, tmp.path() + "/controller.out",
+                   tmp.path() + "/controller.err");
+  ASSERT_TRUE(
+      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
       << readFile(tmp.path() + "/controller.err");
-  const auto r = runToCompletion({QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other,
-                                  "--topic", "quad/vehicle_state", "--kind", "random", "--count",
-                                  "5", "--wait", "5", "--readers", "1"},
-                                 {}, 60s);
+  const auto r = runToCompletion(
+      {QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other, "--topic", "quad/vehicle_state",
+       "--kind", "random", "--count", "5", "--wait", "5", "--readers", "1"},
+      {}, 60s);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.err.find("fewer than 1 readers"), std::string::npos) << r.err;
   controller.signal(SIGINT);
@@ -379,11 +381,43 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
   const auto hostile_kv = parseKeyValues(r.out);
   EXPECT_EQ(number(kv, "states_received"), 0);
   EXPECT_EQ(number(kv, "malformed_samples"), 0);
-  EXPECT_GE(number(kv, "unauthorized_participants") +
-                number(hostile_kv, "unauthorized_participants"),
-            1);
+  EXPECT_GE(
+      number(kv, "unauthorized_participants") + number(hostile_kv, "unauthorized_participants"), 1);
   const std::string logs = readFile(tmp.path() + "/controller.err") + r.err;
   EXPECT_NE(logs.find("failed DDS-Security authentication"), std::string::npos) << logs;
+}
+
+// GIVEN a lockstep flight of vehicle 1 and, on the same domain, a controller of vehicle 2
+// WHEN vehicle 1 flies 1 s THEN the controller of vehicle 2 has received no state at all (its
+// partition, quad_vehicle_2, matches no writer of vehicle 1), while vehicle 1's controller
+// answered every one.
+TEST(Security, AControllerReceivesOnlyItsOwnVehiclesStates) {
+  ScopedTempDir tmp("quad_partition_");
+  const auto config = [&](int vehicle) {
+    const std::string path = tmp.path() + "/v" + std::to_string(vehicle) + ".pb.txt";
+    std::ofstream(path) << "vehicle_id: " << vehicle
+                        << "\nplant { mode: PLANT_LOCKSTEP duration_s: 1 }\n";
+    return path;
+  };
+  const std::string v1 = config(1), v2 = config(2);
+  ChildProcess c1, c2, plant;
+  c1.start({QUAD_CONTROLLER_BIN, "--domain", "105", "--config", v1}, {}, tmp.path() + "/c1.out",
+           tmp.path() + "/c1.err");
+  c2.start({QUAD_CONTROLLER_BIN, "--domain", "105", "--config", v2}, {}, tmp.path() + "/c2.out",
+           tmp.path() + "/c2.err");
+  ASSERT_TRUE(quad::testing::waitForFileContains(tmp.path() + "/c2.err", "law at start-up", 30s));
+  plant.start({QUAD_PLANT_BIN, "--domain", "105", "--config", v1}, {}, tmp.path() + "/p.out",
+              tmp.path() + "/p.err");
+  ASSERT_EQ(plant.waitFor(120s), std::optional<int>(0)) << readFile(tmp.path() + "/p.err");
+  c1.signal(SIGINT);
+  c2.signal(SIGINT);
+  ASSERT_EQ(c1.waitFor(20s), std::optional<int>(0));
+  ASSERT_EQ(c2.waitFor(20s), std::optional<int>(0));
+  const auto k1 = parseKeyValues(readFile(tmp.path() + "/c1.out"));
+  const auto k2 = parseKeyValues(readFile(tmp.path() + "/c2.out"));
+  EXPECT_GE(number(k1, "states_received"), 1000);
+  EXPECT_EQ(number(k2, "states_received"), 0);
+  EXPECT_EQ(number(k2, "states_rejected"), 0);
 }
 
 }  // namespace
