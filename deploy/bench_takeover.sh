@@ -70,7 +70,9 @@ for i in $(seq 1 "$runs"); do
   standby=$!; pids+=("$standby")
   "$plant" "${common[@]}" --trajectory "$d/plant.csv" >"$d/plant.out" 2>"$d/plant.err" &
   pl=$!; pids+=("$pl")
+  # The primary in command and the standby answering states (matched: it can take over).
   for _ in $(seq 1 300); do grep -q "'primary' in command from state" "$d/plant.err" && break; sleep 0.1; done
+  for _ in $(seq 1 300); do grep -q 'answered by the classic law' "$d/standby.err" && break; sleep 0.1; done
   sleep "$kill_at"
   kill -9 "$primary"; wait "$primary" 2>/dev/null || true
   wait "$pl"

@@ -317,9 +317,16 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   startController(&standby, 215, "standby", "classic", 50);
   startMonitor(&monitor, 215);
   startPlant(&plant, 215);
-  ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "in command from state", 30s))
+  // The primary in command, as the plant's reports have told the monitor too (secure discovery
+  // on a loaded machine can take a second or more).
+  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err",
+                                  "controller 'primary' (strength 100) in command", 30s))
       << diagnostics();
-  std::this_thread::sleep_for(1s);
+  // And the standby hot: answering states (so matched with the plant; a standby the plant has
+  // not yet matched cannot take over).
+  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the classic law", 30s))
+      << diagnostics();
+  std::this_thread::sleep_for(500ms);
   primary.killAndWait();
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   const KeyValues p = parseKeyValues(file("plant.out"));
