@@ -247,12 +247,15 @@ int runSwap(const QuadctlOptions& o, fdds::DataReader* status_reader,
   }
   // Every controller of the vehicle must get the request (a standby follows swaps), and the
   // request is volatile: a controller matched after the last resend never sees it. So give
-  // discovery kDiscoverySettle from quadctl's start, then wait, up to 1 s more, until the writer
+  // discovery 1 s (at most half the timeout) from quadctl's start, then wait, up to 1 s more, until the writer
   // has matched a reader per controller known (status writers matched, control writers
   // discovered).
   {
-    constexpr auto kDiscoverySettle = std::chrono::milliseconds(1000);
-    const auto settled = started + kDiscoverySettle;
+    // 1 s, at most half the timeout.
+    const auto settle = std::min<Clock::duration>(
+        std::chrono::seconds(1), std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(o.timeout_s / 2)));
+    const auto settled = started + settle;
     const auto until = std::min(deadline, std::max(settled, Clock::now()) + std::chrono::seconds(1));
     while (Clock::now() < until) {
       if (Clock::now() < settled) {

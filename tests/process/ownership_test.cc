@@ -390,19 +390,35 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
     if (st.count("controllers") != 0 && st.at("controllers") == "2") break;
   }
   EXPECT_EQ(number(st, "controllers"), 2) << status.out;
-  EXPECT_EQ(st.at("controller_in_command"), "primary") << status.out;
-  EXPECT_EQ(st.at("instance_name"), "primary") << status.out;  // its status comes first
-  EXPECT_NE(status.out.find("name:primary,strength:100,law:classic,role:in_command"),
+  // The primary, unless a host stall had just handed the vehicle to the standby when the plant
+  // sent the report quadctl read.
+  const std::string in_command = st.at("controller_in_command");
+  ASSERT_TRUE(in_command == "primary" || in_command == "standby") << status.out;
+  EXPECT_EQ(st.at("instance_name"), in_command) << status.out;  // its status comes first
+  const bool primary_in_command = in_command == "primary";
+  EXPECT_NE(status.out.find(std::string("name:primary,strength:100,law:classic,role:") +
+                            (primary_in_command ? "in_command" : "standby")),
             std::string::npos)
       << status.out;
-  EXPECT_NE(status.out.find("name:standby,strength:50,law:classic,role:standby"),
+  EXPECT_NE(status.out.find(std::string("name:standby,strength:50,law:classic,role:") +
+                            (primary_in_command ? "standby" : "in_command")),
             std::string::npos)
       << status.out;
   // The swap reaches both; quadctl reports the answer of the controller in command (the
   // primary, unless a host stall handed the vehicle to the standby when the plant's report was
   // sent) and says what the other answered.
-  const auto swap = quadctl(217, {"swap", "modified"});
-  ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
+  // A controller quadctl's own discovery has not found within its settle time misses the
+  // request (docs/services.md, quadctl); the operator sees it and repeats (same law: applied
+  // again as a no-op where it already runs).
+  quad::testing::RunResult swap;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    swap = quadctl(217, {"swap", "modified"});
+    ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
+    if (swap.out.find("other_answer_") != std::string::npos &&
+        swap.out.find("=none") == std::string::npos) {
+      break;
+    }
+  }
   EXPECT_NE(swap.out.find("applied: modified"), std::string::npos) << swap.out;
   const bool by_primary = swap.out.find("answer_of=primary") != std::string::npos;
   const bool by_standby = swap.out.find("answer_of=standby") != std::string::npos;
