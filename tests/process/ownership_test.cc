@@ -340,17 +340,18 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   EXPECT_GE(number(p, "takeovers"), 1);
   EXPECT_EQ(p.at("controller_in_command"), "standby");
   EXPECT_EQ(number(p, "in_command_strength"), 50);
+  // The plant's figure is the largest over every takeover, including hand-overs after host
+  // stalls; the kill's takeover is the last one, measured from the trajectory below.
   const double gap = number(p, "takeover_max_cycles_without_control");
-  EXPECT_LT(gap, kDefaultFailsafePeriods) << "the takeover took as long as the failsafe";
   const long since = static_cast<long>(number(p, "in_command_since_seq"));
   const long longest = longestRunWithoutControl(rows, since - 50);
   const double deviation = maxAttitudeDeviation(rows, reference);
   std::printf(
-      "takeover at state %ld: %.0f cycles without a control (plant), longest run without an "
+      "takeover at state %ld: %.0f cycles without a control (plant, max over takeovers), longest run without an "
       "on-time control around it %ld cycles, max attitude deviation from the uninterrupted "
       "flight %.3g rad\n",
       since, gap, longest, deviation);
-  EXPECT_LT(longest, kDefaultFailsafePeriods);
+  EXPECT_LT(longest, kDefaultFailsafePeriods) << "the takeover took as long as the failsafe";
   // Both flights start at eq. (82) and fly the same law; they differ by the cycles the
   // controllers missed. 0.05 rad (~3 deg) is far above a few held cycles' effect and far below
   // what a failsafe hover from mid-flight would give.
