@@ -17,7 +17,10 @@ if [ "${SKIP_ASAN:-0}" != "1" ]; then
   # new_delete_type_mismatch=0: Debian's Fast DDS 2.9 (built with statistics) deletes its
   # StatisticsReaderImpl with the size of its base class (ASan reports it inside
   # libfastrtps at every DataReader deletion); everything else stays fatal.
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0 \
+  # tests/lsan.supp: the OpenSSL objects Fast DDS's PKI-DH leaks on a failed handshake;
+  # tests/asan.supp: a use-after-free inside Fast DDS's DDS-Security when a participant leaves.
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0:suppressions=$root/tests/asan.supp" \
+    LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --output-on-failure -j "$(nproc)" \
     --timeout 900 "$@"
