@@ -23,11 +23,11 @@
 #                       YYYYMMDDHHMMSSZ (for tests of expired identities); default: from a
 #                       day ago to DAYS from now
 #   KEYSTORE_CN_PREFIX  common-name prefix of the CA and the identities ("quad_sdre")
-#   KEYSTORE_PROTECTION protection of every topic's submessages: ENCRYPT (default: each
-#                       DATA submessage encrypted and authenticated), SIGN (authenticated only)
-#                       or NONE (authentication and access control at discovery only; the data
-#                       travels in clear and unauthenticated: for latency tests on a closed
-#                       network, see docs/security.md, Cost)
+#   KEYSTORE_PROTECTION protection of every RTPS message: ENCRYPT (default: encrypted and
+#                       authenticated), SIGN (authenticated only) or NONE (authentication and
+#                       access control at discovery only; the data travels in clear and
+#                       unauthenticated: for latency tests on a closed network, see
+#                       docs/security.md, Cost)
 # Exit status: 0 done, 2 bad arguments, 1 an openssl step failed.
 set -euo pipefail
 
@@ -170,13 +170,11 @@ sign() {  # S/MIME-signed document, as the builtin access control plugin reads i
 }
 
 # Governance: only authenticated participants join (join access control), discovery and
-# liveliness are encrypted, every topic's submessages are encrypted and authenticated
-# (metadata protection ENCRYPT, or as KEYSTORE_PROTECTION says), and each topic is read and
-# written only as the permissions allow. Whole-message (RTPS) protection is NONE: Debian's Fast
-# DDS 2.9.1 asserts (aborts the process) when it encodes a protected RTPS message for an empty
-# list of receivers, seen once in a plant at loop start (docs/security.md, Known limits);
-# submessage protection takes another path. Payload protection is NONE: the submessage around
-# it is already protected.
+# liveliness are encrypted, every RTPS message is encrypted and authenticated (rtps protection
+# ENCRYPT, or as KEYSTORE_PROTECTION says), and each topic is read and written only as the
+# permissions allow. Payload and submessage protection are NONE: the whole message is already
+# protected once. (Submessage protection was tried: it matched new participants slower and cost
+# more; docs/security.md, Known limits.)
 cat >"$dir/governance.xml" <<EOF
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -188,7 +186,7 @@ cat >"$dir/governance.xml" <<EOF
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <rtps_protection_kind>$protection</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
@@ -196,7 +194,7 @@ cat >"$dir/governance.xml" <<EOF
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>$protection</metadata_protection_kind>
+          <metadata_protection_kind>NONE</metadata_protection_kind>
           <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
@@ -258,5 +256,5 @@ chmod 600 "$dir/ca_key.pem" "$dir"/*/key.pem
 chmod 644 "$dir/ca.pem" "$dir/governance.p7s" "$dir/governance.xml" "$dir"/*/cert.pem \
   "$dir"/*/permissions.*
 chmod 755 "$dir" "$dir"/*/
-echo "keystore $dir created: roles $roles, vehicles $vehicles, submessage protection $protection," \
+echo "keystore $dir created: roles $roles, vehicles $vehicles, RTPS protection $protection," \
   "identities valid $cert_start .. $cert_end"
