@@ -47,42 +47,6 @@ int parseDomain(const std::string& text, const std::string& source) {
   return static_cast<int>(value);
 }
 
-// The keystore directory, or "" for an explicit run without DDS-Security.
-std::string resolveKeystore(const std::string& keystore_flag, bool insecure_flag) {
-  if (insecure_flag && !keystore_flag.empty()) {
-    throw std::invalid_argument("--keystore '" + keystore_flag +
-                                "' and --insecure: give one of them, not both");
-  }
-  if (insecure_flag) return {};
-  std::string source = "--keystore";
-  std::string dir = keystore_flag;
-  if (dir.empty()) {
-    const char* insecure = std::getenv(kInsecureEnv);
-    const std::string insecure_text = insecure != nullptr ? insecure : "";
-    if (insecure_text == "1") return {};
-    if (!insecure_text.empty() && insecure_text != "0") {
-      throw std::invalid_argument(std::string("$") + kInsecureEnv + " = '" + insecure_text +
-                                  "': allowed values are 1 (without DDS-Security) and 0");
-    }
-    const char* env = std::getenv(kKeystoreEnv);
-    if (env != nullptr) dir = env;
-    source = std::string("$") + kKeystoreEnv;
-  }
-  if (dir.empty()) {
-    throw std::invalid_argument(
-        std::string("DDS-Security is on and no keystore is given: pass --keystore DIR or set $") +
-        kKeystoreEnv + " (create one with: bash deploy/make_keystore.sh DIR), or run without "
-        "DDS-Security with --insecure or $" + kInsecureEnv + "=1");
-  }
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) {
-    throw std::invalid_argument(source + " = '" + dir +
-                                "': not a keystore directory (create one with: bash "
-                                "deploy/make_keystore.sh " + dir + ")");
-  }
-  return dir;
-}
-
 bool hasDeadline(Deadline d) {
   return d.period_s > 0.0 && std::isfinite(d.period_s);
 }

@@ -48,8 +48,8 @@ struct DdsOptions {
 /// Environment variable names read by resolveDdsOptions.
 inline constexpr const char* kDomainEnv = "QUAD_DDS_DOMAIN";
 inline constexpr const char* kProfilesEnv = "QUAD_DDS_PROFILES";
-inline constexpr const char* kKeystoreEnv = "QUAD_DDS_KEYSTORE";
-inline constexpr const char* kInsecureEnv = "QUAD_DDS_INSECURE";
+inline constexpr const char* kKeystoreEnv = kKeystoreEnvVar;
+inline constexpr const char* kInsecureEnv = kInsecureEnvVar;
 
 /// The vehicles a participant's topics are scoped to (its publisher's and subscriber's DDS
 /// partition, security.h): one vehicle, or every vehicle (a monitor of a fleet, test tools).

@@ -7,6 +7,7 @@
 #include <openssl/x509.h>
 #include <openssl/x509v3.h>
 
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -213,6 +214,44 @@ void addSecurityProperties(const SecurityFiles& files,
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file(files.governance));
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(files.permissions));
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
+std::string resolveKeystore(const std::string& keystore_flag, bool insecure_flag) {
+  if (insecure_flag && !keystore_flag.empty()) {
+    throw std::invalid_argument("--keystore '" + keystore_flag +
+                                "' and --insecure: give one of them, not both");
+  }
+  if (insecure_flag) return {};
+  std::string source = "--keystore";
+  std::string dir = keystore_flag;
+  if (dir.empty()) {
+    const char* insecure = std::getenv(kInsecureEnvVar);
+    const std::string insecure_text = insecure != nullptr ? insecure : "";
+    if (insecure_text == "1") return {};
+    if (!insecure_text.empty() && insecure_text != "0") {
+      throw std::invalid_argument(std::string("$") + kInsecureEnvVar + " = '" + insecure_text +
+                                  "': allowed values are 1 (without DDS-Security) and 0");
+    }
+    const char* env = std::getenv(kKeystoreEnvVar);
+    if (env != nullptr) dir = env;
+    source = std::string("$") + kKeystoreEnvVar;
+  }
+  if (dir.empty()) {
+    throw std::invalid_argument(
+        std::string("DDS-Security is on and no keystore is given: pass --keystore DIR or set $") +
+        kKeystoreEnvVar +
+        " (create one with: bash deploy/make_keystore.sh DIR), or run without "
+        "DDS-Security with --insecure or $" +
+        kInsecureEnvVar + "=1");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw std::invalid_argument(source + " = '" + dir +
+                                "': not a keystore directory (create one with: bash "
+                                "deploy/make_keystore.sh " +
+                                dir + ")");
+  }
+  return dir;
 }
 
 std::string vehiclePartition(uint32_t vehicle_id) {

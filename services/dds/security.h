@@ -46,6 +46,16 @@ struct SecurityFiles {
   std::string permissions;  ///< DIR/<role>/permissions.p7s
 };
 
+/// Environment variables of resolveKeystore (also read by the services through it).
+inline constexpr const char* kKeystoreEnvVar = "QUAD_DDS_KEYSTORE";
+inline constexpr const char* kInsecureEnvVar = "QUAD_DDS_INSECURE";
+
+/// The keystore directory of a participant, or "" for an explicit run without DDS-Security:
+/// `insecure_flag`, else `keystore_flag`, else $QUAD_DDS_INSECURE=1, else $QUAD_DDS_KEYSTORE.
+/// Throws std::invalid_argument for both flags, neither a keystore nor an opt-out, a
+/// $QUAD_DDS_INSECURE other than 0 or 1, or a keystore that is not a directory.
+std::string resolveKeystore(const std::string& keystore_flag, bool insecure_flag);
+
 /// The files of `role` in the keystore directory `dir`, as absolute paths (not checked).
 SecurityFiles keystoreFiles(const std::string& dir, DdsRole role);
 

@@ -84,12 +84,8 @@ int run(int argc, char** argv) {
   }
   // The identity of a plant from $QUAD_DDS_KEYSTORE (unless $QUAD_DDS_INSECURE=1): another
   // build on the same network has valid credentials; only its contract differs.
-  const char* insecure = std::getenv("QUAD_DDS_INSECURE");
-  const char* keystore = std::getenv("QUAD_DDS_KEYSTORE");
-  if (insecure == nullptr || std::string(insecure) != "1") {
-    if (keystore == nullptr || *keystore == '\0') {
-      throw std::runtime_error("no keystore: set $QUAD_DDS_KEYSTORE, or $QUAD_DDS_INSECURE=1");
-    }
+  const std::string keystore = quad::services::resolveKeystore("", false);
+  if (!keystore.empty()) {
     const auto files = quad::services::keystoreFiles(keystore, quad::services::DdsRole::kPlant);
     quad::services::checkKeystore(files);
     quad::services::addSecurityProperties(files, &pqos.properties());
