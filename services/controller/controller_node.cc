@@ -49,6 +49,10 @@ std::string writerName(const WriterKey& key) {
   return out;
 }
 constexpr auto kFirstStatePollPeriod = std::chrono::milliseconds(20);
+// A controller that has answered no state this long after its start says so, and again at every
+// further period while it still has none: a standby that never matched its plant is not hot.
+constexpr auto kNoStateWarnAfter = std::chrono::seconds(5);
+constexpr auto kNoStateWarnEvery = std::chrono::seconds(30);
 
 }  // namespace
 
@@ -345,7 +349,9 @@ void ControllerNode::watchDeadline(std::size_t slot) {
 void ControllerNode::supervise() {
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(config_.controller.status_period_s));
-  auto next_heartbeat = std::chrono::steady_clock::now() + period;
+  const auto started = std::chrono::steady_clock::now();
+  auto next_heartbeat = started + period;
+  auto next_no_state_warn = started + kNoStateWarnAfter;
   while (!stop_.load()) {
     while (swap_reader_->take_next_sample(&swap_, &swap_info_) == ReturnCode_t::RETCODE_OK) {
       if (swap_info_.valid_data) handleSwapRequest(swap_);
@@ -373,6 +379,17 @@ void ControllerNode::supervise() {
       publish = true;
     }
     const auto now = std::chrono::steady_clock::now();
+    if (!since_valid_published_ && now >= next_no_state_warn) {
+      dds::SubscriptionMatchedStatus matched;
+      (void)state_reader_->get_subscription_matched_status(matched);
+      spdlog::warn(
+          "no state of vehicle {} answered in {:.0f} s since start ({} state writers matched): "
+          "not controlling and not a hot standby; is the vehicle's plant running on DDS domain "
+          "{}, and do both hold keystores of one CA that allow this vehicle?",
+          config_.vehicle_id, std::chrono::duration<double>(now - started).count(),
+          matched.current_count, dds_->domainId());
+      next_no_state_warn = now + kNoStateWarnEvery;
+    }
     if (publish || now >= next_heartbeat) {
       publishStatus(s);
       next_heartbeat = now + period;

@@ -157,7 +157,8 @@ add_dependencies(security_test quad_plant quad_controller quad_hostile)
 # Exclusive ownership of the control topic and a hot standby (domains 213-218; serial: real
 # time at 1 kHz).
 if(QUAD_BUILD_DDS_TESTS)
-quad_add_gtest(ownership_test SRC ownership_test.cc LABELS dds RUN_SERIAL)
+quad_add_gtest(ownership_test SRC ownership_test.cc
+               LIBS quad_sim quad_control quad_config LABELS dds RUN_SERIAL)
 target_compile_definitions(ownership_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"

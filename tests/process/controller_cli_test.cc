@@ -1,5 +1,5 @@
 // Process-level tests of quad_controller and quadctl: the real executables on private DDS
-// domains (71..73): their --help and argument errors, quadctl's bounded waits, swap requests
+// domains (71..73, 106): their --help and argument errors, quadctl's bounded waits, swap requests
 // refused or left pending by a running controller, and a swap applied at the next state of a
 // minimal in-test plant, with every control before active_since_seq from the old law and every
 // one from it on from the new law.
@@ -179,6 +179,25 @@ TEST_F(ControllerCli, RefusedAndPendingSwapsLeaveTheRunningLaw) {
   for (const char* key : {"states_rejected", "solve_failures", "seq_gaps"}) {
     EXPECT_EQ(kv[key], "0") << key;
   }
+}
+
+// GIVEN a controller whose vehicle has no plant on the domain (domain 106) WHEN 5 s pass THEN
+// it warns that it answers no state, so is neither controlling nor a hot standby, naming the
+// vehicle, the domain and how many state writers it matched.
+TEST_F(ControllerCli, WarnsWhenItHasAnsweredNoStateFiveSecondsAfterStart) {
+  const std::string cfg = dir_ + "/vehicle3.pb.txt";
+  std::ofstream(cfg) << "vehicle_id: 3\n";
+  ChildProcess controller;
+  startController(&controller, "106", {"--config", cfg});
+  EXPECT_TRUE(quad::testing::waitForFileContains(
+      dir_ + "/controller.err", "no state of vehicle 3 answered in 5 s since start (0 state writers matched)",
+      30s))
+      << file("controller.err");
+  const std::string log = file("controller.err");
+  EXPECT_THAT(log, HasSubstr("not controlling and not a hot standby"));
+  EXPECT_THAT(log, HasSubstr("DDS domain 106"));
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(15s), std::optional<int>(0)) << file("controller.err");
 }
 
 // Weights that validate but whose sampled loop is unstable at the configured rate: refused at

@@ -30,6 +30,10 @@
 #include <thread>
 #include <vector>
 
+#include "common/config/system_config.h"
+#include "common/control/sdre.h"
+#include "common/model/quadrotor.h"
+#include "common/sim/closed_loop.h"
 #include "process_util.h"
 #include "summary_util.h"
 
@@ -57,9 +61,15 @@ constexpr const char* kTwoControllerConfig = R"(
 loop { deadline_periods: 10 }
 plant { duration_s: 2 failsafe_after_periods: 50 }
 )";
-// Default deadline.
-constexpr const char* kTakeoverConfig = R"(
+// A primary and a standby joining it: 3 s, so that a standby whose handshake took a second or
+// two is still checked as hot.
+constexpr const char* kStrongestConfig = R"(
+loop { deadline_periods: 10 }
 plant { duration_s: 3 failsafe_after_periods: 50 }
+)";
+// Default deadline; unbounded flight (stopped by the test 1 s after the takeover).
+constexpr const char* kTakeoverConfig = R"(
+plant { duration_s: 0 failsafe_after_periods: 50 }
 )";
 // The default failsafe threshold, which a takeover must beat.
 constexpr double kDefaultFailsafePeriods = 20;
@@ -145,14 +155,31 @@ long rowsOf(const std::vector<Row>& rows, const std::string& law) {
 }
 
 /// Max over the common seqs of max |x_i - y_i| over the attitude angles phi, theta, psi [rad].
-double maxAttitudeDeviation(const std::vector<Row>& a, const std::vector<Row>& b) {
+/// Largest |roll|, |pitch|, |yaw| difference [rad] of a flight's rows from states x[k] of the
+/// same law's offline run (x[k] is the state after k periods, as row k; rows out of sequence
+/// end the comparison).
+double maxAttitudeDeviation(const std::vector<Row>& rows, const std::vector<quad::model::State>& x) {
   double max_dev = 0.0;
-  const std::size_t n = std::min(a.size(), b.size());
+  const std::size_t n = std::min(rows.size(), x.size());
   for (std::size_t i = 0; i < n; ++i) {
-    if (a[i].seq != b[i].seq) break;
-    for (int k : {6, 8, 10}) max_dev = std::max(max_dev, std::abs(a[i].x[k] - b[i].x[k]));
+    if (rows[i].seq != static_cast<long>(i)) break;
+    for (int k : {6, 8, 10}) max_dev = std::max(max_dev, std::abs(rows[i].x[k] - x[i](k)));
   }
   return max_dev;
+}
+
+/// An upper bound of the longest time [ms] the plant went without a control of the controller
+/// in command, from its summary: the largest gap between states plus the largest loop latency.
+double ownerSilentMaxMs(const KeyValues& plant) {
+  return number(plant, "state_gap_max_ms") + number(plant, "loop_latency_max_us") / 1000.0;
+}
+
+/// The state seq of a controller's "first state seq N answered by" log line; -1 without one.
+long firstAnsweredSeq(const std::string& log) {
+  const std::string key = "first state seq ";
+  const auto at = log.find(key);
+  if (at == std::string::npos) return -1;
+  return std::strtol(log.c_str() + at + key.size(), nullptr, 10);
 }
 
 /// Longest run of consecutive rows without an on-time control (answered_seq != seq).
@@ -175,7 +202,7 @@ long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq) {
 // docs/architecture.md, Exclusive ownership; the SIGKILL tests start that way.)
 TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   QUAD_SKIP_UNDER_SANITIZERS();
-  setUp(kTwoControllerConfig);
+  setUp(kStrongestConfig);
   ChildProcess primary, standby, plant;
   startController(&primary, 213, "primary", "classic", 100);
   startPlant(&plant, 213);
@@ -187,30 +214,42 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   const KeyValues s = stop(&standby, "standby");
   const KeyValues c = stop(&primary, "primary");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_EQ(rows.size(), 2001u);
+  ASSERT_EQ(rows.size(), 3001u);
 
   const long standby_rows = rowsOf(rows, "modified");
   std::printf("standby law in %ld of %zu cycles, %.0f takeovers\n", standby_rows, rows.size(),
               number(p, "takeovers"));
-  EXPECT_LT(standby_rows, 40) << "the standby's law flew";
-  EXPECT_GT(rowsOf(rows, "classic"), 1900);
+  EXPECT_LT(standby_rows, 60) << "the standby's law flew";
+  EXPECT_GT(rowsOf(rows, "classic"), 2850);
   EXPECT_EQ(p.at("controller_in_command"), "primary");
   EXPECT_EQ(number(p, "in_command_strength"), 100);
   // Each hand-over to the standby is followed by one back.
   EXPECT_LE(number(p, "takeovers"), 2 * standby_rows);
   if (standby_rows == 0) {
     EXPECT_EQ(number(p, "takeovers"), 0);
-    // The exclusive reader delivers none of the standby's commands: no duplicates beyond the
-    // primary's answers to the first state, resent every 10 ms until the loop starts.
-    EXPECT_LE(number(p, "controls_duplicate"), number(p, "states_resent"));
+  }
+  // While the primary is never silent for the deadline (10 ms), the exclusive reader delivers
+  // none of the standby's commands: no duplicates beyond the primary's answers to the first
+  // state, resent every 10 ms until the loop starts. (A host stall that silences the primary
+  // for the deadline hands the reader to the standby, whose answers to states the primary had
+  // answered are then duplicates: seen under load, loop latency max 10.4 ms.)
+  const double primary_silent_max_ms = ownerSilentMaxMs(p);
+  if (standby_rows == 0 && primary_silent_max_ms < 10.0) {
+    EXPECT_LE(number(p, "controls_duplicate"), number(p, "states_resent"))
+        << "primary silent at most " << primary_silent_max_ms << " ms";
   }
   EXPECT_EQ(number(p, "control_writers_seen"), 2);
   EXPECT_EQ(number(p, "ownership_conflicts"), 0);
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
-  // The standby is hot: it answered every state from its start on (it joined within the first
-  // second of the 2 s flight on a loaded machine; well within, on an idle one).
-  EXPECT_GT(number(s, "controls_published"), 1000);
-  EXPECT_GT(number(c, "controls_published"), 1990);
+  // The standby is hot: it answered every state from the first it received on. (It joins
+  // after its DDS-Security handshake with the plant: 0.1 s, or about 1.1 s when the plant's
+  // first handshake message arrived before its announcement and is resent, and more on a
+  // loaded machine.)
+  const long standby_first = firstAnsweredSeq(file("standby.err"));
+  ASSERT_GE(standby_first, 0) << file("standby.err");
+  ASSERT_LT(standby_first, 2900) << "the standby joined too late to be checked";
+  EXPECT_GE(number(s, "controls_published"), 3000 - standby_first - 10);
+  EXPECT_GT(number(c, "controls_published"), 2990);
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
   EXPECT_EQ(number(s, "ownership_conflicts"), 0);
@@ -234,6 +273,10 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
       << diagnostics();
   ASSERT_TRUE(waitForFileContains(dir_ + "/ctl-b.err", "ownership conflict", 20s))
       << diagnostics();
+  // The monitor has discovered both writers too (each pair of participants authenticates on
+  // its own; one can take a second or more) before the 2 s flight.
+  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err", "ownership conflict", 20s))
+      << diagnostics();
   startPlant(&plant, 214);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   const KeyValues p = parseKeyValues(file("plant.out"));
@@ -256,10 +299,19 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
   EXPECT_EQ(number(m, "ownership_conflicts"), 1) << file("monitor.out");
   EXPECT_EQ(number(m, "ownership_conflicts_plant"), 1) << file("monitor.out");
 
-  // One controller per cycle, no interleaving.
+  // One controller per cycle, no interleaving: the law changes only at a hand-over of the
+  // exclusive reader, and (unless a host stall silenced the owner for the deadline, when the
+  // other takes over and the lower GUID takes back) at most once.
   const int changes = lawChanges(rows);
-  EXPECT_LE(changes, 1);
-  EXPECT_LE(number(p, "takeovers"), 1);
+  EXPECT_EQ(static_cast<double>(changes), number(p, "takeovers"));
+  const double silent_max_ms = ownerSilentMaxMs(p);
+  const bool stalled = silent_max_ms >= 10.0;
+  if (stalled) {
+    std::printf("a host stall silenced the owner for up to %.1f ms (deadline 10 ms): %d changes\n",
+                silent_max_ms, changes);
+  } else {
+    EXPECT_LE(changes, 1);
+  }
   // A change is the lower-GUID writer's first applied command after the other's: with
   // DDS-Security the plant's match with the second controller can complete a second or more
   // after the first (its handshake), so it may come late; never more than one.
@@ -276,7 +328,9 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
     if (r.controller == "none") continue;
     if (r.controller != (r.seq < since ? loser_law : winner_law)) ++wrong;
   }
-  EXPECT_EQ(wrong, 0) << "the two controllers' commands interleaved";
+  if (!stalled) {
+    EXPECT_EQ(wrong, 0) << "the two controllers' commands interleaved";
+  }
   // The tie rule: the lower writer GUID wins. Without DDS-Security the GUID prefix after the
   // host id is the process id, low byte first (Fast DDS 2.9, GuidUtils), so the PIDs predict it
   // unless their low 16 bits are equal (then a random part decides). With DDS-Security the
@@ -298,44 +352,41 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
 // GIVEN a primary and a hot standby flying the same law at 1 kHz WHEN the primary is SIGKILLed
 // mid-flight THEN the standby takes over before the failsafe threshold (no failsafe entry), the
 // plant and the monitor name it in command and log the takeover, and the attitude stays close to
-// an uninterrupted flight of the same law.
+// an uninterrupted flight of the same law (the offline run of the classic law from the same
+// state: what the flight would be without a single missed cycle).
 TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   QUAD_SKIP_UNDER_SANITIZERS();
   setUp(kTakeoverConfig);
-  // Uninterrupted reference flight, one controller.
-  {
-    ChildProcess ctl, plant;
-    startController(&ctl, 216, "reference", "classic", 100);
-    startPlant(&plant, 216, "reference_plant");
-    ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
-    stop(&ctl, "reference");
-  }
-  const auto reference = quad::testing::readTrajectoryCsv(dir_ + "/reference_plant.csv");
-  ASSERT_EQ(reference.size(), 3001u);
-
   ChildProcess primary, standby, monitor, plant;
+  // The watchers first, the plant last: fewer handshakes at once (each pair of participants
+  // authenticates), and the flight, unbounded, waits for whichever is slow.
+  startMonitor(&monitor, 215);
   startController(&primary, 215, "primary", "classic", 100);
   startController(&standby, 215, "standby", "classic", 50);
-  startMonitor(&monitor, 215);
   startPlant(&plant, 215);
-  // The primary in command, as the plant's reports have told the monitor too (secure discovery
-  // on a loaded machine can take a second or more).
+  // The primary in command, as the plant's reports have told the monitor (the monitor logs each
+  // change of the controller in command; its line is its first or a takeover to the primary,
+  // when the standby's first answer came first), and the standby hot: answering states (so
+  // matched with the plant; a standby the plant has not yet matched cannot take over).
   ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err",
                                   "controller 'primary' (strength 100) in command", 30s))
       << diagnostics();
-  // And the standby hot: answering states (so matched with the plant; a standby the plant has
-  // not yet matched cannot take over).
   ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the classic law", 30s))
       << diagnostics();
   std::this_thread::sleep_for(500ms);
+  const std::size_t monitor_log_at_kill = file("monitor.err").size();
   primary.killAndWait();
-  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
-  const KeyValues p = parseKeyValues(file("plant.out"));
+  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err",
+                                  "controller 'standby' (strength 50) in command", 20s,
+                                  monitor_log_at_kill))
+      << diagnostics();
+  std::this_thread::sleep_for(1s);
+  const KeyValues p = stop(&plant, "plant");
   std::this_thread::sleep_for(500ms);
   const KeyValues m = stop(&monitor, "monitor");
   stop(&standby, "standby");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_EQ(rows.size(), 3001u);
+  ASSERT_GT(rows.size(), 1500u);
 
   EXPECT_EQ(number(p, "failsafe_entries"), 0) << file("plant.err");
   EXPECT_GE(number(p, "takeovers"), 1);
@@ -345,15 +396,21 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   // stalls; the kill's takeover is the last one, measured from the trajectory below.
   const double gap = number(p, "takeover_max_cycles_without_control");
   const long since = static_cast<long>(number(p, "in_command_since_seq"));
+  EXPECT_GT(static_cast<long>(rows.size()) - since, 500) << "flown by the standby after the kill";
   const long longest = longestRunWithoutControl(rows, since - 50);
-  const double deviation = maxAttitudeDeviation(rows, reference);
+  const auto cfg = quad::config::loadSystemConfig(config_);
+  const quad::model::Quadrotor model(cfg.params, cfg.actuator);
+  quad::control::ClassicSdre law(cfg.params, cfg.controller.weights, cfg.controller.altitude);
+  const auto offline = quad::sim::simulate(model, law, cfg.plant.x0, cfg.loop.dt_s,
+                                           static_cast<long>(rows.size()) - 1);
+  const double deviation = maxAttitudeDeviation(rows, offline.x);
   std::printf(
       "takeover at state %ld: %.0f cycles without a control (plant, max over takeovers), longest run without an "
       "on-time control around it %ld cycles, max attitude deviation from the uninterrupted "
       "flight %.3g rad\n",
       since, gap, longest, deviation);
   EXPECT_LT(longest, kDefaultFailsafePeriods) << "the takeover took as long as the failsafe";
-  // Both flights start at eq. (82) and fly the same law; they differ by the cycles the
+  // Both start at eq. (82) and fly the same law; the flight differs by the cycles the
   // controllers missed. 0.05 rad (~3 deg) is far above a few held cycles' effect and far below
   // what a failsafe hover from mid-flight would give.
   EXPECT_LT(deviation, 0.05);
@@ -413,7 +470,9 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   // request (docs/services.md, quadctl); the operator sees it and repeats (same law: applied
   // again as a no-op where it already runs).
   quad::testing::RunResult swap;
+  int swaps_sent = 0;
   for (int attempt = 0; attempt < 3; ++attempt) {
+    ++swaps_sent;
     swap = quadctl(217, {"swap", "modified"});
     ASSERT_EQ(swap.exit_code, 0) << swap.out << swap.err << diagnostics();
     if (swap.out.find("other_answer_") != std::string::npos &&
@@ -443,7 +502,9 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
 
   EXPECT_EQ(p.at("controller_in_command"), "standby");
   EXPECT_EQ(s.at("active_controller"), "modified");
-  EXPECT_EQ(number(s, "swaps_applied"), 1);
+  // Once, or once per repeat that reached it (a repeat is applied again, as a no-op).
+  EXPECT_GE(number(s, "swaps_applied"), 1);
+  EXPECT_LE(number(s, "swaps_applied"), swaps_sent);
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
   const long since = static_cast<long>(number(p, "in_command_since_seq"));
   long after = 0, classic_after = 0;
