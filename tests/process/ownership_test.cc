@@ -154,7 +154,6 @@ long rowsOf(const std::vector<Row>& rows, const std::string& law) {
   return std::count_if(rows.begin(), rows.end(), [&](const Row& r) { return r.controller == law; });
 }
 
-/// Max over the common seqs of max |x_i - y_i| over the attitude angles phi, theta, psi [rad].
 /// Largest |roll|, |pitch|, |yaw| difference [rad] of a flight's rows from states x[k] of the
 /// same law's offline run (x[k] is the state after k periods, as row k; rows out of sequence
 /// end the comparison).
@@ -248,7 +247,8 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   const long standby_first = firstAnsweredSeq(file("standby.err"));
   ASSERT_GE(standby_first, 0) << file("standby.err");
   ASSERT_LT(standby_first, 2900) << "the standby joined too late to be checked";
-  EXPECT_GE(number(s, "controls_published"), 3000 - standby_first - 10);
+  // (Less a few states lost on a loaded machine: best-effort topic.)
+  EXPECT_GE(number(s, "controls_published"), 0.98 * static_cast<double>(3000 - standby_first) - 10);
   EXPECT_GT(number(c, "controls_published"), 2990);
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
