@@ -61,11 +61,11 @@ constexpr const char* kTwoControllerConfig = R"(
 loop { deadline_periods: 10 }
 plant { duration_s: 2 failsafe_after_periods: 50 }
 )";
-// A primary and a standby joining it: 3 s, so that a standby whose handshake took a second or
-// two is still checked as hot.
+// A primary and a standby joining it: unbounded flight (stopped by the test once the standby
+// has been hot for 1.5 s).
 constexpr const char* kStrongestConfig = R"(
 loop { deadline_periods: 10 }
-plant { duration_s: 3 failsafe_after_periods: 50 }
+plant { duration_s: 0 failsafe_after_periods: 50 }
 )";
 // Default deadline; unbounded flight (stopped by the test 1 s after the takeover).
 constexpr const char* kTakeoverConfig = R"(
@@ -208,18 +208,24 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
       << diagnostics();
   startController(&standby, 213, "standby", "modified", 50);
-  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
-  const KeyValues p = parseKeyValues(file("plant.out"));
+  // The standby joins after its DDS-Security handshake with the plant: 0.1 s, about 1.1 s when
+  // the plant's first handshake message arrived before its announcement and is resent, and
+  // more on a loaded machine. The flight goes on 1.5 s after the standby's first answer.
+  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the modified law", 30s))
+      << diagnostics();
+  std::this_thread::sleep_for(1500ms);
+  const KeyValues p = stop(&plant, "plant");
   const KeyValues s = stop(&standby, "standby");
   const KeyValues c = stop(&primary, "primary");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_EQ(rows.size(), 3001u);
+  ASSERT_GT(rows.size(), 1500u);
+  const double n = static_cast<double>(rows.size());
 
   const long standby_rows = rowsOf(rows, "modified");
   std::printf("standby law in %ld of %zu cycles, %.0f takeovers\n", standby_rows, rows.size(),
               number(p, "takeovers"));
-  EXPECT_LT(standby_rows, 60) << "the standby's law flew";
-  EXPECT_GT(rowsOf(rows, "classic"), 2850);
+  EXPECT_LT(standby_rows, 0.02 * n) << "the standby's law flew";
+  EXPECT_GT(rowsOf(rows, "classic"), 0.95 * n);
   EXPECT_EQ(p.at("controller_in_command"), "primary");
   EXPECT_EQ(number(p, "in_command_strength"), 100);
   // Each hand-over to the standby is followed by one back.
@@ -240,16 +246,12 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_EQ(number(p, "control_writers_seen"), 2);
   EXPECT_EQ(number(p, "ownership_conflicts"), 0);
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
-  // The standby is hot: it answered every state from the first it received on. (It joins
-  // after its DDS-Security handshake with the plant: 0.1 s, or about 1.1 s when the plant's
-  // first handshake message arrived before its announcement and is resent, and more on a
-  // loaded machine.)
+  // The standby is hot: it answered every state from the first it received on (less a few
+  // states lost on a loaded machine: a best-effort topic).
   const long standby_first = firstAnsweredSeq(file("standby.err"));
   ASSERT_GE(standby_first, 0) << file("standby.err");
-  ASSERT_LT(standby_first, 2900) << "the standby joined too late to be checked";
-  // (Less a few states lost on a loaded machine: best-effort topic.)
-  EXPECT_GE(number(s, "controls_published"), 0.98 * static_cast<double>(3000 - standby_first) - 10);
-  EXPECT_GT(number(c, "controls_published"), 2990);
+  EXPECT_GE(number(s, "controls_published"), 0.98 * (n - static_cast<double>(standby_first)) - 10);
+  EXPECT_GT(number(c, "controls_published"), 0.99 * n - 10);
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
   EXPECT_EQ(number(s, "ownership_conflicts"), 0);
