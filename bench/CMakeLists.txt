@@ -26,3 +26,10 @@ target_link_libraries(injection_bench PRIVATE quad_impair benchmark::benchmark)
 add_executable(delay_sweep_bench delay_sweep_bench.cc)
 quad_warnings(delay_sweep_bench)
 target_link_libraries(delay_sweep_bench PRIVATE quad_sim quad_control benchmark::benchmark)
+
+# OpenSSL 3's per-call cost of Fast DDS 2.9's session key derivation and AES-GCM decryption,
+# against the same work with the algorithms fetched once (docs/benchmarks.md, DDS-Security cost).
+find_package(OpenSSL REQUIRED)
+add_executable(openssl_session_key_bench openssl_session_key_bench.cc)
+quad_warnings(openssl_session_key_bench)
+target_link_libraries(openssl_session_key_bench PRIVATE OpenSSL::Crypto benchmark::benchmark)
