@@ -94,10 +94,13 @@ class SystemTest : public ::testing::Test {
     argv.push_back(dir_ + "/run.qlog");
     p->start(argv, {}, dir_ + "/monitor.out", dir_ + "/monitor.err");
   }
+  /// quadctl with its own `--timeout` of `quadctl_timeout_s`, killed after `timeout`.
   quad::testing::RunResult quadctl(const std::vector<std::string>& args,
-                                   std::chrono::milliseconds timeout = 20s) {
-    std::vector<std::string> argv = {QUAD_QUADCTL_BIN,   "--domain",  domain_, "--profiles",
-                                     QUAD_PROFILES_FILE, "--timeout", "5"};
+                                   std::chrono::milliseconds timeout = 20s,
+                                   const std::string& quadctl_timeout_s = "5") {
+    std::vector<std::string> argv = {QUAD_QUADCTL_BIN,   "--domain",  domain_,
+                                     "--profiles",       QUAD_PROFILES_FILE,
+                                     "--timeout",        quadctl_timeout_s};
     for (const auto& a : args) argv.push_back(a);
     return runToCompletion(argv, {}, timeout);
   }
@@ -360,9 +363,12 @@ TEST_F(SystemTest, ConcurrentSwapsEachGetAFinalAnswer) {
   for (int round = 0; round < 3; ++round) {
     std::vector<quad::testing::RunResult> results(4);
     std::vector<std::thread> requesters;
+    // Four new participants at once, each authenticating with every other one: a pair's
+    // DDS-Security handshake can take several seconds then (docs/security.md, Known limits),
+    // so each quadctl waits up to 20 s.
     for (std::size_t i = 0; i < results.size(); ++i) {
       requesters.emplace_back([this, &results, i] {
-        results[i] = quadctl({"swap", i % 2 == 0 ? "modified" : "classic"});
+        results[i] = quadctl({"swap", i % 2 == 0 ? "modified" : "classic"}, 40s, "20");
       });
     }
     for (auto& t : requesters) t.join();
