@@ -75,6 +75,20 @@ if [ "$flying" != 1 ]; then
   echo "run_system: the controller answered no state within 30 s; logs in $out" >&2
   exit 1
 fi
+# And the monitor has heard the controller's status and the plant's reports (each pair of
+# participants authenticates on its own; one can take seconds): else it would miss the swaps.
+heard=0
+for _ in $(seq 1 300); do
+  if grep -q "controller status heard" "$out/monitor.log" &&
+     grep -q "in command since" "$out/monitor.log"; then
+    heard=1
+    break
+  fi
+  sleep 0.1
+done
+if [ "$heard" != 1 ]; then
+  echo "run_system: warning: the monitor has not heard both the controller and the plant within 30 s; its log may miss the swaps (logs in $out)" >&2
+fi
 sleep "${SWAP_AT_S:-3}"
 echo "== swap to modified"
 "$bin/controller/quadctl" --timeout 5 swap modified | head -1

@@ -154,6 +154,15 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
   r->set_reception_time_ns(receptionNs(info, rec->monitor_time_ns()));
 }
 
+// The first sample a reader takes: logged for the controller status (deploy/run_system.sh
+// waits for the line before it swaps, so that the monitor sees every swap), nothing otherwise.
+template <typename Msg>
+void logFirstSample(const Msg&) {}
+void logFirstSample(const msg::ControllerStatus& m) {
+  spdlog::info("controller status heard (vehicle {}, controller '{}')", m.vehicle_id(),
+               asciiOnly(m.instance_name().c_str()));
+}
+
 /// Takes the samples of one reader, converts them and passes them on. Its members serve one
 /// thread at a time: DDS serializes on_data_available per reader. The instance -> vehicle map
 /// is also read by the deadline callback (locked).
@@ -168,6 +177,10 @@ class TopicListener : public dds::DataReaderListener {
   void drain(dds::DataReader* reader) {
     while (reader->take_next_sample(&msg_, &info_) == ReturnCode_t::RETCODE_OK) {
       if (!info_.valid_data) continue;  // dispose / unregister notifications
+      if (!first_taken_) {
+        first_taken_ = true;
+        logFirstSample(msg_);
+      }
       {
         std::lock_guard<std::mutex> lock(mutex_);
         remember(info_.instance_handle, msg_.vehicle_id());
@@ -241,6 +254,7 @@ class TopicListener : public dds::DataReaderListener {
   const char* deadline_kind_;
   uint32_t fallback_vehicle_;
   Msg msg_;
+  bool first_taken_ = false;  // one sample taken (logFirstSample)
   dds::SampleInfo info_;
   pb::Record record_;  // reused: its repeated fields keep their capacity
   // Shared by the data and deadline callbacks (different DDS threads).
