@@ -24,6 +24,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -67,7 +68,7 @@ constexpr const char* kStrongestConfig = R"(
 loop { deadline_periods: 10 }
 plant { duration_s: 0 failsafe_after_periods: 50 }
 )";
-// Default deadline; unbounded flight (stopped by the test 1 s after the takeover).
+// Default deadline; unbounded flight (stopped by the test 1.5 s after the takeover).
 constexpr const char* kTakeoverConfig = R"(
 plant { duration_s: 0 failsafe_after_periods: 50 }
 )";
@@ -108,6 +109,26 @@ class OwnershipTest : public ::testing::Test {
   }
   void startMonitor(ChildProcess* p, int domain) {
     start(p, QUAD_MONITOR_BIN, domain, "monitor", {"--log", dir_ + "/run.qlog"});
+  }
+  /// Waits until `tag`.err contains `needle`. Now and then one pair of participants never
+  /// completes its DDS-Security handshake (docs/security.md, Known limits); a new participant
+  /// does. So a service that has not logged `needle` within 10 s is stopped (SIGINT: the
+  /// others forget it at once; its log is kept as `tag`.first.err) and started again once by
+  /// `restart`, and waited for up to 20 s more. @return the restarts (0 or 1), or -1 if
+  /// `needle` never came.
+  int waitOrRestartOnce(ChildProcess* p, const std::string& tag, const std::string& needle,
+                        const std::function<void()>& restart) {
+    const std::string log = dir_ + "/" + tag + ".err";
+    if (waitForFileContains(log, needle, 10s)) return 0;
+    std::printf("%s logged no '%s' within 10 s (a stuck DDS-Security handshake): started "
+                "again\n",
+                tag.c_str(), needle.c_str());
+    p->signal(SIGINT);
+    if (!p->waitFor(10s)) p->killAndWait();
+    std::error_code ec;
+    std::filesystem::rename(log, dir_ + "/" + tag + ".first.err", ec);
+    restart();
+    return waitForFileContains(log, needle, 20s) ? 1 : -1;
   }
   /// Stops a service with SIGINT and returns its summary.
   KeyValues stop(ChildProcess* p, const std::string& tag) {
@@ -157,7 +178,8 @@ long rowsOf(const std::vector<Row>& rows, const std::string& law) {
 /// Largest |roll|, |pitch|, |yaw| difference [rad] of a flight's rows from states x[k] of the
 /// same law's offline run (x[k] is the state after k periods, as row k; rows out of sequence
 /// end the comparison).
-double maxAttitudeDeviation(const std::vector<Row>& rows, const std::vector<quad::model::State>& x) {
+double maxAttitudeDeviation(const std::vector<Row>& rows,
+                            const std::vector<quad::model::State>& x) {
   double max_dev = 0.0;
   const std::size_t n = std::min(rows.size(), x.size());
   for (std::size_t i = 0; i < n; ++i) {
@@ -171,6 +193,31 @@ double maxAttitudeDeviation(const std::vector<Row>& rows, const std::vector<quad
 /// in command, from its summary: the largest gap between states plus the largest loop latency.
 double ownerSilentMaxMs(const KeyValues& plant) {
   return number(plant, "state_gap_max_ms") + number(plant, "loop_latency_max_us") / 1000.0;
+}
+
+/// The controller named in the last "controller 'NAME' (strength S) in command" line of a
+/// monitor's log (its first in-command line or a takeover); "" without one.
+std::string lastInCommand(const std::string& log) {
+  const auto end = log.rfind(") in command");
+  if (end == std::string::npos) return "";
+  const std::string head = "controller '";
+  const auto start = log.rfind(head, end);
+  if (start == std::string::npos) return "";
+  const auto name = start + head.size();
+  const auto name_end = log.find('\'', name);
+  if (name_end == std::string::npos || name_end > end) return "";
+  return log.substr(name, name_end - name);
+}
+
+/// The seq N of the last "applied: LAW (...) from seq N" line of a controller's log; -1 without.
+long lastAppliedFromSeq(const std::string& log, const std::string& law) {
+  const std::string key = "applied: " + law + " (";
+  const auto at = log.rfind(key);
+  if (at == std::string::npos) return -1;
+  const std::string from = " from seq ";
+  const auto f = log.find(from, at);
+  if (f == std::string::npos) return -1;
+  return std::strtol(log.c_str() + f + from.size(), nullptr, 10);
 }
 
 /// The state seq of a controller's "first state seq N answered by" log line; -1 without one.
@@ -207,18 +254,25 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   startPlant(&plant, 213);
   ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
       << diagnostics();
+  const auto flying_since = std::chrono::steady_clock::now();
   startController(&standby, 213, "standby", "modified", 50);
   // The standby joins after its DDS-Security handshake with the plant: 0.1 s, about 1.1 s when
   // the plant's first handshake message arrived before its announcement and is resent, and
-  // more on a loaded machine. The flight goes on 1.5 s after the standby's first answer.
-  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the modified law", 30s))
-      << diagnostics();
-  std::this_thread::sleep_for(1500ms);
+  // more on a loaded machine. The flight goes on 1.5 s after the standby's first answer, and
+  // 2.5 s at least.
+  const int standby_restarts =
+      waitOrRestartOnce(&standby, "standby", "answered by the modified law",
+                        [&] { startController(&standby, 213, "standby", "modified", 50); });
+  ASSERT_GE(standby_restarts, 0) << diagnostics();
+  std::this_thread::sleep_until(
+      std::max(std::chrono::steady_clock::now() + 1500ms, flying_since + 2500ms));
   const KeyValues p = stop(&plant, "plant");
   const KeyValues s = stop(&standby, "standby");
   const KeyValues c = stop(&primary, "primary");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_GT(rows.size(), 1500u);
+  // (Fewer rows than milliseconds flown on a loaded machine: after an overrun the plant holds
+  // its rate from then on, it does not catch up.)
+  ASSERT_GT(rows.size(), 1000u);
   const double n = static_cast<double>(rows.size());
 
   const long standby_rows = rowsOf(rows, "modified");
@@ -243,6 +297,7 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
     EXPECT_LE(number(p, "controls_duplicate"), number(p, "states_resent"))
         << "primary silent at most " << primary_silent_max_ms << " ms";
   }
+  // (A standby started again is a new writer; the plant never matched the first one.)
   EXPECT_EQ(number(p, "control_writers_seen"), 2);
   EXPECT_EQ(number(p, "ownership_conflicts"), 0);
   EXPECT_EQ(number(p, "failsafe_entries"), 0);
@@ -255,7 +310,7 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
   EXPECT_EQ(number(s, "ownership_conflicts"), 0);
-  EXPECT_EQ(number(c, "control_writers_seen"), 2);
+  EXPECT_EQ(number(c, "control_writers_seen"), 2 + standby_restarts);
 }
 
 // GIVEN two controllers of one vehicle with the same strength (classic and modified)
@@ -277,7 +332,9 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
       << diagnostics();
   // The monitor has discovered both writers too (each pair of participants authenticates on
   // its own; one can take a second or more) before the 2 s flight.
-  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err", "ownership conflict", 20s))
+  ASSERT_GE(waitOrRestartOnce(&monitor, "monitor", "ownership conflict",
+                              [&] { startMonitor(&monitor, 214); }),
+            0)
       << diagnostics();
   startPlant(&plant, 214);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
@@ -370,25 +427,32 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   // change of the controller in command; its line is its first or a takeover to the primary,
   // when the standby's first answer came first), and the standby hot: answering states (so
   // matched with the plant; a standby the plant has not yet matched cannot take over).
-  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err",
-                                  "controller 'primary' (strength 100) in command", 30s))
+  ASSERT_GE(waitOrRestartOnce(&monitor, "monitor",
+                              "controller 'primary' (strength 100) in command",
+                              [&] { startMonitor(&monitor, 215); }),
+            0)
       << diagnostics();
-  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the classic law", 30s))
+  ASSERT_GE(waitOrRestartOnce(&standby, "standby", "answered by the classic law",
+                              [&] { startController(&standby, 215, "standby", "classic", 50); }),
+            0)
       << diagnostics();
   std::this_thread::sleep_for(500ms);
-  const std::size_t monitor_log_at_kill = file("monitor.err").size();
   primary.killAndWait();
-  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err",
-                                  "controller 'standby' (strength 50) in command", 20s,
-                                  monitor_log_at_kill))
+  // The monitor logs each change of the controller in command; its last such line names the
+  // standby once the takeover has reached it (a host stall may have handed the vehicle to the
+  // standby and back before the kill).
+  ASSERT_TRUE(quad::testing::eventually(
+      [&] { return lastInCommand(file("monitor.err")) == "standby"; }, 20s))
       << diagnostics();
-  std::this_thread::sleep_for(1s);
+  std::this_thread::sleep_for(1500ms);
   const KeyValues p = stop(&plant, "plant");
   std::this_thread::sleep_for(500ms);
   const KeyValues m = stop(&monitor, "monitor");
   stop(&standby, "standby");
   const auto rows = quad::testing::readTrajectoryCsv(dir_ + "/plant.csv");
-  ASSERT_GT(rows.size(), 1500u);
+  // (Fewer rows than milliseconds flown on a loaded machine: after an overrun the plant holds
+  // its rate from then on, it does not catch up.)
+  ASSERT_GT(rows.size(), 1000u);
 
   EXPECT_EQ(number(p, "failsafe_entries"), 0) << file("plant.err");
   EXPECT_GE(number(p, "takeovers"), 1);
@@ -438,7 +502,9 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
       << diagnostics();
   startController(&standby, 217, "standby", "classic", 50);
-  ASSERT_TRUE(waitForFileContains(dir_ + "/standby.err", "answered by the classic law", 20s))
+  ASSERT_GE(waitOrRestartOnce(&standby, "standby", "answered by the classic law",
+                              [&] { startController(&standby, 217, "standby", "classic", 50); }),
+            0)
       << diagnostics();
   // quadctl status: every controller, and the one in command (asked again while quadctl's own
   // discovery has not yet found both).
@@ -448,7 +514,11 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
     status = quadctl(217, {"status"});
     ASSERT_EQ(status.exit_code, 0) << status.out << status.err;
     st = parseKeyValues(status.out);
-    if (st.count("controllers") != 0 && st.at("controllers") == "2") break;
+    // (controller_in_command is "unknown" while quadctl has not matched the plant's reports.)
+    if (st.count("controllers") != 0 && st.at("controllers") == "2" &&
+        st.count("controller_in_command") != 0 && st.at("controller_in_command") != "unknown") {
+      break;
+    }
   }
   EXPECT_EQ(number(st, "controllers"), 2) << status.out;
   // The primary, unless a host stall had just handed the vehicle to the standby when the plant
@@ -517,8 +587,21 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   }
   EXPECT_GT(after, 500);
   EXPECT_EQ(classic_after, 0) << "the standby flew the law from before the swap";
-  // classic, then modified (swap), and no change back at the takeover.
-  EXPECT_EQ(lawChanges(rows), 1);
+  // Classic, then modified (the swap), and no change back at the takeover: every control that
+  // answers a state from the one at which both controllers run modified is modified (a cycle
+  // without a control holds the previous input, and its law). Before it, a host stall can hand
+  // the vehicle to a standby whose swap request was still to come, for a cycle.
+  const long primary_from = lastAppliedFromSeq(file("primary.err"), "modified");
+  const long standby_from = lastAppliedFromSeq(file("standby.err"), "modified");
+  ASSERT_GE(primary_from, 0);
+  ASSERT_GE(standby_from, 0);
+  const long both_from = std::max(primary_from, standby_from);
+  long classic_after_both = 0;
+  for (const Row& r : rows) {
+    if (r.answered_seq >= both_from && r.controller == "classic") ++classic_after_both;
+  }
+  EXPECT_EQ(classic_after_both, 0) << "from state " << both_from;
+  EXPECT_EQ(rows.front().controller, "classic");
 }
 
 }  // namespace
