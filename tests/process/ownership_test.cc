@@ -209,24 +209,21 @@ std::string lastInCommand(const std::string& log) {
   return log.substr(name, name_end - name);
 }
 
-/// The seq N of the last "applied: LAW (...) from seq N" line of a controller's log; -1 without.
-long lastAppliedFromSeq(const std::string& log, const std::string& law) {
-  const std::string key = "applied: " + law + " (";
-  const auto at = log.rfind(key);
-  if (at == std::string::npos) return -1;
-  const std::string from = " from seq ";
-  const auto f = log.find(from, at);
-  if (f == std::string::npos) return -1;
-  return std::strtol(log.c_str() + f + from.size(), nullptr, 10);
-}
-
-/// The state seq of a controller's "first state seq N answered by" log line; -1 without one.
-long firstAnsweredSeq(const std::string& log) {
-  const std::string key = "first state seq ";
-  const auto at = log.find(key);
+/// The number after the first `key` in `log` at or after byte `from`; -1 without one.
+long numberAfter(const std::string& log, const std::string& key, std::size_t from = 0) {
+  const auto at = log.find(key, from);
   if (at == std::string::npos) return -1;
   return std::strtol(log.c_str() + at + key.size(), nullptr, 10);
 }
+
+/// The seq N of the last "applied: LAW (...) from seq N" line of a controller's log; -1 without.
+long lastAppliedFromSeq(const std::string& log, const std::string& law) {
+  const auto at = log.rfind("applied: " + law + " (");
+  return at == std::string::npos ? -1 : numberAfter(log, " from seq ", at);
+}
+
+/// The state seq of a controller's "first state seq N answered by" log line; -1 without one.
+long firstAnsweredSeq(const std::string& log) { return numberAfter(log, "first state seq "); }
 
 /// Longest run of consecutive rows without an on-time control (answered_seq != seq).
 long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq) {

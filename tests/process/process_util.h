@@ -261,14 +261,12 @@ inline std::string readFile(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
-/// Polls `path` every ~20 ms until it contains `needle` at or after byte `from` (0: anywhere;
-/// the file's size at some moment: written after that moment). @return false at the deadline.
+/// Polls `path` every ~20 ms until it contains `needle`. @return false at the deadline.
 inline bool waitForFileContains(const std::string& path, const std::string& needle,
-                                std::chrono::milliseconds timeout, std::size_t from = 0) {
+                                std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (true) {
-    const std::string text = readFile(path);
-    if (text.size() > from && text.find(needle, from) != std::string::npos) return true;
+    if (readFile(path).find(needle) != std::string::npos) return true;
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) return false;
     std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
