@@ -64,9 +64,17 @@ class InputAnomalyTest : public ::testing::Test {
     if (insecure_) env["QUAD_DDS_INSECURE"] = "1";
     p->start(argv, env, dir_ + "/" + tag + ".out", dir_ + "/" + tag + ".err");
   }
+  // Monitor and controller first, the plant once the monitor has heard the controller (the
+  // controller started again once if not within 10 s: quad::testing::awaitOrRestartOnce).
   void startAll() {
     start(&monitor_, QUAD_MONITOR_BIN, "monitor", {"--log", dir_ + "/run.qlog"});
     start(&controller_, QUAD_CONTROLLER_BIN, "controller");
+    ASSERT_GE(quad::testing::awaitOrRestartOnce(
+                  dir_ + "/monitor.err", "controller status heard", &controller_,
+                  dir_ + "/controller.err",
+                  [&] { start(&controller_, QUAD_CONTROLLER_BIN, "controller"); }),
+              0)
+        << diagnostics();
     start(&plant_, QUAD_PLANT_BIN, "plant");
   }
   // Ends the flight: waits for the plant, then stops controller and monitor; all exit 0.

@@ -110,25 +110,13 @@ class OwnershipTest : public ::testing::Test {
   void startMonitor(ChildProcess* p, int domain) {
     start(p, QUAD_MONITOR_BIN, domain, "monitor", {"--log", dir_ + "/run.qlog"});
   }
-  /// Waits until `tag`.err contains `needle`. Now and then one pair of participants never
-  /// completes its DDS-Security handshake (docs/security.md, Known limits); a new participant
-  /// does. So a service that has not logged `needle` within 10 s is stopped (SIGINT: the
-  /// others forget it at once; its log is kept as `tag`.first.err) and started again once by
-  /// `restart`, and waited for up to 20 s more. @return the restarts (0 or 1), or -1 if
-  /// `needle` never came.
+  /// Waits until `tag`.err contains `needle`; a service that has not logged it within 10 s
+  /// (a stuck DDS-Security handshake) is started again once by `restart` (awaitOrRestartOnce).
+  /// @return the restarts (0 or 1), or -1 if `needle` never came.
   int waitOrRestartOnce(ChildProcess* p, const std::string& tag, const std::string& needle,
                         const std::function<void()>& restart) {
     const std::string log = dir_ + "/" + tag + ".err";
-    if (waitForFileContains(log, needle, 10s)) return 0;
-    std::printf("%s logged no '%s' within 10 s (a stuck DDS-Security handshake): started "
-                "again\n",
-                tag.c_str(), needle.c_str());
-    p->signal(SIGINT);
-    if (!p->waitFor(10s)) p->killAndWait();
-    std::error_code ec;
-    std::filesystem::rename(log, dir_ + "/" + tag + ".first.err", ec);
-    restart();
-    return waitForFileContains(log, needle, 20s) ? 1 : -1;
+    return quad::testing::awaitOrRestartOnce(log, needle, p, log, restart);
   }
   /// Stops a service with SIGINT and returns its summary.
   KeyValues stop(ChildProcess* p, const std::string& tag) {

@@ -41,6 +41,9 @@ using quad::testing::number;
 
 using quad::testing::readTrajectoryCsv;
 
+// What the monitor logs when it first hears a controller's status (monitor_node.cc).
+constexpr const char* kControllerHeard = "controller status heard";
+
 quad::model::State stateOf(const quad::testing::TrajectoryCsvRow& r) {
   return Eigen::Map<const quad::model::State>(r.x.data());
 }
@@ -93,6 +96,19 @@ class SystemTest : public ::testing::Test {
     argv.push_back("--log");
     argv.push_back(dir_ + "/run.qlog");
     p->start(argv, {}, dir_ + "/monitor.out", dir_ + "/monitor.err");
+  }
+  /// Starts the monitor and the controller and waits until the monitor has heard the
+  /// controller (its status, published from start-up), starting the controller again once if
+  /// not within 10 s (quad::testing::awaitOrRestartOnce). Before the plant: a flight the test
+  /// asks the monitor about is then heard from its first control.
+  void startMonitorAndController(ChildProcess* monitor, ChildProcess* controller) {
+    startMonitor(monitor);
+    startController(controller);
+    ASSERT_GE(quad::testing::awaitOrRestartOnce(dir_ + "/monitor.err", kControllerHeard,
+                                                controller, dir_ + "/controller.err",
+                                                [&] { startController(controller); }),
+              0)
+        << diagnostics();
   }
   /// quadctl with its own `--timeout` of `quadctl_timeout_s`, killed after `timeout`.
   quad::testing::RunResult quadctl(const std::vector<std::string>& args,
@@ -248,8 +264,8 @@ TEST_F(SystemTest, DelayedLockstepOverDdsEqualsTheDelayedOfflineRunBitForBit) {
 TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
   setUpRun(63, "loop { rate_hz: 1000 }\nplant { mode: PLANT_REALTIME duration_s: 10 }\n");
   ChildProcess monitor, controller, plant;
-  startMonitor(&monitor);
-  startController(&controller);
+  startMonitorAndController(&monitor, &controller);
+  if (HasFatalFailure()) return;
   startPlant(&plant);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
@@ -309,8 +325,8 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
 TEST_F(SystemTest, SwapMidFlightBothDirectionsMissesAndDuplicatesNoCycle) {
   setUpRun(64, lockstepConfig("CONTROLLER_CLASSIC", 6.0, true));
   ChildProcess monitor, controller, plant;
-  startMonitor(&monitor);
-  startController(&controller);
+  startMonitorAndController(&monitor, &controller);
+  if (HasFatalFailure()) return;
   startPlant(&plant);
   ASSERT_TRUE(waitForStates(500, 30s)) << diagnostics();
   auto to_modified = quadctl({"swap", "modified"});
@@ -594,8 +610,8 @@ TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
            "controller { control_thread_priority: 1 }\n"
            "monitor { flush_period_ms: 100 every_nth_cycle: 1 }\n");
   ChildProcess monitor, controller, plant;
-  startMonitor(&monitor);
-  startController(&controller);
+  startMonitorAndController(&monitor, &controller);
+  if (HasFatalFailure()) return;
   startPlant(&plant);
   ASSERT_TRUE(waitForStates(2000, 30s)) << diagnostics();
   monitor.signal(SIGKILL);
