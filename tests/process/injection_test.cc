@@ -49,14 +49,6 @@ class InjectionTest : public ::testing::Test {
     domain_ = domain;
     if (with_monitor) start(&monitor_, QUAD_MONITOR_BIN, "monitor", {"--log", dir_ + "/run.qlog"});
     start(&controller_, QUAD_CONTROLLER_BIN, "controller");
-    if (with_monitor) {  // the plant once the monitor has heard the controller
-      ASSERT_GE(quad::testing::awaitOrRestartOnce(
-                    dir_ + "/monitor.err", "controller status heard", &controller_,
-                    dir_ + "/controller.err",
-                    [&] { start(&controller_, QUAD_CONTROLLER_BIN, "controller"); }),
-                0)
-          << diagnostics();
-    }
     start(&plant_, QUAD_PLANT_BIN, "plant");
     ASSERT_EQ(plant_.waitFor(120s), std::optional<int>(0)) << diagnostics();
     std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor

@@ -289,11 +289,11 @@ bool eventually(Pred pred, std::chrono::milliseconds timeout) {
 }
 
 /// Waits up to `first_wait` for `log` to contain `needle`. When it does not, a DDS-Security
-/// handshake between two of the test's participants has most likely not completed (it is
-/// resent with growing intervals; docs/security.md, Known limits): stops `p` (SIGINT, SIGKILL
-/// after 10 s), moves `p_log` aside (name.err to name.first.err), calls `start` (which starts `p` again
-/// with the same outputs) and waits up to `second_wait`. For the start-up of a test, before
-/// what it checks has begun. @return 0 seen at once, 1 seen after the restart, -1 not seen.
+/// handshake between two of the test's participants has most likely not completed
+/// (docs/security.md, Known limits): stops `p` (SIGINT, SIGKILL after 10 s), moves `p_log`
+/// aside (name.err to name.first.err), calls `start` (which starts `p` again with the same
+/// outputs) and waits up to `second_wait`. For the start-up of a test, before what it checks
+/// has begun. @return 0 seen at once, 1 seen after the restart, -1 not seen.
 template <class Start>
 int awaitOrRestartOnce(const std::string& log, const std::string& needle, ChildProcess* p,
                        const std::string& p_log, Start start,
