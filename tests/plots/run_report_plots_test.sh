@@ -9,7 +9,7 @@
 set -euo pipefail
 build="$1"; src="$2"; py="${PYTHON:-/usr/bin/python3}"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
-if ! SKIP_BUILD=1 BUILD_DIR="$build" OUT_DIR="$tmp/run" QUAD_DDS_DOMAIN=180 DURATION_S=8 \
+if ! SKIP_BUILD=1 BUILD_DIR="$build" OUT_DIR="$tmp/run" QUAD_DDS_DOMAIN=180 DURATION_S=12 \
      SWAP_AT_S=0.5 SWAP_BACK_AT_S=0.5 PLOTS=1 PLOTS_CHECK=1 \
      "$src/deploy/run_system.sh" >"$tmp/run.out" 2>&1; then
   echo "FAIL: run_system.sh failed:"; cat "$tmp/run.out"
