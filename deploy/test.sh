@@ -5,12 +5,39 @@
 # in a ThreadSanitizer build (build-tsan/; SKIP_TSAN=1), and the bounded libFuzzer runs
 # (build-fuzz/, deploy/fuzz.sh; SKIP_FUZZ=1). Extra arguments go to the Release, ASan and TSan
 # ctest runs (e.g. -L unit).
+#
+# A failing test is run once more (ctest --repeat until-pass:2), for the one known source of
+# failures outside this project's code: now and then a pair of Fast DDS 2.9.1 participants never
+# completes its DDS-Security handshake (docs/security.md, Known limits), which no bound of the
+# failing test can absorb. A test fails the run only if it fails twice; every test that passed
+# only on its second run is listed at the end of its stage ("passed on the retry"), with the
+# first run's output above it, so none goes unnoticed.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"
 
+# ctest with the retry; then the tests that passed only on it (ctest prints a retry's result
+# line indented, without the "k/n" prefix of a test's first run).
+run_ctest() {
+  local log status
+  log="$(mktemp)"
+  set +e
+  ctest --output-on-failure -j "$(nproc)" --repeat until-pass:2 "$@" 2>&1 | tee "$log"
+  status=${PIPESTATUS[0]}
+  set -e
+  local retried
+  retried="$(grep -E '^ +Test +#[0-9]+: ' "$log" | grep -E ' Passed ' |
+    sed -E 's/^ +Test +#[0-9]+: ([^ ]+) .*/\1/' || true)"
+  rm -f "$log"
+  if [ -n "$retried" ]; then
+    echo "test.sh: passed on the retry, after failing once (output of the failed run above):"
+    printf '  %s\n' $retried
+  fi
+  return "$status"
+}
+
 "$root/deploy/build.sh"
-ctest --test-dir "${BUILD_DIR:-$root/build}" --output-on-failure -j "$(nproc)" --timeout 600 "$@"
+run_ctest --test-dir "${BUILD_DIR:-$root/build}" --timeout 600 "$@"
 
 if [ "${SKIP_ASAN:-0}" != "1" ]; then
   BUILD_DIR="${ASAN_BUILD_DIR:-$root/build-asan}" BUILD_TYPE=Asan "$root/deploy/build.sh"
@@ -22,8 +49,7 @@ if [ "${SKIP_ASAN:-0}" != "1" ]; then
   ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0:suppressions=$root/tests/asan.supp" \
     LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --output-on-failure -j "$(nproc)" \
-    --timeout 900 "$@"
+    run_ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --timeout 900 "$@"
 fi
 
 if [ "${SKIP_TSAN:-0}" != "1" ]; then
@@ -32,8 +58,7 @@ if [ "${SKIP_TSAN:-0}" != "1" ]; then
   # The whole-system tests (label dds) measure a real-time loop: TSan's slowdown would fail
   # their bounds, so TSan covers the unit and the services' process tests.
   TSAN_OPTIONS="suppressions=$root/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1" \
-    ctest --test-dir "${TSAN_BUILD_DIR:-$root/build-tsan}" --output-on-failure -j "$(nproc)" \
-    --timeout 900 -L "unit|process" "$@"
+    run_ctest --test-dir "${TSAN_BUILD_DIR:-$root/build-tsan}" --timeout 900 -L "unit|process" "$@"
 fi
 
 if [ "${SKIP_FUZZ:-0}" != "1" ]; then

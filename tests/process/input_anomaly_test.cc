@@ -350,7 +350,8 @@ TEST_F(InputAnomalyTest, SwapRequestFloodEveryRequestAnsweredAndRateLimited) {
   };
   uint64_t status_samples = 0;
   // The states the controller had received when it first answered a request of the flood:
-  // about the plant's seq when the flood began (a lower bound: received <= published).
+  // about the plant's seq when the flood began (it also counts the initial state the plant
+  // repeats every 10 ms until the first control: up to about a hundred at a slow start).
   std::optional<uint64_t> flood_from_seq;
   auto drain = [&] {
     quad::msg::ControllerStatus s;
