@@ -13,7 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(cmake/sanitizers.cmake)
 
-# System packages only (deploy/install_deps.sh installs them).
+# System packages (deploy/install_deps.sh installs them), and the patched Fast DDS below.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)
 find_package(spdlog REQUIRED)
@@ -21,6 +21,38 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
+
+# Fast DDS at run time: Debian's 2.9.1 rebuilt with deploy/fastdds_patches/ (a DDS-Security
+# discovery race and an assertion abort fixed, session keys kept; docs/security.md, Patched Fast
+# DDS), which deploy/install_deps.sh builds into /opt/quad-fastdds. The code compiles against
+# Debian's headers (the same version); every binary gets a RUNPATH to the patched library, which
+# has Debian's soname. -DQUAD_FASTDDS_PREFIX= (empty) keeps Debian's library.
+set(QUAD_FASTDDS_PREFIX "/opt/quad-fastdds" CACHE PATH
+    "Prefix of the patched libfastrtps (deploy/build_patched_fastdds.sh); empty: Debian's library")
+set(QUAD_FASTDDS_LIB_DIR "")
+if(QUAD_FASTDDS_PREFIX)
+  set(stamp_file "${QUAD_FASTDDS_PREFIX}/lib/PATCHES")
+  if(NOT EXISTS "${QUAD_FASTDDS_PREFIX}/lib/libfastrtps.so.2.9" OR NOT EXISTS "${stamp_file}")
+    message(FATAL_ERROR "No patched Fast DDS in ${QUAD_FASTDDS_PREFIX}/lib (libfastrtps.so.2.9 "
+                        "and PATCHES): run deploy/install_deps.sh, which builds it, or configure "
+                        "with -DQUAD_FASTDDS_PREFIX= for Debian's library (which has the "
+                        "DDS-Security discovery race of docs/security.md, Known limits).")
+  endif()
+  execute_process(COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/build_patched_fastdds.sh --stamp
+                  OUTPUT_VARIABLE stamp_now RESULT_VARIABLE stamp_status)
+  file(READ "${stamp_file}" stamp_built)
+  if(NOT stamp_status EQUAL 0 OR NOT stamp_now STREQUAL stamp_built)
+    message(FATAL_ERROR "${QUAD_FASTDDS_PREFIX}/lib holds a Fast DDS built from other patches or "
+                        "another libfastrtps2.9 (${stamp_file}) than deploy/fastdds_patches/: run "
+                        "deploy/install_deps.sh to build it again.")
+  endif()
+  set(QUAD_FASTDDS_LIB_DIR "${QUAD_FASTDDS_PREFIX}/lib")
+  list(APPEND CMAKE_BUILD_RPATH "${QUAD_FASTDDS_LIB_DIR}")
+  list(APPEND CMAKE_INSTALL_RPATH "${QUAD_FASTDDS_LIB_DIR}")
+  message(STATUS "Fast DDS: the patched libfastrtps of ${QUAD_FASTDDS_LIB_DIR} (RUNPATH)")
+else()
+  message(WARNING "Fast DDS: Debian's unpatched libfastrtps (QUAD_FASTDDS_PREFIX is empty)")
+endif()
 
 # Warnings as errors for the project's own code only (applied per target, never to generated code).
 function(quad_warnings target)

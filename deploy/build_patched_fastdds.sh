@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the installed Debian Fast DDS (libfastrtps2.9) from its Debian source with the patches of
-# deploy/fastdds_patches/ and installs only the shared library into PREFIX/lib. The services use
-# it with LD_LIBRARY_PATH=PREFIX/lib (docs/security.md, Patched Fast DDS). Not used by CI.
+# deploy/fastdds_patches/ and installs only the shared library into PREFIX/lib. deploy/install_deps.sh
+# runs it (PREFIX /opt/quad-fastdds); CMake gives every binary of the project a RUNPATH to it
+# (docs/security.md, Patched Fast DDS).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 patch_dir="$root/deploy/fastdds_patches"
@@ -9,11 +10,14 @@ patch_dir="$root/deploy/fastdds_patches"
 usage() {
   cat <<EOF
 usage: $(basename "$0") [--help] PREFIX
+       $(basename "$0") --stamp     print what PREFIX/lib/PATCHES of a build now would hold
 
 Gets the Debian source of the installed libfastrtps2.9 (apt-get source, version pinned to the
 installed one), applies deploy/fastdds_patches/*.patch, configures it as Debian's debian/rules does
 (SECURITY=ON, C++17, no documentation or tests), builds only the library target (fastrtps) and
-copies libfastrtps.so.* into PREFIX/lib. Then run the services with LD_LIBRARY_PATH=PREFIX/lib.
+copies libfastrtps.so.* into PREFIX/lib, with PREFIX/lib/PATCHES naming the version and the
+patches (name and sha256). A build of this project configured with -DQUAD_FASTDDS_PREFIX=PREFIX
+(default /opt/quad-fastdds) loads it; another program can with LD_LIBRARY_PATH=PREFIX/lib.
 
 Needs: a deb-src entry for the installed suites (e.g. /etc/apt/sources.list.d/debian-src.sources
 with "Types: deb-src" for bookworm, bookworm-updates and bookworm-security), dpkg-dev, cmake, g++,
@@ -27,8 +31,15 @@ EOF
 
 die() { echo "build_patched_fastdds: $*" >&2; exit 1; }
 
+# What a build from the current patches records in PREFIX/lib/PATCHES (install_deps.sh compares).
+stamp() {
+  echo "libfastrtps2.9 $(dpkg-query -W -f='${Version}' libfastrtps2.9 2>/dev/null || echo none)"
+  (cd "$patch_dir" && sha256sum -- *.patch)
+}
+
 case "${1:-}" in
   -h | --help) usage; exit 0 ;;
+  --stamp) stamp; exit 0 ;;
   "") usage >&2; die "PREFIX missing" ;;
   -*) usage >&2; die "unknown option '$1'" ;;
 esac
@@ -103,5 +114,6 @@ lib="$(find "$build/src/cpp" -maxdepth 1 -name 'libfastrtps.so.*.*.*' -type f | 
 [ -n "$lib" ] || die "no libfastrtps.so.X.Y.Z in $build/src/cpp"
 mkdir -p "$prefix/lib"
 cp -a "$build"/src/cpp/libfastrtps.so* "$prefix/lib/"
+"$root/deploy/build_patched_fastdds.sh" --stamp >"$prefix/lib/PATCHES"
 echo "== installed $(basename "$lib") (libfastrtps2.9 $version with ${#patches[@]} patch(es)) in $prefix/lib"
 echo "use: LD_LIBRARY_PATH=$prefix/lib <service>   (check: grep libfastrtps /proc/<pid>/maps)"

@@ -12,7 +12,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${FUZZ_BUILD_DIR:-$root/build-fuzz}"
 CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Fuzz \
-  ${CMAKE_ARGS:-}
+  -DQUAD_FASTDDS_PREFIX="${QUAD_FASTDDS_PREFIX-/opt/quad-fastdds}" ${CMAKE_ARGS:-}
 cmake --build "$build" -j "$(nproc)" --target quad_fuzzers
 
 if [ -z "${FUZZ_SECONDS:-}" ]; then

@@ -6,12 +6,11 @@
 # (build-fuzz/, deploy/fuzz.sh; SKIP_FUZZ=1). Extra arguments go to the Release, ASan and TSan
 # ctest runs (e.g. -L unit).
 #
-# A failing test is run once more (ctest --repeat until-pass:2), for the one known source of
-# failures outside this project's code: now and then a pair of Fast DDS 2.9.1 participants never
-# completes its DDS-Security handshake (docs/security.md, Known limits), which no bound of the
-# failing test can absorb. A test fails the run only if it fails twice; every test that passed
-# only on its second run is listed at the end of its stage ("passed on the retry"), with the
-# first run's output above it, so none goes unnoticed.
+# A failing test is run once more (ctest --repeat until-pass:2); a test fails the run only if it
+# fails twice, and every test that passed only on its second run is listed at the end of its
+# stage ("passed on the retry"), with the first run's output above it. Such a test is a
+# nondeterminism bug to find (docs/testing.md, One retry: the one found so far, a Fast DDS
+# discovery race, is fixed by deploy/fastdds_patches/0002).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"

@@ -167,3 +167,12 @@ target_compile_definitions(ownership_test PRIVATE
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(ownership_test quad_plant quad_controller quad_monitor quadctl)
 endif()
+
+# The services load the patched Fast DDS (the top CMakeLists.txt, QUAD_FASTDDS_PREFIX).
+if(QUAD_FASTDDS_LIB_DIR)
+  add_test(NAME fastdds_library
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fastdds_library_test.sh ${PROJECT_SOURCE_DIR}
+                   ${QUAD_FASTDDS_LIB_DIR} $<TARGET_FILE:quad_plant> $<TARGET_FILE:quad_controller>
+                   $<TARGET_FILE:quadctl> $<TARGET_FILE:quad_monitor> $<TARGET_FILE:quad_hostile>)
+  set_tests_properties(fastdds_library PROPERTIES LABELS process TIMEOUT 60)
+endif()
