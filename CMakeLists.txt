@@ -36,7 +36,7 @@ if(QUAD_FASTDDS_PREFIX)
     message(FATAL_ERROR "No patched Fast DDS in ${QUAD_FASTDDS_PREFIX}/lib (libfastrtps.so.2.9 "
                         "and PATCHES): run deploy/install_deps.sh, which builds it, or configure "
                         "with -DQUAD_FASTDDS_PREFIX= for Debian's library (which has the "
-                        "DDS-Security discovery race of docs/security.md, Known limits).")
+                        "DDS-Security discovery race of docs/security.md, Patched Fast DDS).")
   endif()
   execute_process(COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/build_patched_fastdds.sh --stamp
                   OUTPUT_VARIABLE stamp_now RESULT_VARIABLE stamp_status)
