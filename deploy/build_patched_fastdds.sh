@@ -25,7 +25,7 @@ patch and Debian's build dependencies of fastdds (listed when missing).
 
 Environment: WORK_DIR (source and build tree; default PREFIX/src), JOBS (default 2), NICE (nice
 level of the build; default 10). ccache is used when it is installed. The build takes about
-10-20 min of 2 cores.
+7-12 min of 2 cores (docs/security.md, Patched Fast DDS).
 EOF
 }
 

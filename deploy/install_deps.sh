@@ -77,7 +77,7 @@ elif [ -f "$prefix/lib/PATCHES" ] && [ "$(cat "$prefix/lib/PATCHES")" = "$want" 
   [ -e "$prefix/lib/libfastrtps.so.2.9" ]; then
   echo "install_deps: patched Fast DDS already in $prefix/lib"
 else
-  echo "install_deps: building the patched Fast DDS into $prefix/lib (10-20 min on 2 cores)"
+  echo "install_deps: building the patched Fast DDS into $prefix/lib (7-12 min on 2 cores)"
   $SUDO rm -rf "$prefix/src" "$prefix/lib"
   $SUDO env WORK_DIR="$prefix/src" NICE=0 "$root/deploy/build_patched_fastdds.sh" "$prefix"
   $SUDO rm -rf "$prefix/src"

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <thread>
+
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "common/config/system_config.h"
@@ -9,6 +12,7 @@
 #include "idl/control_commandPubSubTypes.h"
 #include "idl/plant_reportPubSubTypes.h"
 #include "idl/vehicle_statePubSubTypes.h"
+#include "services/contract/codes.h"
 #include "services/runtime/clock.h"
 
 namespace quad::plant {
@@ -189,6 +193,10 @@ PlantNode::~PlantNode() {
 }
 
 void PlantNode::shutdown() {
+  if (const int64_t sent = final_sent_ns_.exchange(0); sent != 0) {
+    const int64_t left = sent + kFinalLingerNs - services::steadyNowNs();
+    if (left > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(left));
+  }
   if (injection_) injection_->stop();
   node_.shutdown();
 }
@@ -208,7 +216,10 @@ bool PlantNode::publishState(const StateOut& state, uint32_t extra_flags) {
   state_msg_.flags(state.flags | extra_flags);
   // Stamped last: the loop latency starts when the sample leaves.
   state_msg_.stamp_ns(services::steadyNowNs());
-  if (state_writer_->write(&state_msg_)) return true;
+  if (state_writer_->write(&state_msg_)) {
+    if (extra_flags & contract::kStateFinal) final_sent_ns_ = state_msg_.stamp_ns();
+    return true;
+  }
   uint64_t suppressed = 0;
   if (write_fail_warn_.allow(services::steadyNowNs(), &suppressed)) {
     spdlog::warn("writing state {} failed ({} more failures suppressed)", state.seq, suppressed);

@@ -7,6 +7,8 @@
 
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <atomic>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -69,7 +71,11 @@ class PlantNode {
   void flushReports(double timeout_s);
 
   /// Stops the injection stage, then deletes every entity; no listener callback runs
-  /// afterwards. Safe to call twice.
+  /// afterwards. Safe to call twice. If a final state (contract::kStateFinal) was published,
+  /// first waits until kFinalLinger after it: that state is best-effort, and a receiver that
+  /// handles this participant's departure (a discovery socket, its own thread) before the
+  /// state's datagram (a data socket) drops it.
+  static constexpr int64_t kFinalLingerNs = 200'000'000;
   void shutdown();
 
   /// The control injection stage's counts; nullopt without one.
@@ -106,6 +112,7 @@ class PlantNode {
   msg::VehicleState state_msg_;  // loop thread
   msg::PlantReport report_msg_;  // report thread
   services::RateLimiter write_fail_warn_;
+  std::atomic<int64_t> final_sent_ns_{0};  ///< steady clock; 0: no final state published
 };
 
 }  // namespace quad::plant

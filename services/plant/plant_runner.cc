@@ -26,9 +26,6 @@ namespace quad::plant {
 
 namespace {
 
-/// How long the plant stays on the domain after its final state (see runPlant).
-constexpr std::chrono::milliseconds kFinalLinger{200};
-
 using services::secondsToNs;
 using services::Shutdown;
 using services::steadyNowNs;
@@ -311,11 +308,6 @@ RunResult runPlant(const config::SystemConfig& cfg, PlantCore& core, PlantNode& 
   RunResult result = loop.run();
   reports.stop();
   node.flushReports(0.5);
-  // The final state is best-effort and this participant leaves right after it. A receiver
-  // handles the departure (a discovery socket, its own thread) apart from the state's datagram
-  // (a data socket): if the departure is handled first, the state is dropped. Staying
-  // kFinalLinger longer lets every receiver take it.
-  std::this_thread::sleep_for(kFinalLinger);
   return result;
 }
 

@@ -31,8 +31,7 @@ struct RunResult {
 
 /// Runs the plant as configured (cfg is the effective configuration, overrides applied) until
 /// it completes, is interrupted or times out. Publishes the last state with contract::kStateFinal
-/// and calls core.finish() whenever the loop ran; stops the report thread after a last report;
-/// returns 200 ms after the final state, so that receivers take it before the plant leaves.
+/// and calls core.finish() whenever the loop ran; stops the report thread after a last report.
 RunResult runPlant(const config::SystemConfig& cfg, PlantCore& core, PlantNode& node);
 
 }  // namespace quad::plant

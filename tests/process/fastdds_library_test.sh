@@ -1,18 +1,16 @@
 #!/usr/bin/env bash
 # Every given binary resolves libfastrtps.so.2.9 to LIB_DIR (the patched Fast DDS of
-# deploy/build_patched_fastdds.sh, through the RUNPATH CMake gives it), and LIB_DIR's PATCHES
-# lists every patch of deploy/fastdds_patches/.
+# deploy/build_patched_fastdds.sh, through the RUNPATH CMake gives it), and LIB_DIR's PATCHES is
+# what a build from deploy/fastdds_patches/ now records (build_patched_fastdds.sh --stamp).
 # usage: fastdds_library_test.sh SOURCE_DIR LIB_DIR BINARY...
 set -euo pipefail
 src="$1" lib_dir="$2"
 shift 2
 fail=0
-for p in "$src"/deploy/fastdds_patches/*.patch; do
-  if ! grep -qF "$(sha256sum "$p" | cut -d' ' -f1)  $(basename "$p")" "$lib_dir/PATCHES"; then
-    echo "FAIL: $lib_dir/PATCHES does not list $(basename "$p") as it is now"
-    fail=1
-  fi
-done
+if [ "$(bash "$src/deploy/build_patched_fastdds.sh" --stamp)" != "$(cat "$lib_dir/PATCHES")" ]; then
+  echo "FAIL: $lib_dir/PATCHES is not what deploy/fastdds_patches/ records now (--stamp)"
+  fail=1
+fi
 for bin in "$@"; do
   # ldd resolves as the dynamic loader would, without running the binary. LD_LIBRARY_PATH is
   # cleared: it would override the RUNPATH under test.
