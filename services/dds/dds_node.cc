@@ -222,7 +222,8 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       guid << info.guid;
       spdlog::warn(
           "participant {} failed DDS-Security authentication (no valid identity of this "
-          "keystore's CA, or not allowed on this domain): not matched ({} more not logged)",
+          "keystore's CA, permissions refused, or no answer to this participant's handshake "
+          "because it refused this identity): not matched ({} more not logged)",
           guid.str(), suppressed);
     }
   }

@@ -176,3 +176,17 @@ if(QUAD_FASTDDS_LIB_DIR)
                    $<TARGET_FILE:quadctl> $<TARGET_FILE:quad_monitor> $<TARGET_FILE:quad_hostile>)
   set_tests_properties(fastdds_library PROPERTIES LABELS process TIMEOUT 60)
 endif()
+
+# Participants that come and go (quadctl, monitors, insiders, a foreign CA) while a secure plant
+# and controller fly at 1 kHz (domain 225; serial: real time). Label process: the sanitizer
+# stages run it, since the races it looks for are seen by ASan and TSan.
+quad_add_gtest(churn_test SRC churn_test.cc LABELS process RUN_SERIAL)
+target_compile_definitions(churn_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_MONITOR_BIN="$<TARGET_FILE:quad_monitor>"
+  QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
+  QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(churn_test quad_plant quad_controller quadctl quad_monitor quad_hostile)

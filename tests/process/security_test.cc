@@ -355,11 +355,11 @@ TEST(Security, WithoutAKeystoreAServiceRefusesToStartUnlessToldInsecure) {
 }
 
 // GIVEN a controller with the tests' keystore WHEN a participant with a valid identity of another
-// keystore (another CA) publishes states for 5 s THEN no reader of the controller matches it,
-// the controller receives nothing, and the refusal is counted (and logged) by the side that
-// verified the other's certificate in the handshake: Fast DDS 2.9 tells only that side, which
-// depends on which participant began the handshake.
-TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
+// keystore (another CA) tries to publish states for 15 s THEN no reader of the controller matches
+// it, the controller receives nothing, and both sides count (and log) the refusal once: the side
+// that verified the other's certificate at once, the side whose handshake went unanswered after
+// about 10 s (deploy/fastdds_patches/0006; which side is which depends on who began).
+TEST(Security, AParticipantOfAnotherCaIsRefusedAndCountedOnBothSides) {
   ScopedTempDir tmp("quad_other_ca_");
   const std::string other = tmp.path() + "/other";
   makeKeystore(other);
@@ -371,7 +371,7 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
       << readFile(tmp.path() + "/controller.err");
   const auto r = runToCompletion(
       {QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other, "--topic", "quad/vehicle_state",
-       "--kind", "random", "--count", "5", "--wait", "5", "--readers", "1"},
+       "--kind", "random", "--count", "5", "--wait", "15", "--readers", "1"},
       {}, 60s);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.err.find("fewer than 1 readers"), std::string::npos) << r.err;
@@ -381,10 +381,13 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCounted) {
   const auto hostile_kv = parseKeyValues(r.out);
   EXPECT_EQ(number(kv, "states_received"), 0);
   EXPECT_EQ(number(kv, "malformed_samples"), 0);
-  EXPECT_GE(
-      number(kv, "unauthorized_participants") + number(hostile_kv, "unauthorized_participants"), 1);
-  const std::string logs = readFile(tmp.path() + "/controller.err") + r.err;
-  EXPECT_NE(logs.find("failed DDS-Security authentication"), std::string::npos) << logs;
+  // Once each: a refused participant's resent handshake messages are not verified (nor told)
+  // again.
+  EXPECT_EQ(number(kv, "unauthorized_participants"), 1) << readFile(tmp.path() + "/controller.err");
+  EXPECT_EQ(number(hostile_kv, "unauthorized_participants"), 1) << r.err;
+  EXPECT_NE(readFile(tmp.path() + "/controller.err").find("failed DDS-Security authentication"),
+            std::string::npos)
+      << readFile(tmp.path() + "/controller.err");
 }
 
 // GIVEN a lockstep flight of vehicle 1 and, on the same domain, a controller of vehicle 2
