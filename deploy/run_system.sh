@@ -79,34 +79,23 @@ if [ "$flying" != 1 ]; then
   exit 1
 fi
 # And the monitor has heard the controller's status and the plant's reports, else it would
-# miss the swaps. Each pair of participants authenticates on its own: about 0.1-1.3 s, and now
-# and then a pair never completes (docs/security.md, Known limits). So a monitor that has not
-# heard both within 5 s is stopped and started again once (a new participant authenticates
-# afresh); its first run log is kept as run.first.qlog, and the new log starts mid-flight.
-monitor_heard() { # $1: seconds to wait
-  for _ in $(seq 1 $(($1 * 10))); do
-    if grep -q "controller status heard" "$out/monitor.log" &&
-       grep -q "in command since" "$out/monitor.log"; then
-      return 0
-    fi
-    sleep 0.1
-  done
-  return 1
-}
-if ! monitor_heard 5; then
-  echo "run_system: the monitor has not heard both the controller and the plant within 5 s" \
-    "(a stuck DDS-Security handshake?): monitor started again; its first log kept as" \
-    "$out/run.first.qlog" >&2
-  kill -INT "$monitor"; wait "$monitor" || true
-  for f in run.qlog:run.first.qlog monitor.log:monitor.first.log monitor.out:monitor.first.out; do
-    mv -f "$out/${f%%:*}" "$out/${f##*:}" 2>/dev/null || true
-  done
-  pids=("$controller" "$plant")
-  start_monitor
-  if ! monitor_heard 20; then
-    echo "run_system: warning: the monitor has not heard both the controller and the plant" \
-      "within 20 s more; its log may miss the swaps (logs in $out)" >&2
+# miss the swaps: each pair of participants authenticates on its own, in about 0.1-1.3 s.
+heard=0
+for _ in $(seq 1 300); do
+  if grep -q "controller status heard" "$out/monitor.log" &&
+     grep -q "in command since" "$out/monitor.log"; then
+    heard=1
+    break
   fi
+  sleep 0.1
+done
+if [ "$heard" != 1 ]; then
+  missing=""
+  grep -q "controller status heard" "$out/monitor.log" || missing="the controller"
+  grep -q "in command since" "$out/monitor.log" || missing="${missing:+$missing and }the plant"
+  echo "run_system: the monitor has not heard $missing within 30 s: they did not match" \
+    "(their DDS-Security handshake did not complete); logs in $out" >&2
+  exit 1
 fi
 sleep "${SWAP_AT_S:-3}"
 echo "== swap to modified"

@@ -6,33 +6,14 @@
 # (build-fuzz/, deploy/fuzz.sh; SKIP_FUZZ=1). Extra arguments go to the Release, ASan and TSan
 # ctest runs (e.g. -L unit).
 #
-# A failing test is run once more (ctest --repeat until-pass:2); a test fails the run only if it
-# fails twice, and every test that passed only on its second run is listed at the end of its
-# stage ("passed on the retry"), with the first run's output above it. Such a test is a
-# nondeterminism bug to find (docs/testing.md, One retry: the one found so far, a Fast DDS
-# discovery race, is fixed by deploy/fastdds_patches/0002).
+# A test that fails fails the run: there is no retry (a test that fails once is a bug to find;
+# docs/testing.md).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"
 
-# ctest with the retry; then the tests that passed only on it (ctest prints a retry's result
-# line indented, without the "k/n" prefix of a test's first run).
 run_ctest() {
-  local log status
-  log="$(mktemp)"
-  set +e
-  ctest --output-on-failure -j "$(nproc)" --repeat until-pass:2 "$@" 2>&1 | tee "$log"
-  status=${PIPESTATUS[0]}
-  set -e
-  local retried
-  retried="$(grep -E '^ +Test +#[0-9]+: ' "$log" | grep -E ' Passed ' |
-    sed -E 's/^ +Test +#[0-9]+: ([^ ]+) .*/\1/' || true)"
-  rm -f "$log"
-  if [ -n "$retried" ]; then
-    echo "test.sh: passed on the retry, after failing once (output of the failed run above):"
-    printf '  %s\n' $retried
-  fi
-  return "$status"
+  ctest --output-on-failure -j "$(nproc)" "$@"
 }
 
 "$root/deploy/build.sh"
@@ -40,20 +21,19 @@ run_ctest --test-dir "${BUILD_DIR:-$root/build}" --timeout 600 "$@"
 
 if [ "${SKIP_ASAN:-0}" != "1" ]; then
   BUILD_DIR="${ASAN_BUILD_DIR:-$root/build-asan}" BUILD_TYPE=Asan "$root/deploy/build.sh"
-  # new_delete_type_mismatch=0: Debian's Fast DDS 2.9 (built with statistics) deletes its
-  # StatisticsReaderImpl with the size of its base class (ASan reports it inside
-  # libfastrtps at every DataReader deletion); everything else stays fatal.
-  # tests/lsan.supp: the OpenSSL objects Fast DDS's PKI-DH leaks on a failed handshake;
-  # tests/asan.supp: a use-after-free inside Fast DDS's DDS-Security when a participant leaves.
-  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0:suppressions=$root/tests/asan.supp" \
-    LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" \
+  # No suppressions: every ASan, LSan and UBSan report is fatal. new_delete_type_mismatch=0:
+  # Fast DDS 2.9's RTPSReader destructor frees its ReaderHistoryState with a size 8 bytes
+  # smaller than the one it was allocated with (ASan reports it inside libfastrtps at every
+  # DataReader deletion; glibc's free does not use the size; docs/testing.md).
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0" \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     run_ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --timeout 900 "$@"
 fi
 
 if [ "${SKIP_TSAN:-0}" != "1" ]; then
   BUILD_DIR="${TSAN_BUILD_DIR:-$root/build-tsan}" BUILD_TYPE=Tsan "$root/deploy/build.sh"
-  # tests/tsan.supp: the reports inside Debian's uninstrumented Fast DDS, each explained there.
+  # tests/tsan.supp: what ThreadSanitizer cannot see inside the uninstrumented Fast DDS, each
+  # explained there (its timed locks it sees through tests/tsan/tsan_timed_locks.cc).
   # The whole-system tests (label dds) measure a real-time loop: TSan's slowdown would fail
   # their bounds, so TSan covers the unit and the services' process tests.
   TSAN_OPTIONS="suppressions=$root/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1" \

@@ -24,7 +24,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -110,13 +109,17 @@ class OwnershipTest : public ::testing::Test {
   void startMonitor(ChildProcess* p, int domain) {
     start(p, QUAD_MONITOR_BIN, domain, "monitor", {"--log", dir_ + "/run.qlog"});
   }
-  /// Waits until `tag`.err contains `needle`; a service that has not logged it within 10 s
-  /// (a stuck DDS-Security handshake) is started again once by `restart` (awaitOrRestartOnce).
-  /// @return the restarts (0 or 1), or -1 if `needle` never came.
-  int waitOrRestartOnce(ChildProcess* p, const std::string& tag, const std::string& needle,
-                        const std::function<void()>& restart) {
-    const std::string log = dir_ + "/" + tag + ".err";
-    return quad::testing::awaitOrRestartOnce(log, needle, p, log, restart);
+  /// Waits up to 30 s until `tag`.err contains `needle`, which `tag` logs once its DDS-Security
+  /// handshake with `peer` has completed and their endpoints matched. @return a failure naming
+  /// the pair when it has not.
+  ::testing::AssertionResult waitForMatch(const std::string& tag, const std::string& peer,
+                                          const std::string& needle) {
+    if (waitForFileContains(dir_ + "/" + tag + ".err", needle, 30s)) {
+      return ::testing::AssertionSuccess();
+    }
+    return ::testing::AssertionFailure()
+           << tag << " has not logged '" << needle << "' within 30 s: " << tag << " and " << peer
+           << " did not match (their DDS-Security handshake did not complete)" << diagnostics();
   }
   /// Stops a service with SIGINT and returns its summary.
   KeyValues stop(ChildProcess* p, const std::string& tag) {
@@ -245,10 +248,7 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   // the plant's first handshake message arrived before its announcement and is resent, and
   // more on a loaded machine. The flight goes on 1.5 s after the standby's first answer, and
   // 2.5 s at least.
-  const int standby_restarts =
-      waitOrRestartOnce(&standby, "standby", "answered by the modified law",
-                        [&] { startController(&standby, 213, "standby", "modified", 50); });
-  ASSERT_GE(standby_restarts, 0) << diagnostics();
+  ASSERT_TRUE(waitForMatch("standby", "plant", "answered by the modified law"));
   std::this_thread::sleep_until(
       std::max(std::chrono::steady_clock::now() + 1500ms, flying_since + 2500ms));
   const KeyValues p = stop(&plant, "plant");
@@ -295,7 +295,7 @@ TEST_F(OwnershipTest, OnlyTheStrongestControllerFlies) {
   EXPECT_EQ(s.at("instance_name"), "standby");
   EXPECT_EQ(number(s, "ownership_strength"), 50);
   EXPECT_EQ(number(s, "ownership_conflicts"), 0);
-  EXPECT_EQ(number(c, "control_writers_seen"), 2 + standby_restarts);
+  EXPECT_EQ(number(c, "control_writers_seen"), 2);
 }
 
 // GIVEN two controllers of one vehicle with the same strength (classic and modified)
@@ -317,10 +317,7 @@ TEST_F(OwnershipTest, EqualStrengthsAreReportedAndResolvedDeterministically) {
       << diagnostics();
   // The monitor has discovered both writers too (each pair of participants authenticates on
   // its own; one can take a second or more) before the 2 s flight.
-  ASSERT_GE(waitOrRestartOnce(&monitor, "monitor", "ownership conflict",
-                              [&] { startMonitor(&monitor, 214); }),
-            0)
-      << diagnostics();
+  ASSERT_TRUE(waitForMatch("monitor", "both controllers", "ownership conflict"));
   startPlant(&plant, 214);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
   const KeyValues p = parseKeyValues(file("plant.out"));
@@ -412,15 +409,9 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   // change of the controller in command; its line is its first or a takeover to the primary,
   // when the standby's first answer came first), and the standby hot: answering states (so
   // matched with the plant; a standby the plant has not yet matched cannot take over).
-  ASSERT_GE(waitOrRestartOnce(&monitor, "monitor",
-                              "controller 'primary' (strength 100) in command",
-                              [&] { startMonitor(&monitor, 215); }),
-            0)
-      << diagnostics();
-  ASSERT_GE(waitOrRestartOnce(&standby, "standby", "answered by the classic law",
-                              [&] { startController(&standby, 215, "standby", "classic", 50); }),
-            0)
-      << diagnostics();
+  ASSERT_TRUE(
+      waitForMatch("monitor", "plant", "controller 'primary' (strength 100) in command"));
+  ASSERT_TRUE(waitForMatch("standby", "plant", "answered by the classic law"));
   std::this_thread::sleep_for(500ms);
   primary.killAndWait();
   // The monitor logs each change of the controller in command; its last such line names the
@@ -487,10 +478,7 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   ASSERT_TRUE(waitForFileContains(dir_ + "/plant.err", "controller 'primary' in command", 30s))
       << diagnostics();
   startController(&standby, 217, "standby", "classic", 50);
-  ASSERT_GE(waitOrRestartOnce(&standby, "standby", "answered by the classic law",
-                              [&] { startController(&standby, 217, "standby", "classic", 50); }),
-            0)
-      << diagnostics();
+  ASSERT_TRUE(waitForMatch("standby", "plant", "answered by the classic law"));
   // quadctl status: every controller, and the one in command (asked again while quadctl's own
   // discovery has not yet found both).
   quad::testing::RunResult status;

@@ -288,31 +288,6 @@ bool eventually(Pred pred, std::chrono::milliseconds timeout) {
   return true;
 }
 
-/// Waits up to `first_wait` for `log` to contain `needle`. When it does not, a DDS-Security
-/// handshake between two of the test's participants has most likely not completed
-/// (docs/security.md, Known limits): stops `p` (SIGINT, SIGKILL after 10 s), moves `p_log`
-/// aside (name.err to name.first.err), calls `start` (which starts `p` again with the same
-/// outputs) and waits up to `second_wait`. For the start-up of a test, before what it checks
-/// has begun. @return 0 seen at once, 1 seen after the restart, -1 not seen.
-template <class Start>
-int awaitOrRestartOnce(const std::string& log, const std::string& needle, ChildProcess* p,
-                       const std::string& p_log, Start start,
-                       std::chrono::milliseconds first_wait = std::chrono::seconds(10),
-                       std::chrono::milliseconds second_wait = std::chrono::seconds(20)) {
-  if (waitForFileContains(log, needle, first_wait)) return 0;
-  std::printf("%s has no '%s' after %lld ms (a stuck DDS-Security handshake?): %s started again\n",
-              log.c_str(), needle.c_str(), static_cast<long long>(first_wait.count()),
-              p_log.c_str());
-  p->signal(SIGINT);
-  if (!p->waitFor(std::chrono::seconds(10))) p->killAndWait();
-  std::filesystem::path kept(p_log);
-  kept.replace_extension(".first" + kept.extension().string());
-  std::error_code ec;
-  std::filesystem::rename(p_log, kept, ec);
-  start();
-  return waitForFileContains(log, needle, second_wait) ? 1 : -1;
-}
-
 /// Creates a fresh directory /tmp/<prefix>XXXXXX. @throws std::runtime_error on failure.
 inline std::string makeTempDir(const std::string& prefix) {
   std::string tmpl = "/tmp/" + prefix + "XXXXXX";

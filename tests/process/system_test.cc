@@ -97,17 +97,15 @@ class SystemTest : public ::testing::Test {
     argv.push_back(dir_ + "/run.qlog");
     p->start(argv, {}, dir_ + "/monitor.out", dir_ + "/monitor.err");
   }
-  /// Starts the monitor and the controller and waits until the monitor has heard the
-  /// controller (its status, published from start-up), starting the controller again once if
-  /// not within 10 s (quad::testing::awaitOrRestartOnce). Before the plant: a flight the test
-  /// asks the monitor about is then heard from its first control.
+  /// Starts the monitor and the controller and waits up to 30 s until the monitor has heard the
+  /// controller (its status, published from start-up). Before the plant: a flight the test asks
+  /// the monitor about is then heard from its first control.
   void startMonitorAndController(ChildProcess* monitor, ChildProcess* controller) {
     startMonitor(monitor);
     startController(controller);
-    ASSERT_GE(quad::testing::awaitOrRestartOnce(dir_ + "/monitor.err", kControllerHeard,
-                                                controller, dir_ + "/controller.err",
-                                                [&] { startController(controller); }),
-              0)
+    ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err", kControllerHeard, 30s))
+        << "the monitor has not heard the controller within 30 s: monitor and controller did "
+           "not match (their DDS-Security handshake did not complete)"
         << diagnostics();
   }
   /// quadctl with its own `--timeout` of `quadctl_timeout_s`, killed after `timeout`.
