@@ -66,12 +66,12 @@ endfunction()
 enable_testing()
 
 # ThreadSanitizer builds: every executable loads tests/tsan/tsan_timed_locks.cc, which shows
-# ThreadSanitizer the timed locks and waits of the uninstrumented Fast DDS library.
+# ThreadSanitizer the timed locks of the uninstrumented Fast DDS library.
 if(CMAKE_BUILD_TYPE STREQUAL "Tsan")
   add_library(quad_tsan_timed_locks SHARED tests/tsan/tsan_timed_locks.cc)
   quad_warnings(quad_tsan_timed_locks)
   target_link_libraries(quad_tsan_timed_locks PRIVATE ${CMAKE_DL_LIBS})
-  # No executable references it: only libfastrtps and libstdc++ do, at run time.
+  # Loaded although the linker sees no reference to it: libfastrtps binds to it at run time.
   link_libraries(-Wl,--no-as-needed quad_tsan_timed_locks)
 endif()
 
