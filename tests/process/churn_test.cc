@@ -46,6 +46,11 @@ constexpr const char* kDomain = "225";
 constexpr auto kChurnTime = 40s;
 constexpr int kMinRounds = 4;
 
+/// The last `n` characters of `text` (a log's end is where a failure shows).
+std::string tail(const std::string& text, std::size_t n = 1500) {
+  return text.size() > n ? text.substr(text.size() - n) : text;
+}
+
 class ChurnTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -74,9 +79,8 @@ class ChurnTest : public ::testing::Test {
   std::string diagnostics() const {
     std::string out;
     for (const char* tag : {"plant", "controller"}) {
-      out += std::string("\n--- ") + tag + ".err (tail)\n";
-      const std::string err = readFile(file(std::string(tag) + ".err"));
-      out += err.size() > 4000 ? err.substr(err.size() - 4000) : err;
+      out += std::string("\n--- ") + tag + ".err (tail)\n" +
+             tail(readFile(file(std::string(tag) + ".err")), 4000);
     }
     return out;
   }
@@ -104,10 +108,6 @@ class ChurnTest : public ::testing::Test {
   std::vector<std::string> failures_;
   std::vector<std::pair<std::string, int>> rounds_;
 };
-
-std::string tail(const std::string& text, std::size_t n = 1500) {
-  return text.size() > n ? text.substr(text.size() - n) : text;
-}
 
 // GIVEN a secure plant and controller flying at 1 kHz WHEN, for 40 s, operators run quadctl
 // status, monitors start and stop, insiders publish malformed states and leave, and
