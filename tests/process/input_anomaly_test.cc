@@ -517,9 +517,11 @@ TEST_F(InputAnomalyTest, HostileParticipantEverythingAtOnceWhileFlying) {
     }
   });
   // Every malformed kind (5 samples of each, in turn), the five topics at once: one sender
-  // process per topic, each a new participant to authenticate.
+  // process per topic, each a new participant to authenticate. --settle: a secure reader drops
+  // best-effort samples of a writer whose keys it does not hold yet, and those may arrive after
+  // the writer saw the match.
   std::vector<ChildProcess> senders(quad::services::kTopics.size());
-  const auto start_sender = [&](std::size_t t) {
+  for (std::size_t t = 0; t < senders.size(); ++t) {
     // Every reader of the topic matched first (a secure match takes its handshake): the loop
     // topics have two (plant or controller, and the monitor), the others one.
     const auto* spec = quad::services::kTopics[t];
@@ -528,24 +530,12 @@ TEST_F(InputAnomalyTest, HostileParticipantEverythingAtOnceWhileFlying) {
     senders[t].start({QUAD_HOSTILE_BIN, "--domain", std::to_string(domain_), "--profiles",
                       QUAD_PROFILES_FILE, "--topic", spec->name, "--kind", "every", "--count",
                       "30", "--rate", "100", "--wait", "20", "--readers", loop_topic ? "2" : "1",
-                      "--seed", "11"},
+                      "--settle", "2", "--seed", "11"},
                      {}, dir_ + "/hostile_" + std::to_string(t) + ".out",
                      dir_ + "/hostile_" + std::to_string(t) + ".err");
-  };
-  for (std::size_t t = 0; t < senders.size(); ++t) start_sender(t);
+  }
   for (std::size_t t = 0; t < senders.size(); ++t) {
-    std::optional<int> status = senders[t].waitFor(60s);
-    // Fast DDS 2.9: when several new participants authenticate at once while the system flies,
-    // one of them now and then never matches a reader (its DDS-Security handshake with that
-    // participant does not complete; seen in 2 of about 8 runs). A new participant, that is a
-    // new handshake, is tried once; docs/security.md, Known limits.
-    if (status == std::optional<int>(1) &&
-        file("hostile_" + std::to_string(t) + ".err").find("readers of") != std::string::npos) {
-      std::printf("sender on %s matched too few readers: started again\n",
-                  quad::services::kTopics[t]->name);
-      start_sender(t);
-      status = senders[t].waitFor(60s);
-    }
+    const std::optional<int> status = senders[t].waitFor(60s);
     EXPECT_EQ(status, std::optional<int>(0))
         << "on " << quad::services::kTopics[t]->name << ":\n"
         << file("hostile_" + std::to_string(t) + ".err");

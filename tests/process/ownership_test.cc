@@ -216,11 +216,12 @@ long lastAppliedFromSeq(const std::string& log, const std::string& law) {
 /// The state seq of a controller's "first state seq N answered by" log line; -1 without one.
 long firstAnsweredSeq(const std::string& log) { return numberAfter(log, "first state seq "); }
 
-/// Longest run of consecutive rows without an on-time control (answered_seq != seq).
-long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq) {
+/// Longest run of consecutive rows without an on-time control (answered_seq != seq) among the
+/// rows with seq in [from_seq, to_seq].
+long longestRunWithoutControl(const std::vector<Row>& rows, long from_seq, long to_seq) {
   long longest = 0, run = 0;
   for (const Row& r : rows) {
-    if (r.seq < from_seq) continue;
+    if (r.seq < from_seq || r.seq > to_seq) continue;
     run = r.answered_seq == r.seq ? 0 : run + 1;
     longest = std::max(longest, run);
   }
@@ -439,7 +440,9 @@ TEST_F(OwnershipTest, PrimarySigkillWithStandbyNeverReachesTheFailsafe) {
   const double gap = number(p, "takeover_max_cycles_without_control");
   const long since = static_cast<long>(number(p, "in_command_since_seq"));
   EXPECT_GT(static_cast<long>(rows.size()) - since, 500) << "flown by the standby after the kill";
-  const long longest = longestRunWithoutControl(rows, since - 50);
+  // The takeover's own gap: the rows up to the state the standby took command at. A host stall
+  // later in the standby's flight (28 cycles seen under ctest -j2) is not the takeover's.
+  const long longest = longestRunWithoutControl(rows, since - 50, since);
   const auto cfg = quad::config::loadSystemConfig(config_);
   const quad::model::Quadrotor model(cfg.params, cfg.actuator);
   quad::control::ClassicSdre law(cfg.params, cfg.controller.weights, cfg.controller.altitude);

@@ -195,7 +195,7 @@ dds::TopicDataType* makeRawType(const quad::services::TopicSpec&,
 int run(int argc, char** argv) {
   std::string topic_name, kind, count_text = "10", rate_text = "100", seed_text = "1",
                                 vehicle_text = "1", wait_text = "10", linger_text = "0", type_name,
-                                readers_text = "1";
+                                readers_text = "1", settle_text = "0";
   std::string topics, kinds;
   for (const auto* spec : quad::services::kTopics) topics += std::string(" ") + spec->name;
   for (const char* k : kKinds) kinds += std::string(" ") + k;
@@ -204,8 +204,8 @@ int run(int argc, char** argv) {
       "quad_hostile",
       "quad_hostile: publishes raw malformed samples on one topic of the system (a test tool)\n"
       "usage: quad_hostile [--domain N] [--profiles FILE] --topic NAME --kind KIND [--count N]\n"
-      "                    [--rate HZ] [--seed S] [--vehicle ID] [--role R] [--wait S] [--linger "
-      "S]\n"
+      "                    [--rate HZ] [--seed S] [--vehicle ID] [--role R] [--wait S]\n"
+      "                    [--readers N] [--settle S] [--linger S] [--type-name T]\n"
       "  --topic NAME   one of:" +
           topics +
           "\n"
@@ -222,6 +222,10 @@ int run(int argc, char** argv) {
           "  --wait S       wait up to S s for --readers matched readers first, [0, 3600]\n"
           "                 (default 10; 0 = do not wait)\n"
           "  --readers N    readers to wait for, [1, 1000] (default 1)\n"
+          "  --settle S     then wait S s more before the first sample, [0, 60] (default 0). A\n"
+          "                 secure reader decodes a writer's samples only once it holds the\n"
+          "                 writer's keys, which may reach it after the writer saw the match;\n"
+          "                 a best-effort sample sent before that is lost.\n"
           "  --linger S     stay on the domain S s after the last sample, [0, 3600] (default 0;\n"
           "                 transient-local topics replay the last sample to late readers)\n"
           "  --type-name T  register the raw type as T instead of the topic's registered type "
@@ -244,6 +248,7 @@ int run(int argc, char** argv) {
   args.option("--linger", &linger_text);
   args.option("--type-name", &type_name);
   args.option("--readers", &readers_text);
+  args.option("--settle", &settle_text);
   std::string role_text;
   args.option("--role", &role_text);
   startup.parse(argc, argv);
@@ -277,6 +282,8 @@ int run(int argc, char** argv) {
       quad::services::parseNumber("--linger", linger_text, 0.0, 3600.0, "seconds in [0, 3600]");
   const auto readers =
       static_cast<int>(integer("--readers", readers_text, 1, 1000, "an integer in [1, 1000]"));
+  const double settle_s =
+      quad::services::parseNumber("--settle", settle_text, 0.0, 60.0, "seconds in [0, 60]");
   // The identity: by default the role whose permissions allow publishing the topic (an insider
   // with valid credentials); --role plays another one (refused by access control).
   using quad::services::DdsRole;
@@ -314,6 +321,10 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "quad_hostile: fewer than %d readers of %s matched within %g s\n", readers,
                  spec->name, wait_s);
     status = 1;
+  }
+  if (status == 0 && settle_s > 0.0) {
+    quad::services::Shutdown::waitFor(std::chrono::duration_cast<std::chrono::milliseconds>(
+        std::chrono::duration<double>(settle_s)));
   }
   uint64_t sent = 0;
   if (status == 0) {
