@@ -114,6 +114,7 @@ int run(int argc, char** argv) {
   node_options.control_deadline_s = lockstep ? 0.0 : cfg.loop.deadline_s;
   node_options.control_injection = cfg.injection.control_to_plant;
   node_options.injection_seed = cfg.injection.seed;
+  node_options.control_thread_priority = lockstep ? 0 : cfg.plant.loop_thread_priority;
   quad::plant::PlantNode node(node_options, *core);
   spdlog::info(
       "{} plant, vehicle {}, {} Hz, {} on DDS domain {}; waiting up to {} s for the first control",

@@ -14,6 +14,7 @@
 #include "idl/vehicle_statePubSubTypes.h"
 #include "services/contract/codes.h"
 #include "services/runtime/clock.h"
+#include "services/runtime/realtime.h"
 
 namespace quad::plant {
 
@@ -40,8 +41,9 @@ class PlantNode::StateWriterListener : public dds::DataWriterListener {
 
 class PlantNode::ControlListener : public dds::DataReaderListener {
  public:
-  ControlListener(PlantCore& core, std::shared_ptr<services::InCommandTracker> in_command)
-      : core_(core), in_command_(std::move(in_command)) {}
+  ControlListener(PlantCore& core, std::shared_ptr<services::InCommandTracker> in_command,
+                  int thread_priority)
+      : core_(core), in_command_(std::move(in_command)), thread_priority_(thread_priority) {}
   /// Names the writers in takeover logs; set once the node exists, before any control.
   void setWriters(std::shared_ptr<const services::ControlWriterRegistry> writers) {
     writers_ = std::move(writers);
@@ -75,6 +77,16 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 
   /// The control arrives at the core now (its loop latency ends here).
   void deliver(const ControlSample& s) {
+    if (thread_priority_ > 0) {
+      // Whichever thread delivers controls (a DDS receive thread, or the injection stage's)
+      // closes the cycles: raise it once.
+      thread_local bool raised = false;
+      if (!raised) {
+        raised = true;
+        services::applyFifoPriority(thread_priority_, "plant.loop_thread_priority",
+                                    "control receive thread");
+      }
+    }
     const int64_t steady_now = services::steadyNowNs();
     const int64_t system_now = services::systemNowNs();
     const ControlResult r = core_.onControl(s, steady_now, system_now);
@@ -151,6 +163,7 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 
   PlantCore& core_;
   std::shared_ptr<services::InCommandTracker> in_command_;
+  const int thread_priority_;
   std::shared_ptr<const services::ControlWriterRegistry> writers_;
   services::RateLimiter takeover_log_;
   services::InjectionStage<ControlSample>* injection_ = nullptr;
@@ -163,7 +176,8 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 
 PlantNode::PlantNode(const PlantNodeOptions& options, PlantCore& core)
     : in_command_(std::make_shared<services::InCommandTracker>()),
-      listener_(std::make_unique<ControlListener>(core, in_command_)),
+      listener_(std::make_unique<ControlListener>(core, in_command_,
+                                                  options.control_thread_priority)),
       state_listener_(std::make_unique<StateWriterListener>(core)),
       injection_(options.control_injection
                      ? std::make_unique<services::InjectionStage<ControlSample>>(

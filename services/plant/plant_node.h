@@ -43,6 +43,11 @@ struct PlantNodeOptions {
   /// controls stop for this long loses ownership to the strongest other live controller
   /// (docs/architecture.md, Exclusive ownership). It costs a timer restart per control received.
   double control_deadline_s = 0.0;
+  /// SCHED_FIFO priority of the thread that hands the controls to the core, set on it at its
+  /// first control (plant.loop_thread_priority; 0 = normal scheduling): with the loop thread and
+  /// the controller's control path it makes the whole loop preempt the DDS-Security handshakes
+  /// of participants that join (docs/benchmarks.md, Participants that come and go).
+  int control_thread_priority = 0;
 };
 
 /// What the plant knows of the controllers in command (exclusive ownership).

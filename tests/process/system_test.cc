@@ -602,7 +602,7 @@ TEST_F(SystemTest, InjectionAcrossTwoHostsDelaysEachDirectionInItsReceiver) {
 // still readable, into the summary and into CSV.
 TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   // Every sample logged (every_nth_cycle 1): the log must hold all but the last flush period.
-  // The loop and control threads also ask for SCHED_FIFO here (granted or refused, said so).
+  // The loop's threads also ask for SCHED_FIFO here (granted or refused, said so).
   setUpRun(67,
            "plant { mode: PLANT_REALTIME duration_s: 4 loop_thread_priority: 1 }\n"
            "controller { control_thread_priority: 1 }\n"
@@ -631,9 +631,17 @@ TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   std::string line;
   while (std::getline(states, line)) ++lines;
   EXPECT_GT(lines, 1500);
-  const std::regex fifo("(runs SCHED_FIFO at priority 1|cannot run the .* SCHED_FIFO)");
-  EXPECT_TRUE(std::regex_search(file("plant.err"), fifo)) << file("plant.err");
-  EXPECT_TRUE(std::regex_search(file("controller.err"), fifo)) << file("controller.err");
+  // Each thread of the loop's path says how it runs: the plant's loop thread and the thread
+  // that hands it the controls, the controller's control path.
+  const auto fifo = [](const std::string& thread) {
+    return std::regex("(" + thread + " runs SCHED_FIFO at priority 1|cannot run the " + thread +
+                      " SCHED_FIFO)");
+  };
+  EXPECT_TRUE(std::regex_search(file("plant.err"), fifo("loop thread"))) << file("plant.err");
+  EXPECT_TRUE(std::regex_search(file("plant.err"), fifo("control receive thread")))
+      << file("plant.err");
+  EXPECT_TRUE(std::regex_search(file("controller.err"), fifo("control path thread")))
+      << file("controller.err");
 }
 
 }  // namespace

@@ -92,7 +92,10 @@ void expectDefaults(const SystemConfig& cfg) {
 
 TEST(SystemConfig, EmptyTextGivesEveryDocumentedDefault) {
   // GIVEN no fields at all WHEN parsed THEN every block takes the defaults of system.proto.
-  expectDefaults(parseSystemConfig("", kSource));
+  const SystemConfig cfg = parseSystemConfig("", kSource);
+  expectDefaults(cfg);
+  EXPECT_EQ(cfg.plant.loop_thread_priority, 0);  // normal scheduling unless asked
+  EXPECT_EQ(cfg.controller.control_thread_priority, 0);
 }
 
 TEST(SystemConfig, DefaultSystemConfigEqualsParseOfEmptyText) {
@@ -100,8 +103,12 @@ TEST(SystemConfig, DefaultSystemConfigEqualsParseOfEmptyText) {
 }
 
 TEST(SystemConfig, ShippedExampleParsesToThePaperScenario) {
-  // The example writes every default out explicitly.
-  expectDefaults(loadSystemConfig(examplePath()));
+  // The example writes every default out explicitly, and flies the loop SCHED_FIFO (the
+  // deployment setting, docs/benchmarks.md, Participants that come and go).
+  const SystemConfig cfg = loadSystemConfig(examplePath());
+  expectDefaults(cfg);
+  EXPECT_EQ(cfg.plant.loop_thread_priority, 20);
+  EXPECT_EQ(cfg.controller.control_thread_priority, 20);
 }
 
 TEST(SystemConfig, StepIsTheReciprocalOfTheRate) {
