@@ -193,15 +193,10 @@ void ControllerNode::StateListener::on_subscription_matched(
 }
 
 void ControllerNode::raiseControlPathPriority() {
-  if (config_.controller.control_thread_priority > 0) {
-    // Whichever thread delivers states runs the control path: raise it once.
-    thread_local bool raised = false;
-    if (!raised) {
-      raised = true;
-      services::applyFifoPriority(config_.controller.control_thread_priority,
-                                  "controller.control_thread_priority", "control path thread");
-    }
-  }
+  // Whichever thread delivers states runs the control path.
+  services::applyFifoPriorityOncePerThread(config_.controller.control_thread_priority,
+                                           "controller.control_thread_priority",
+                                           "control path thread");
 }
 
 void ControllerNode::onStates(dds::DataReader* reader) {

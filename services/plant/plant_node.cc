@@ -77,16 +77,10 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
 
   /// The control arrives at the core now (its loop latency ends here).
   void deliver(const ControlSample& s) {
-    if (thread_priority_ > 0) {
-      // Whichever thread delivers controls (a DDS receive thread, or the injection stage's)
-      // closes the cycles: raise it once.
-      thread_local bool raised = false;
-      if (!raised) {
-        raised = true;
-        services::applyFifoPriority(thread_priority_, "plant.loop_thread_priority",
-                                    "control receive thread");
-      }
-    }
+    // Whichever thread delivers controls (a DDS receive thread, or the injection stage's)
+    // closes the cycles.
+    services::applyFifoPriorityOncePerThread(thread_priority_, "plant.loop_thread_priority",
+                                             "control receive thread");
     const int64_t steady_now = services::steadyNowNs();
     const int64_t system_now = services::systemNowNs();
     const ControlResult r = core_.onControl(s, steady_now, system_now);

@@ -75,4 +75,12 @@ void applyFifoPriority(int priority, const char* config_key, const char* thread)
   }
 }
 
+void applyFifoPriorityOncePerThread(int priority, const char* config_key, const char* thread) {
+  if (priority == 0) return;
+  thread_local bool applied = false;
+  if (applied) return;
+  applied = true;
+  applyFifoPriority(priority, config_key, thread);
+}
+
 }  // namespace quad::services

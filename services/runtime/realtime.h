@@ -31,4 +31,9 @@ std::string setCurrentThreadTimerSlack(unsigned long slack_ns);
 /// normal priority. priority 0 does nothing and logs nothing.
 void applyFifoPriority(int priority, const char* config_key, const char* thread);
 
+/// applyFifoPriority() the first time it is called on the calling thread, nothing after: for a
+/// path run by whichever thread the middleware calls it from (the controller's control path, the
+/// plant's control receive thread). One flag per thread, shared by every caller on that thread.
+void applyFifoPriorityOncePerThread(int priority, const char* config_key, const char* thread);
+
 }  // namespace quad::services
