@@ -10,14 +10,20 @@
 # missing controls, cycles, loop latency p50/p99 and the churn done; then per mode the median
 # over its rounds. Target: secure, no failsafe entry and no more missing controls than insecure
 # (docs/benchmarks.md, Participants that come and go).
+# A flood: with FLOOD_RATE > 0, quad_flood (tests/tools) also creates FLOOD_RATE participants a
+# second for the flight, each deleted after 0.5 s. FLOOD_KIND foreign (default): identities of
+# another CA (a keystore made once in OUT_DIR/foreign_keystore), each a refused handshake;
+# unauthenticated: participants without DDS-Security. FLOOD_DOMAIN (default: the flight's)
+# moves the flood to another domain, which leaves only the flooder's own CPU.
 # Environment: BUILD_DIR (default build), CONFIG (default deploy/config/system.pb.txt),
 # QUAD_DDS_DOMAIN (default 221), OUT_DIR (default results/bench_churn; run outputs in
-# OUT_DIR/<mode>.<round>/), DURATION_S, STATUS_PERIOD_S, MONITOR_STARTS, MODES, ROUNDS,
+# OUT_DIR/<mode>.<round>/), DURATION_S, STATUS_PERIOD_S, MONITOR_STARTS, FLOOD_RATE,
+# FLOOD_KIND, FLOOD_DOMAIN, MODES, ROUNDS,
 # QUAD_DDS_KEYSTORE (the secure mode's keystore; default OUT_DIR/keystore, made on first use).
 set -euo pipefail
 case "${1:-}" in
   -h | --help)
-    sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+    sed -n '2,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
     exit 0
     ;;
   "") ;;
@@ -35,9 +41,15 @@ modes="${MODES:-secure insecure}"
 rounds="${ROUNDS:-2}"
 out="${OUT_DIR:-$root/results/bench_churn}"
 export QUAD_DDS_DOMAIN="${QUAD_DDS_DOMAIN:-221}"
+flood_rate="${FLOOD_RATE:-0}"
+flood_kind="${FLOOD_KIND:-foreign}"
+flood_domain="${FLOOD_DOMAIN:-$QUAD_DDS_DOMAIN}"
 [[ "$duration" =~ ^[1-9][0-9]{1,3}$ ]] || { echo "bench_churn.sh: DURATION_S must be 10..9999 s, got '$duration'" >&2; exit 2; }
 [[ "$monitor_starts" =~ ^[0-9]{1,3}$ ]] || { echo "bench_churn.sh: MONITOR_STARTS must be 0..999, got '$monitor_starts'" >&2; exit 2; }
 [[ "$status_period" =~ ^[0-9]{1,3}$ ]] || { echo "bench_churn.sh: STATUS_PERIOD_S must be 0..999 s (0: no quadctl), got '$status_period'" >&2; exit 2; }
+[[ "$flood_rate" =~ ^[0-9]{1,3}$ ]] || { echo "bench_churn.sh: FLOOD_RATE must be 0..999 participants/s, got '$flood_rate'" >&2; exit 2; }
+[[ "$flood_kind" == foreign || "$flood_kind" == unauthenticated ]] || { echo "bench_churn.sh: FLOOD_KIND must be foreign or unauthenticated, got '$flood_kind'" >&2; exit 2; }
+[[ "$flood_domain" =~ ^[0-9]{1,3}$ ]] && [ "$flood_domain" -le 232 ] || { echo "bench_churn.sh: FLOOD_DOMAIN must be 0..232, got '$flood_domain'" >&2; exit 2; }
 [[ "$rounds" =~ ^[1-9][0-9]?$ ]] || { echo "bench_churn.sh: ROUNDS must be 1..99, got '$rounds'" >&2; exit 2; }
 for m in $modes; do
   case "$m" in secure | secure-sign | secure-none | insecure | default) ;; *)
@@ -52,6 +64,18 @@ for b in monitor/quad_monitor controller/quad_controller controller/quadctl plan
 done
 config="${CONFIG:-$root/deploy/config/system.pb.txt}"
 mkdir -p "$out"
+flood_bin="$build/tests/tools/quad_flood"
+flood_flags=()
+if [ "$flood_rate" -gt 0 ]; then
+  [[ -x "$flood_bin" ]] || { echo "bench_churn.sh: $flood_bin not built (BUILD_DIR)" >&2; exit 1; }
+  if [ "$flood_kind" = foreign ]; then
+    bash "$root/deploy/make_keystore.sh" "$out/foreign_keystore" >"$out/foreign_keystore.make.log" 2>&1 ||
+      { echo "bench_churn.sh: deploy/make_keystore.sh $out/foreign_keystore failed:" >&2; cat "$out/foreign_keystore.make.log" >&2; exit 1; }
+    flood_flags=(--keystore "$out/foreign_keystore")
+  else
+    flood_flags=(--insecure)
+  fi
+fi
 # shellcheck source=deploy/security_mode.sh
 source "$root/deploy/security_mode.sh"
 
@@ -96,9 +120,10 @@ churn() {
   echo "$statuses $monitors"
 }
 
-echo "== churn: ${duration} s at 1 kHz per run, quadctl status every ${status_period} s, $monitor_starts monitor starts;" \
+echo "== churn: ${duration} s at 1 kHz per run, quadctl status every ${status_period} s, $monitor_starts monitor starts," \
+  "flood ${flood_rate}/s ($flood_kind, domain $flood_domain);" \
   "modes: $modes; $rounds rounds; domain $QUAD_DDS_DOMAIN; outputs in $out"
-printf '%-10s %5s %9s %8s %9s %9s %8s %8s\n' run failsafe missing cycles p50_us p99_us statuses monitors
+printf '%-10s %5s %9s %8s %9s %9s %8s %8s %8s\n' run failsafe missing cycles p50_us p99_us statuses monitors flooded
 results="$out/results.txt"
 : >"$results"
 for r in $(seq 1 "$rounds"); do
@@ -116,8 +141,17 @@ for r in $(seq 1 "$rounds"); do
       kill -0 "$flight" 2>/dev/null || break
       sleep 0.1
     done
+    flood=""
+    if [ "$flood_rate" -gt 0 ]; then
+      env -u QUAD_DDS_KEYSTORE -u QUAD_DDS_INSECURE "$flood_bin" --domain "$flood_domain" \
+        --profiles "$root/tests/tools/quad_flood_qos.xml" "${flood_flags[@]}" --rate "$flood_rate" \
+        --duration "$((duration - 2))" >"$d/flood.out" 2>"$d/flood.log" &
+      flood=$!; pids+=("$flood")
+    fi
     read -r statuses monitors < <(churn "$d" "$flight")
     status=0
+    if [ -n "$flood" ]; then wait "$flood" || status=$?; fi
+    [ "$status" = 0 ] || { echo "bench_churn.sh: quad_flood failed (exit $status):" >&2; tail -5 "$d/flood.log" >&2; exit 1; }
     wait "$flight" || status=$?
     pids=()
     if [ "$status" != 0 ]; then
@@ -126,9 +160,9 @@ for r in $(seq 1 "$rounds"); do
       exit 1
     fi
     p="$d/plant.out"
-    line="$(printf '%-10s %5s %9s %8s %9s %9s %8s %8s' "$m.$r" "$(v failsafe_entries "$p")" \
+    line="$(printf '%-10s %5s %9s %8s %9s %9s %8s %8s %8s' "$m.$r" "$(v failsafe_entries "$p")" \
       "$(v controls_missing "$p")" "$(v cycles "$p")" "$(v loop_latency_p50_us "$p")" \
-      "$(v loop_latency_p99_us "$p")" "$statuses" "$monitors")"
+      "$(v loop_latency_p99_us "$p")" "$statuses" "$monitors" "$(v participants_created "$d/flood.out")")"
     echo "$line"
     echo "$line" >>"$results"
   done
