@@ -57,6 +57,9 @@ class ControllerNode {
   uint64_t malformedSamples() const { return dds_->malformedSamples(); }
   uint64_t contractMismatches() const { return dds_->contractMismatches(); }
   uint64_t unauthorizedParticipants() const { return dds_->unauthorizedParticipants(); }
+  uint64_t participantsLeftUnauthenticated() const {
+    return dds_->participantsLeftUnauthenticated();
+  }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
   /// flies (off both ways: services/runtime/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {

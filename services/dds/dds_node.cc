@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "services/dds/every_nth_filter.h"
+#include "services/dds/pending_authentications.h"
 #include "services/runtime/clock.h"
 #include "services/runtime/rate_limit.h"
 
@@ -158,14 +159,16 @@ void logConflicts(const std::vector<StrengthConflict>& conflicts) {
   }
 }
 
-// Compares every discovered participant's contract (USER_DATA) with this process's, and keeps
-// the control writers' registry. Runs on a Fast DDS discovery thread; logs contract mismatches
-// at most once a second.
+// Compares every discovered participant's contract (USER_DATA) with this process's, keeps the
+// control writers' registry, and counts the refusals of DDS-Security and (secure nodes) the
+// participants that left before they authenticated. Runs on Fast DDS's discovery, receive and
+// event threads; logs each kind at most once a second.
 class DdsNode::ContractListener final : public dds::DomainParticipantListener {
  public:
-  ContractListener(std::string ours, std::shared_ptr<DdsInputCounters> counters,
+  ContractListener(std::string ours, bool secure, std::shared_ptr<DdsInputCounters> counters,
                    std::shared_ptr<ControlWriterRegistry> control_writers)
       : ours_(std::move(ours)),
+        secure_(secure),
         counters_(std::move(counters)),
         control_writers_(std::move(control_writers)) {}
 
@@ -195,7 +198,26 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
   void on_participant_discovery(
       dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    if (secure_ && (info.status == Info::REMOVED_PARTICIPANT ||
+                    info.status == Info::DROPPED_PARTICIPANT)) {
+      if (pending_.left(writerIdOf(info.info.m_guid))) {
+        counters_->countLeftUnauthenticated();
+        uint64_t suppressed = 0;
+        if (left_warning_.allow(steadyNowNs(), &suppressed)) {
+          std::ostringstream guid;
+          guid << info.info.m_guid;
+          spdlog::warn(
+              "participant {} ('{}') {} before it authenticated: its DDS-Security handshake "
+              "with this service never completed ({} more not logged)",
+              guid.str(), info.info.m_participantName.to_string(),
+              info.status == Info::REMOVED_PARTICIPANT ? "left" : "was dropped (lease expired)",
+              suppressed);
+        }
+      }
+      return;
+    }
     if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    if (secure_) pending_.discovered(writerIdOf(info.info.m_guid));
     const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
     if (theirs == ours_) return;
     counters_->countContractMismatch();
@@ -214,6 +236,7 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       dds::DomainParticipant*,
       eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo;
+    pending_.ended(writerIdOf(info.guid));
     if (info.status != Info::UNAUTHORIZED_PARTICIPANT) return;
     counters_->countUnauthorized();
     uint64_t suppressed = 0;
@@ -230,10 +253,13 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
 
  private:
   const std::string ours_;
+  const bool secure_;
   const std::shared_ptr<DdsInputCounters> counters_;
   const std::shared_ptr<ControlWriterRegistry> control_writers_;
+  PendingAuthentications pending_;  // bounded (kDefaultCapacity participants)
   RateLimiter warning_;
   RateLimiter auth_warning_;
+  RateLimiter left_warning_;
 };
 
 DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
@@ -242,8 +268,8 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
       scope_(scope),
       counters_(std::make_shared<DdsInputCounters>()),
       control_writers_(std::make_shared<ControlWriterRegistry>()),
-      contract_listener_(std::make_unique<ContractListener>(std::string(contract), counters_,
-                                                            control_writers_)) {
+      contract_listener_(std::make_unique<ContractListener>(std::string(contract), options.secure(),
+                                                            counters_, control_writers_)) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot load DDS profiles from '" + options.profiles_file +

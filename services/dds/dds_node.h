@@ -112,12 +112,18 @@ class DdsInputCounters {
   /// keystore's CA, expired, or refused by the permissions): never matched.
   uint64_t unauthorizedParticipants() const { return unauthorized_.load(); }
   void countUnauthorized() { unauthorized_.fetch_add(1); }
+  /// Remote participants of a secure node that left or were dropped before they authenticated
+  /// (a handshake that never completed: a foreign-CA participant that did not answer, or one
+  /// gone before the exchange ended). Not counted in unauthorizedParticipants().
+  uint64_t leftUnauthenticated() const { return left_unauthenticated_.load(); }
+  void countLeftUnauthenticated() { left_unauthenticated_.fetch_add(1); }
 
  private:
   mutable std::mutex mutex_;
   std::vector<std::shared_ptr<MalformedSampleCounter>> topics_;  // one per topic (<= 5 + tests)
   std::atomic<uint64_t> contract_mismatches_{0};
   std::atomic<uint64_t> unauthorized_{0};
+  std::atomic<uint64_t> left_unauthenticated_{0};
 };
 
 /// Deadline of a topic [s]; <= 0 or infinite means none.
@@ -196,7 +202,10 @@ class DdsNode {
   std::shared_ptr<const ControlWriterRegistry> controlWriters() const { return control_writers_; }
   /// Remote participants refused by DDS-Security authentication (logged, rate-limited).
   uint64_t unauthorizedParticipants() const { return counters_->unauthorizedParticipants(); }
-  /// Both counts, readable after the node is destroyed.
+  /// Remote participants that left before they authenticated (secure nodes only; logged,
+  /// rate-limited): DdsInputCounters::leftUnauthenticated.
+  uint64_t participantsLeftUnauthenticated() const { return counters_->leftUnauthenticated(); }
+  /// These counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
 
   int domainId() const { return options_.domain_id; }

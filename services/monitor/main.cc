@@ -132,6 +132,7 @@ int run(int argc, char** argv) {
   cpu.count("malformed_samples", node.malformedSamples())
       .count("contract_mismatches", node.contractMismatches())
       .count("unauthorized_participants", node.unauthorizedParticipants())
+      .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
       .count("control_writers_seen", node.controlWritersSeen())
       .count("ownership_conflicts", node.ownershipConflicts());
   // The injection the shared config sets up in the plant and the controller: the loop latency

@@ -60,6 +60,7 @@ class MonitorNode {
   uint64_t controlWritersSeen() const { return control_writers_->seen(); }
   uint64_t ownershipConflicts() const { return control_writers_->conflicts(); }
   uint64_t unauthorizedParticipants() const { return input_->unauthorizedParticipants(); }
+  uint64_t participantsLeftUnauthenticated() const { return input_->leftUnauthenticated(); }
 
  private:
   class Listeners;

@@ -156,6 +156,7 @@ int run(int argc, char** argv) {
     summary.count("malformed_samples", node.malformedSamples())
         .count("contract_mismatches", node.contractMismatches())
         .count("unauthorized_participants", node.unauthorizedParticipants())
+        .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
         .text("controller_in_command", command.in_command.valid ? command.name : "none")
         .count("in_command_strength", command.strength)
         .count("in_command_since_seq", command.in_command.since_seq)

@@ -100,6 +100,9 @@ class PlantNode {
   uint64_t malformedSamples() const { return node_.malformedSamples(); }
   uint64_t contractMismatches() const { return node_.contractMismatches(); }
   uint64_t unauthorizedParticipants() const { return node_.unauthorizedParticipants(); }
+  uint64_t participantsLeftUnauthenticated() const {
+    return node_.participantsLeftUnauthenticated();
+  }
 
  private:
   class ControlListener;

@@ -150,9 +150,10 @@ target_compile_definitions(security_test PRIVATE
   QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
   QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
+  QUAD_FLOOD_BIN="$<TARGET_FILE:quad_flood>"
   QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
-add_dependencies(security_test quad_plant quad_controller quad_hostile)
+add_dependencies(security_test quad_plant quad_controller quad_hostile quad_flood)
 
 # Exclusive ownership of the control topic and a hot standby (domains 213-218; serial: real
 # time at 1 kHz).

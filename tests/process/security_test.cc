@@ -2,7 +2,7 @@
 // changes nothing; each role may publish and subscribe only what its permissions grant; a bad
 // keystore is refused at start-up with the file named. Real processes over real Fast DDS with
 // the tests' keystore ($QUAD_DDS_KEYSTORE, made at build time by deploy/make_keystore.sh);
-// domains 100-105.
+// domains 100-105 and 107.
 
 #include <gtest/gtest.h>
 
@@ -388,6 +388,53 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCountedOnBothSides) {
   EXPECT_NE(readFile(tmp.path() + "/controller.err").find("failed DDS-Security authentication"),
             std::string::npos)
       << readFile(tmp.path() + "/controller.err");
+}
+
+// GIVEN a controller with the tests' keystore WHEN participants of another CA come and go, 20 a
+// second for 3 s, each gone 0.3 s after it came (quad_flood), THEN the controller counts each it
+// discovered once: as refused (it verified the certificate) or as left before it authenticated
+// (its handshake went unanswered, and the participant left before patch 0006's 10 s), and logs
+// it. Without the second count the side whose handshake goes unanswered saw none of the flood.
+TEST(Security, AFloodOfShortLivedForeignParticipantsIsCountedByTheService) {
+  ScopedTempDir tmp("quad_flood_");
+  const std::string other = tmp.path() + "/other";
+  makeKeystore(other);
+  ChildProcess controller;
+  controller.start({QUAD_CONTROLLER_BIN, "--domain", "107"}, {}, tmp.path() + "/controller.out",
+                   tmp.path() + "/controller.err");
+  ASSERT_TRUE(
+      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
+      << readFile(tmp.path() + "/controller.err");
+  const auto r =
+      runToCompletion({QUAD_FLOOD_BIN, "--domain", "107", "--keystore", other, "--profiles",
+                       std::string(QUAD_SOURCE_DIR) + "/tests/tools/quad_flood_qos.xml", "--rate",
+                       "20", "--duration", "3", "--lifetime", "0.3"},
+                      {}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto flood_kv = parseKeyValues(r.out);
+  const double created = number(flood_kv, "participants_created");
+  EXPECT_GE(created, 30) << r.out;
+  // The controller drops a participant 5 s after its last announcement at the latest (the
+  // profile's lease): wait that long, so that every flood participant has left.
+  std::this_thread::sleep_for(6s);
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  const std::string err = readFile(tmp.path() + "/controller.err");
+  const auto kv = parseKeyValues(readFile(tmp.path() + "/controller.out"));
+  const double refused = number(kv, "unauthorized_participants");
+  const double left = number(kv, "participants_left_unauthenticated");
+  // Each once at most; most of them at all (one that left before the controller discovered
+  // it is in neither count).
+  EXPECT_LE(refused + left, created) << err;
+  EXPECT_GE(refused + left, created / 2) << "refused " << refused << ", left " << left << "\n"
+                                         << err;
+  if (left > 0) {
+    EXPECT_NE(err.find("before it authenticated"), std::string::npos) << err;
+  }
+  if (refused > 0) {
+    EXPECT_NE(err.find("failed DDS-Security authentication"), std::string::npos) << err;
+  }
+  EXPECT_EQ(number(kv, "states_received"), 0);
 }
 
 // GIVEN a lockstep flight of vehicle 1 and, on the same domain, a controller of vehicle 2
