@@ -32,6 +32,16 @@
         <userTransports><transport_id>udp</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <name>quad_sdre</name>
+        <!-- At most 128 participants known at once, this one included: a participant announced
+             beyond that is not discovered (a Fast DDS warning, at its warning verbosity). Each
+             known one costs memory and, with DDS-Security, a handshake; an announcement can ask
+             for any lease, so without a bound a flood of announcements that never leave grows
+             every service without end. Raise it for a larger domain (docs/security.md). -->
+        <allocation>
+          <total_participants>
+            <maximum>128</maximum>
+          </total_participants>
+        </allocation>
         <builtin>
           <discovery_config>
             <!-- Short-lived participants (quadctl) must be discovered at once: announce more

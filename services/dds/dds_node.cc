@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "services/dds/every_nth_filter.h"
+#include "services/dds/log_consumer.h"
 #include "services/dds/pending_authentications.h"
 #include "services/runtime/clock.h"
 #include "services/runtime/rate_limit.h"
@@ -486,11 +487,12 @@ eprosima::fastrtps::Duration_t toDuration(double seconds) {
 
 DdsOptions ddsOptions(const Startup& startup, DdsRole role) {
   // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs
-  // (first: loading the profiles below may log the XML parser's errors).
+  // (first: loading the profiles below may log the XML parser's errors), at most 5 a second of
+  // each category and kind: some are logged per message a remote participant sends.
   auto consumer = std::make_unique<dds::StdoutErrConsumer>();
   consumer->stderr_threshold(dds::Log::Kind::Info);
   dds::Log::ClearConsumers();
-  dds::Log::RegisterConsumer(std::move(consumer));
+  dds::Log::RegisterConsumer(std::make_unique<RateLimitedLogConsumer>(std::move(consumer)));
   try {
     return resolveDdsOptions(role, startup.domainFlag(), startup.profilesFlag(),
                              startup.keystoreFlag(), startup.insecureFlag());
