@@ -354,6 +354,31 @@ TEST(Security, WithoutAKeystoreAServiceRefusesToStartUnlessToldInsecure) {
   }
 }
 
+// Starts a controller with the tests' keystore on `domain` (and `extra` arguments), its output
+// in dir/controller.out and dir/controller.err, and waits up to 30 s for its law.
+::testing::AssertionResult startSecureController(ChildProcess* controller, const std::string& dir,
+                                                 const std::string& domain,
+                                                 const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> argv = {QUAD_CONTROLLER_BIN, "--domain", domain};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  controller->start(argv, {}, dir + "/controller.out", dir + "/controller.err");
+  if (quad::testing::waitForFileContains(dir + "/controller.err", "law at start-up", 30s)) {
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "no law within 30 s:\n"
+                                       << readFile(dir + "/controller.err");
+}
+
+// quad_flood on `domain` with the identities of keystore `other`, its own profiles, and `args`.
+std::vector<std::string> floodCommand(const std::string& domain, const std::string& other,
+                                      const std::vector<std::string>& args) {
+  const std::string profiles = std::string(QUAD_SOURCE_DIR) + "/tests/tools/quad_flood_qos.xml";
+  std::vector<std::string> argv = {QUAD_FLOOD_BIN, "--domain",   domain,
+                                   "--keystore",   other,       "--profiles", profiles};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return argv;
+}
+
 // GIVEN a controller with the tests' keystore WHEN a participant with a valid identity of another
 // keystore (another CA) tries to publish states for 15 s THEN no reader of the controller matches
 // it, the controller receives nothing, and both sides count (and log) the refusal once: the side
@@ -364,11 +389,7 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCountedOnBothSides) {
   const std::string other = tmp.path() + "/other";
   makeKeystore(other);
   ChildProcess controller;
-  controller.start({QUAD_CONTROLLER_BIN, "--domain", "104"}, {}, tmp.path() + "/controller.out",
-                   tmp.path() + "/controller.err");
-  ASSERT_TRUE(
-      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
-      << readFile(tmp.path() + "/controller.err");
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "104"));
   const auto r = runToCompletion(
       {QUAD_HOSTILE_BIN, "--domain", "104", "--keystore", other, "--topic", "quad/vehicle_state",
        "--kind", "random", "--count", "5", "--wait", "15", "--readers", "1"},
@@ -400,16 +421,9 @@ TEST(Security, AFloodOfShortLivedForeignParticipantsIsCountedByTheService) {
   const std::string other = tmp.path() + "/other";
   makeKeystore(other);
   ChildProcess controller;
-  controller.start({QUAD_CONTROLLER_BIN, "--domain", "107"}, {}, tmp.path() + "/controller.out",
-                   tmp.path() + "/controller.err");
-  ASSERT_TRUE(
-      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
-      << readFile(tmp.path() + "/controller.err");
-  const auto r =
-      runToCompletion({QUAD_FLOOD_BIN, "--domain", "107", "--keystore", other, "--profiles",
-                       std::string(QUAD_SOURCE_DIR) + "/tests/tools/quad_flood_qos.xml", "--rate",
-                       "10", "--duration", "3", "--lifetime", "1"},
-                      {}, 60s);
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "107"));
+  const auto r = runToCompletion(
+      floodCommand("107", other, {"--rate", "10", "--duration", "3", "--lifetime", "1"}), {}, 60s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto flood_kv = parseKeyValues(r.out);
   const double created = number(flood_kv, "participants_created");
@@ -455,16 +469,11 @@ TEST(Security, AFullParticipantTableBoundsWhatAFloodMakesAServiceKeep) {
   const std::string small = tmp.path() + "/quad_qos_4.xml";
   std::ofstream(small) << profiles;
   ChildProcess controller;
-  controller.start({QUAD_CONTROLLER_BIN, "--domain", "108", "--profiles", small}, {},
-                   tmp.path() + "/controller.out", tmp.path() + "/controller.err");
-  ASSERT_TRUE(
-      quad::testing::waitForFileContains(tmp.path() + "/controller.err", "law at start-up", 30s))
-      << readFile(tmp.path() + "/controller.err");
-  const auto r =
-      runToCompletion({QUAD_FLOOD_BIN, "--domain", "108", "--keystore", other, "--profiles",
-                       std::string(QUAD_SOURCE_DIR) + "/tests/tools/quad_flood_qos.xml", "--rate",
-                       "20", "--duration", "4", "--lifetime", "10", "--max-alive", "10"},
-                      {}, 60s);
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "108", {"--profiles", small}));
+  const auto r = runToCompletion(floodCommand("108", other,
+                                              {"--rate", "20", "--duration", "4", "--lifetime",
+                                               "10", "--max-alive", "10"}),
+                                 {}, 60s);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   // At least twice what fits, also when the sanitizers slow the creations down.
   EXPECT_GE(number(parseKeyValues(r.out), "participants_created"), 6) << r.out;
