@@ -18,6 +18,7 @@ packages=(
   libbenchmark-dev
   libslicot-dev  # SLICOT SB02MD, the reference CARE solver of bench/sdre_bench.cc (bench only)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  cyclonedds-dev cyclonedds-tools  # another vendor's reader of the topics (tests/tools/cyclone)
   # Building the patched libfastrtps (deploy/build_patched_fastdds.sh): Debian's build
   # dependencies of fastdds 2.9.1
   dpkg-dev patch libasio-dev libboost-dev libfoonathan-memory-dev libsqlite3-dev

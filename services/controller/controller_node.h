@@ -56,6 +56,7 @@ class ControllerNode {
   /// Malformed state and swap samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return dds_->malformedSamples(); }
   uint64_t contractMismatches() const { return dds_->contractMismatches(); }
+  uint64_t withoutContract() const { return dds_->withoutContract(); }
   uint64_t unauthorizedParticipants() const { return dds_->unauthorizedParticipants(); }
   uint64_t participantsLeftUnauthenticated() const {
     return dds_->participantsLeftUnauthenticated();

@@ -166,6 +166,7 @@ int run(int argc, char** argv) {
       .fixed("control_gap_max_ms", static_cast<double>(node->controlGapMaxNs()) * 1e-6, 3)
       .count("malformed_samples", node->malformedSamples())
       .count("contract_mismatches", node->contractMismatches())
+      .count("participants_without_contract", node->withoutContract())
       .count("unauthorized_participants", node->unauthorizedParticipants())
       .count("participants_left_unauthenticated", node->participantsLeftUnauthenticated());
   if (const auto injected = node->injectionReport()) {

@@ -121,7 +121,7 @@ int run(int argc, char** argv) {
                  static_cast<unsigned long long>(n));
   }
   if (const uint64_t n = node.contractMismatches(); n > 0) {
-    std::fprintf(stderr, "quadctl: %llu participants of another IDL contract not matched\n",
+    std::fprintf(stderr, "quadctl: %llu participants of another IDL contract ignored\n",
                  static_cast<unsigned long long>(n));
   }
   return status;

@@ -197,7 +197,8 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
   }
 
   void on_participant_discovery(
-      dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+      dds::DomainParticipant* participant,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
     if (secure_ && (info.status == Info::REMOVED_PARTICIPANT ||
                     info.status == Info::DROPPED_PARTICIPANT)) {
@@ -217,20 +218,46 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       }
       return;
     }
-    if (info.status != Info::DISCOVERED_PARTICIPANT) return;
-    if (secure_) pending_.discovered(writerIdOf(info.info.m_guid));
-    const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
-    if (theirs == ours_) return;
-    counters_->countContractMismatch();
-    uint64_t suppressed = 0;
-    if (warning_.allow(steadyNowNs(), &suppressed)) {
-      spdlog::warn(
-          "participant {} uses IDL contract {}, this process {}: its endpoints are not matched "
-          "({} more mismatched participants not logged)",
-          info.info.m_participantName.to_string(),
-          theirs.empty() ? std::string("<none> (no quad-idl USER_DATA)") : theirs, ours_,
-          suppressed);
+    if (info.status != Info::DISCOVERED_PARTICIPANT &&
+        info.status != Info::CHANGED_QOS_PARTICIPANT) {
+      return;
     }
+    const bool discovered = info.status == Info::DISCOVERED_PARTICIPANT;
+    const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
+    if (theirs.empty()) {
+      // Another vendor's tool, or a build without the mechanism: accepted (architecture.md,
+      // IDL contract); the guarded types refuse a sample that does not fit.
+      if (!discovered) return;
+      counters_->countWithoutContract();
+      uint64_t suppressed = 0;
+      if (no_contract_info_.allow(steadyNowNs(), &suppressed)) {
+        spdlog::info(
+            "participant {} announces no IDL contract (no quad-idl USER_DATA: another vendor's "
+            "tool?): accepted, its samples are decoded only if they fit this build's types ({} "
+            "more not logged)",
+            info.info.m_participantName.to_string(), suppressed);
+      }
+    } else if (theirs != ours_) {
+      // Another build's contract: ignored, so none of its endpoints is ever matched (Fast DDS
+      // patch 0009; from on_participant_discovery it takes effect before any handshake).
+      counters_->countContractMismatch();
+      const ReturnCode_t ignored = participant->ignore_participant(info.info.m_key);
+      uint64_t suppressed = 0;
+      if (ignored != ReturnCode_t::RETCODE_OK) {
+        spdlog::error(
+            "participant {} uses IDL contract {}, this process {}, and could not be ignored "
+            "(Fast DDS return code {}: table of ignored participants full?): its endpoints may "
+            "match; only samples that fit this build's types are decoded",
+            info.info.m_participantName.to_string(), theirs, ours_, ignored());
+      } else if (warning_.allow(steadyNowNs(), &suppressed)) {
+        spdlog::warn(
+            "participant {} uses IDL contract {}, this process {}: ignored, none of its "
+            "endpoints is matched ({} more mismatched participants not logged)",
+            info.info.m_participantName.to_string(), theirs, ours_, suppressed);
+      }
+      return;  // not pending: an ignored participant is removed without a handshake
+    }
+    if (secure_ && discovered) pending_.discovered(writerIdOf(info.info.m_guid));
   }
 
   void onParticipantAuthentication(
@@ -259,6 +286,7 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
   const std::shared_ptr<ControlWriterRegistry> control_writers_;
   PendingAuthentications pending_;  // bounded (kDefaultCapacity participants)
   RateLimiter warning_;
+  RateLimiter no_contract_info_;
   RateLimiter auth_warning_;
   RateLimiter left_warning_;
 };

@@ -105,9 +105,12 @@ class DdsInputCounters {
   std::shared_ptr<MalformedSampleCounter> topicCounter(const std::string& topic);
   /// Samples dropped as malformed, summed over the topics.
   uint64_t malformedSamples() const;
-  /// Remote participants discovered with another IDL contract than this build's, or none.
+  /// Remote participants discovered with another IDL contract than this build's: ignored.
   uint64_t contractMismatches() const { return contract_mismatches_.load(); }
   void countContractMismatch() { contract_mismatches_.fetch_add(1); }
+  /// Remote participants discovered without any IDL contract (another vendor's tool): accepted.
+  uint64_t withoutContract() const { return without_contract_.load(); }
+  void countWithoutContract() { without_contract_.fetch_add(1); }
   /// Remote participants that failed DDS-Security authentication (no identity of this
   /// keystore's CA, expired, or refused by the permissions): never matched.
   uint64_t unauthorizedParticipants() const { return unauthorized_.load(); }
@@ -122,6 +125,7 @@ class DdsInputCounters {
   mutable std::mutex mutex_;
   std::vector<std::shared_ptr<MalformedSampleCounter>> topics_;  // one per topic (<= 5 + tests)
   std::atomic<uint64_t> contract_mismatches_{0};
+  std::atomic<uint64_t> without_contract_{0};
   std::atomic<uint64_t> unauthorized_{0};
   std::atomic<uint64_t> left_unauthenticated_{0};
 };
@@ -150,10 +154,11 @@ class DdsNode {
   /// domain, named `name` in discovery, with USER_DATA "quad-idl=<contract>" (default: this
   /// build's kIdlContractHash; another value only for tests that play an other build), with
   /// DDS-Security's builtin plugins and the options' role identity when options.secure(), and
-  /// its publisher and subscriber in the partition of `scope`. A remote
-  /// participant whose USER_DATA names another contract, or none, is logged (rate-limited, both
-  /// contracts named) and counted (contractMismatches()); its endpoints do not match ours,
-  /// because the registered type names carry the contract (topics.h). Throws DdsError.
+  /// its publisher and subscriber in the partition of `scope`. A remote participant whose
+  /// USER_DATA names another contract is ignored (DomainParticipant::ignore_participant, Fast
+  /// DDS patch 0009: none of its endpoints is matched), logged (rate-limited, both contracts
+  /// named) and counted (contractMismatches()). One that names none (another vendor's tool) is
+  /// accepted, logged at info level and counted (withoutContract()). Throws DdsError.
   DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
           std::string_view contract = msg::kIdlContractHash);
   ~DdsNode();
@@ -194,8 +199,10 @@ class DdsNode {
 
   /// Samples dropped as malformed on this node's topics (services/dds/guarded_type.h).
   uint64_t malformedSamples() const { return counters_->malformedSamples(); }
-  /// Remote participants of another IDL contract (see the constructor).
+  /// Remote participants of another IDL contract, ignored (see the constructor).
   uint64_t contractMismatches() const { return counters_->contractMismatches(); }
+  /// Remote participants without an IDL contract, accepted (see the constructor).
+  uint64_t withoutContract() const { return counters_->withoutContract(); }
   /// The control writers of quad/control_command this node has discovered (and its own, if it
   /// created one), with their strengths; conflicts of equal strength for one vehicle are logged
   /// as warnings naming both controllers and counted. Readable after the node is destroyed.

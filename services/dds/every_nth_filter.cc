@@ -101,8 +101,7 @@ class EveryNthFactory final : public dds::IContentFilterFactory {
     const std::optional<uint64_t> n = parseEveryNth(filter_expression);
     if (!n || filter_parameters.length() != 0) return ReturnCode_t::RETCODE_BAD_PARAMETER;
     FilterBase* made = nullptr;
-    // The IDL type, with or without the contract hash of the registered name (topics.h).
-    const std::string_view idl_type = idlTypeName(type_name);
+    const std::string_view idl_type = type_name;
     if (idl_type == msg::VehicleStatePubSubType().getName()) {
       made = new EveryNthFilter<msg::VehicleState>(data_type, *n);
     } else if (idl_type == msg::ControlCommandPubSubType().getName()) {

@@ -16,29 +16,13 @@
 
 namespace quad::services {
 
-/// Between the IDL type name and the contract hash in a registered type name.
-inline constexpr char kContractTypeSeparator = '@';
-
-/// The name a type is registered under: "<idl_type>@<kIdlContractHash>".
-inline std::string contractTypeName(std::string_view idl_type) {
-  std::string name(idl_type);
-  name += kContractTypeSeparator;
-  name += msg::kIdlContractHash;
-  return name;
-}
-
-/// The IDL type of a registered type name (the part before the separator; all of it if none).
-inline std::string_view idlTypeName(std::string_view registered) {
-  return registered.substr(0, registered.find(kContractTypeSeparator));
-}
-
 struct TopicSpec {
   const char* name;            ///< DDS topic name
   const char* type;            ///< IDL type (module::struct)
   const char* writer_profile;  ///< data_writer profile in quad_qos.xml
   const char* reader_profile;  ///< data_reader profile in quad_qos.xml
-  /// A new guarded PubSubType (services/dds/guarded_type.h) of the IDL type of `spec`, named
-  /// contractTypeName(spec.type), counting its malformed samples into `counter` (null: its own).
+  /// A new guarded PubSubType (services/dds/guarded_type.h) of the IDL type of `spec`, registered
+  /// under the bare IDL name spec.type (what every DDS vendor's IDL compiler names it), counting its malformed samples into `counter` (null: its own).
   /// DdsNode registers it once per participant.
   eprosima::fastdds::dds::TopicDataType* (*make_type)(
       const TopicSpec& spec, std::shared_ptr<MalformedSampleCounter> counter);
@@ -47,8 +31,7 @@ struct TopicSpec {
 template <class PubSubType>
 eprosima::fastdds::dds::TopicDataType* makeTopicType(
     const TopicSpec& spec, std::shared_ptr<MalformedSampleCounter> counter) {
-  return new GuardedPubSubType<PubSubType>(spec.name, contractTypeName(spec.type),
-                                           std::move(counter));
+  return new GuardedPubSubType<PubSubType>(spec.name, spec.type, std::move(counter));
 }
 
 // Rates: state and control once per loop cycle (loop.rate_hz); the plant report every

@@ -131,6 +131,7 @@ int run(int argc, char** argv) {
   quad::services::KeyValueSummary cpu;
   cpu.count("malformed_samples", node.malformedSamples())
       .count("contract_mismatches", node.contractMismatches())
+      .count("participants_without_contract", node.withoutContract())
       .count("unauthorized_participants", node.unauthorizedParticipants())
       .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
       .count("control_writers_seen", node.controlWritersSeen())

@@ -55,6 +55,7 @@ class MonitorNode {
   /// shutdown().
   uint64_t malformedSamples() const { return input_->malformedSamples(); }
   uint64_t contractMismatches() const { return input_->contractMismatches(); }
+  uint64_t withoutContract() const { return input_->withoutContract(); }
   /// Control writers discovered, and pairs of them of one vehicle with equal ownership strength
   /// (each logged as a warning naming both controllers); also after shutdown().
   uint64_t controlWritersSeen() const { return control_writers_->seen(); }

@@ -155,6 +155,7 @@ int run(int argc, char** argv) {
     const quad::plant::CommandReport command = node.commandReport();
     summary.count("malformed_samples", node.malformedSamples())
         .count("contract_mismatches", node.contractMismatches())
+        .count("participants_without_contract", node.withoutContract())
         .count("unauthorized_participants", node.unauthorizedParticipants())
         .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
         .text("controller_in_command", command.in_command.valid ? command.name : "none")

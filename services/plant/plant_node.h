@@ -99,6 +99,7 @@ class PlantNode {
   /// Malformed control samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return node_.malformedSamples(); }
   uint64_t contractMismatches() const { return node_.contractMismatches(); }
+  uint64_t withoutContract() const { return node_.withoutContract(); }
   uint64_t unauthorizedParticipants() const { return node_.unauthorizedParticipants(); }
   uint64_t participantsLeftUnauthenticated() const {
     return node_.participantsLeftUnauthenticated();

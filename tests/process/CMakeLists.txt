@@ -90,6 +90,17 @@ target_compile_definitions(contract_skew_test PRIVATE
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
 add_dependencies(contract_skew_test quad_controller quad_monitor quad_skew_publisher)
 
+# Another vendor reads the topics: a Cyclone DDS reader built from idl/ by Cyclone's idlc
+# (tests/tools/cyclone) during a flight without DDS-Security (domain 109).
+quad_add_gtest(vendor_interop_test SRC vendor_interop_test.cc LABELS process)
+target_compile_definitions(vendor_interop_test PRIVATE
+  QUAD_PLANT_BIN="$<TARGET_FILE:quad_plant>"
+  QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
+  QUAD_CYCLONE_READER_BIN="$<TARGET_FILE:quad_cyclone_reader>"
+  QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
+add_dependencies(vendor_interop_test quad_plant quad_controller quadctl quad_cyclone_reader)
+
 # Injected latency, jitter and loss over real processes (domains 160-169; serial: real time).
 if(QUAD_BUILD_DDS_TESTS)
 quad_add_gtest(injection_test SRC injection_test.cc LABELS dds RUN_SERIAL)

@@ -34,3 +34,4 @@ target_compile_definitions(quad_skew_publisher PRIVATE
   QUAD_SKEW_CONTRACT_HASH="${QUAD_SKEW_CONTRACT_HASH}")
 target_link_libraries(quad_skew_publisher PRIVATE quad_service_runtime quad_dds_security fastrtps
                                                   fastcdr)
+add_subdirectory(cyclone)

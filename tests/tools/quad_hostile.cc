@@ -3,7 +3,7 @@
 //
 // It joins the domain through services::DdsNode (same participant profile, same IDL contract in
 // USER_DATA), registers a raw TopicDataType under the SAME registered type name as the topic's
-// real type (topics.h: contractTypeName; --type-name to play another build) and creates its
+// real type (the bare IDL name, topics.h; --type-name to play another type) and creates its
 // writer from the topic's own writer profile, with a 1 ms DEADLINE on the loop topics, so it
 // matches the real readers (the status topic is TRANSIENT_LOCAL: its last sample is replayed to
 // readers that join later, as long as this process runs; see --linger). The payload bytes are
@@ -230,7 +230,7 @@ int run(int argc, char** argv) {
           "                 transient-local topics replay the last sample to late readers)\n"
           "  --type-name T  register the raw type as T instead of the topic's registered type "
           "name\n"
-          "                 (e.g. the bare IDL name, as a build without the contract hash has it)\n"
+          "                 (e.g. quad::msg::VehicleState@1: a type that matches no reader)\n"
           "stdout: samples_sent=, readers_matched=, unauthorized_participants= at exit. Exit 0 all "
           "sent, 1 too few readers "
           "matched\n"

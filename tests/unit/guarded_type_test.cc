@@ -152,15 +152,20 @@ TEST(GuardedType, TryDeserializeNamesTheReasonAndCountsNothing) {
   EXPECT_EQ(type.counter()->count(), 0u);
 }
 
-TEST(GuardedType, TheTopicTableMakesGuardedTypesNamedWithTheContract) {
+TEST(GuardedType, TheTopicTableMakesGuardedTypesNamedAsFastddsgenNamesThem) {
   for (const TopicSpec* spec : kTopics) {
     auto counter = std::make_shared<MalformedSampleCounter>(spec->name);
     std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type(spec->make_type(*spec, counter));
     auto* guarded = dynamic_cast<GuardedType*>(type.get());
     ASSERT_NE(guarded, nullptr) << spec->name;
     EXPECT_EQ(guarded->counter(), counter);
-    EXPECT_EQ(std::string(type->getName()), contractTypeName(spec->type));
+    EXPECT_EQ(std::string(type->getName()), spec->type);
   }
+  EXPECT_EQ(std::string(kVehicleStateTopic.type), msg::VehicleStatePubSubType().getName());
+  EXPECT_EQ(std::string(kControlCommandTopic.type), msg::ControlCommandPubSubType().getName());
+  EXPECT_EQ(std::string(kSwapRequestTopic.type), msg::SwapRequestPubSubType().getName());
+  EXPECT_EQ(std::string(kControllerStatusTopic.type), msg::ControllerStatusPubSubType().getName());
+  EXPECT_EQ(std::string(kPlantReportTopic.type), msg::PlantReportPubSubType().getName());
 }
 
 }  // namespace

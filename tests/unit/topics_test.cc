@@ -20,10 +20,9 @@ TEST(Topics, EveryTopicHasAUniqueNameAndTheIdlTypeItNames) {
   for (const TopicSpec* spec : kTopics) {
     EXPECT_TRUE(names.insert(spec->name).second) << spec->name;
     dds::TypeSupport type(spec->make_type(*spec, nullptr));
-    // The registered name is the IDL type with this build's contract hash (topics.h).
-    const std::string registered = type.get_type_name();
-    EXPECT_EQ(std::string(idlTypeName(registered)), spec->type) << spec->name;
-    EXPECT_EQ(registered, contractTypeName(spec->type)) << spec->name;
+    // The registered name is the bare IDL name, as every vendor's IDL compiler names the type
+    // (the contract travels in the participant USER_DATA, dds_node.h).
+    EXPECT_EQ(type.get_type_name(), spec->type) << spec->name;
     EXPECT_EQ(std::string(msg::kIdlContractHash).size(), 16u);
   }
 }
