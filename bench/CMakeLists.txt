@@ -33,3 +33,9 @@ find_package(OpenSSL REQUIRED)
 add_executable(openssl_session_key_bench openssl_session_key_bench.cc)
 quad_warnings(openssl_session_key_bench)
 target_link_libraries(openssl_session_key_bench PRIVATE OpenSSL::Crypto benchmark::benchmark)
+
+# How long a never-sleeping thread is not run, with the machine saturated (docs/benchmarks.md,
+# Where the deadline misses come from).
+add_executable(spin_gaps spin_gaps.cc)
+quad_warnings(spin_gaps)
+target_link_libraries(spin_gaps PRIVATE quad_service_runtime Threads::Threads)
