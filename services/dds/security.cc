@@ -155,8 +155,13 @@ SecurityFiles keystoreFiles(const std::string& dir, DdsRole role) {
   std::filesystem::path d = std::filesystem::absolute(dir, ec);
   if (ec) d = dir;
   const std::filesystem::path r = d / roleName(role);
-  return {(d / "ca.pem").string(), (d / "governance.p7s").string(), (r / "cert.pem").string(),
-          (r / "key.pem").string(), (r / "permissions.p7s").string()};
+  const std::filesystem::path permissions_ca = d / "permissions_ca.pem";
+  return {(d / "ca.pem").string(),
+          (std::filesystem::exists(permissions_ca, ec) ? permissions_ca : d / "ca.pem").string(),
+          (d / "governance.p7s").string(),
+          (r / "cert.pem").string(),
+          (r / "key.pem").string(),
+          (r / "permissions.p7s").string()};
 }
 
 void checkKeystore(const SecurityFiles& files, std::optional<int64_t> now_unix_s) {
@@ -184,11 +189,15 @@ void checkKeystore(const SecurityFiles& files, std::optional<int64_t> now_unix_s
     }
   }
 
-  const std::string governance = verifiedDocument(files.governance, ca.get(), files.ca, now);
+  Cert permissions_ca = readCertificate(files.permissions_ca);
+  checkValidity(files.permissions_ca, permissions_ca.get(), now);
+  const std::string governance =
+      verifiedDocument(files.governance, permissions_ca.get(), files.permissions_ca, now);
   if (governance.find("<domain_access_rules>") == std::string::npos) {
     fail(files.governance, "is not a DDS-Security governance document (no domain_access_rules)");
   }
-  const std::string permissions = verifiedDocument(files.permissions, ca.get(), files.ca, now);
+  const std::string permissions =
+      verifiedDocument(files.permissions, permissions_ca.get(), files.permissions_ca, now);
   const std::string granted = element(permissions, "subject_name");
   if (granted.empty()) {
     fail(files.permissions, "is not a DDS-Security permissions document (no subject_name)");
@@ -210,7 +219,8 @@ void addSecurityProperties(const SecurityFiles& files,
   p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(files.certificate));
   p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(files.private_key));
   p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
-  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(files.ca));
+  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
+                 file(files.permissions_ca));
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file(files.governance));
   p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(files.permissions));
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");

@@ -39,7 +39,10 @@ class KeystoreError : public std::runtime_error {
 
 /// The files one participant needs, as deploy/make_keystore.sh lays them out under its DIR.
 struct SecurityFiles {
-  std::string ca;           ///< DIR/ca.pem: identity CA and permissions CA
+  std::string ca;              ///< DIR/ca.pem: the identity CA
+  /// DIR/permissions_ca.pem if that file exists (a keystore whose governance and permissions are
+  /// signed by a CA of their own), else DIR/ca.pem, as deploy/make_keystore.sh makes it.
+  std::string permissions_ca;
   std::string governance;   ///< DIR/governance.p7s
   std::string certificate;  ///< DIR/<role>/cert.pem
   std::string private_key;  ///< DIR/<role>/key.pem
@@ -56,7 +59,8 @@ inline constexpr const char* kInsecureEnvVar = "QUAD_DDS_INSECURE";
 /// $QUAD_DDS_INSECURE other than 0 or 1, or a keystore that is not a directory.
 std::string resolveKeystore(const std::string& keystore_flag, bool insecure_flag);
 
-/// The files of `role` in the keystore directory `dir`, as absolute paths (not checked).
+/// The files of `role` in the keystore directory `dir`, as absolute paths (not checked, except
+/// whether DIR/permissions_ca.pem exists).
 SecurityFiles keystoreFiles(const std::string& dir, DdsRole role);
 
 /// Checks, with OpenSSL, what Fast DDS would otherwise refuse with a generic message: every file

@@ -411,6 +411,53 @@ TEST(Security, AParticipantOfAnotherCaIsRefusedAndCountedOnBothSides) {
       << readFile(tmp.path() + "/controller.err");
 }
 
+// GIVEN a controller with the tests' keystore WHEN a participant with the plant's own identity
+// (certificate and key of the tests' CA) but governance and permissions signed by another CA
+// (forged permissions: the same text, another signer, its keystore's permissions_ca.pem) tries
+// to publish states THEN the handshake succeeds and access control refuses it: no reader of the
+// controller matches, the controller receives nothing, and both sides count the refusal once.
+TEST(Security, AParticipantWithForgedPermissionsIsRefusedAndCountedOnBothSides) {
+  namespace fs = std::filesystem;
+  ScopedTempDir tmp("quad_forged_");
+  const std::string other = tmp.path() + "/other", forged = tmp.path() + "/forged";
+  makeKeystore(other);
+  const std::string good = testKeystore();
+  fs::create_directories(forged + "/plant");
+  fs::copy_file(good + "/ca.pem", forged + "/ca.pem");
+  fs::copy_file(good + "/plant/cert.pem", forged + "/plant/cert.pem");
+  fs::copy_file(good + "/plant/key.pem", forged + "/plant/key.pem");
+  fs::copy_file(other + "/ca.pem", forged + "/permissions_ca.pem");
+  fs::copy_file(other + "/governance.p7s", forged + "/governance.p7s");
+  const auto signed_permissions = runToCompletion(
+      {"openssl", "smime", "-sign", "-in", good + "/plant/permissions.xml", "-text", "-out",
+       forged + "/plant/permissions.p7s", "-signer", other + "/ca.pem", "-inkey",
+       other + "/ca_key.pem"},
+      {}, 30s);
+  ASSERT_EQ(signed_permissions.exit_code, 0) << signed_permissions.err;
+
+  ChildProcess controller;
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "111"));
+  const auto r = runToCompletion(
+      {QUAD_HOSTILE_BIN, "--domain", "111", "--keystore", forged, "--role", "plant", "--topic",
+       "quad/vehicle_state", "--kind", "random", "--count", "5", "--wait", "15", "--readers", "1"},
+      {}, 60s);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("fewer than 1 readers"), std::string::npos) << r.err;
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  const std::string controller_err = readFile(tmp.path() + "/controller.err");
+  const auto kv = parseKeyValues(readFile(tmp.path() + "/controller.out"));
+  EXPECT_EQ(number(kv, "states_received"), 0);
+  EXPECT_EQ(number(kv, "unauthorized_participants"), 1) << controller_err;
+  EXPECT_EQ(number(parseKeyValues(r.out), "unauthorized_participants"), 1) << r.err;
+  EXPECT_NE(controller_err.find("failed DDS-Security authentication"), std::string::npos)
+      << controller_err;
+  // Refused for its permissions (Fast DDS's access control), not for its identity.
+  EXPECT_NE(controller_err.find("Error validating remote permissions"), std::string::npos)
+      << controller_err;
+  if (::testing::Test::HasFailure()) tmp.keep();
+}
+
 // GIVEN a controller with the tests' keystore WHEN participants of another CA come and go, 10 a
 // second for 3 s, each gone 1 s after it came (quad_flood), THEN the controller counts each it
 // discovered once: as refused (it verified the certificate) or as left before it authenticated
