@@ -8,30 +8,22 @@
 #include <signal.h>
 
 #include <chrono>
-#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "process_util.h"
+#include "summary_util.h"
 
 namespace {
 
 using quad::testing::ChildProcess;
+using quad::testing::number;
 using quad::testing::parseKeyValues;
 using quad::testing::readFile;
 using quad::testing::runToCompletion;
 using quad::testing::ScopedTempDir;
 using namespace std::chrono_literals;
-
-double number(const std::map<std::string, std::string>& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
 
 struct SkewRun {
   std::map<std::string, std::string> skew, controller, monitor;

@@ -8,32 +8,24 @@
 #include <signal.h>
 
 #include <chrono>
-#include <cmath>
 #include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "process_util.h"
+#include "summary_util.h"
 
 namespace {
 
 using quad::testing::ChildProcess;
+using quad::testing::number;
 using quad::testing::parseKeyValues;
 using quad::testing::readFile;
 using quad::testing::runToCompletion;
 using quad::testing::ScopedTempDir;
 using quad::testing::waitForFileContains;
 using namespace std::chrono_literals;
-
-double number(const std::map<std::string, std::string>& kv, const std::string& key) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) {
-    ADD_FAILURE() << "missing key " << key;
-    return std::nan("");
-  }
-  return std::stod(it->second);
-}
 
 // GIVEN a controller, the Cyclone reader and a 1 kHz plant of 4 s on one domain, without
 // DDS-Security WHEN an operator swaps the law twice THEN the reader has read states, controls,
@@ -83,7 +75,7 @@ TEST(VendorInteropTest, ACycloneDdsReaderBuiltFromTheIdlReadsEveryTopic) {
     EXPECT_EQ(number(got, topic + "_invalid"), 0) << topic;
   }
   EXPECT_LE(number(got, "swap_request_samples"), 2);
-  EXPECT_GT(number(got, "vehicle_state_seq_last"), number(got, "vehicle_state_seq_first"));
+  EXPECT_GE(number(got, "vehicle_state_seq_max") - number(got, "vehicle_state_seq_min"), 500);
   for (const char* service : {"plant", "controller"}) {
     const auto kv = parseKeyValues(readFile(dir.path() + "/" + service + ".out"));
     EXPECT_GE(number(kv, "participants_without_contract"), 1) << service;

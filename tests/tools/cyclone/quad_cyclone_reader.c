@@ -9,8 +9,9 @@
  * {vehicle_state, control_command, swap_request, controller_status, plant_report}:
  *   T_samples=   valid samples read
  *   T_invalid=   samples read whose contents fail the check below
- * and vehicle_state_seq_first=, vehicle_state_seq_last=.
- * Checks: the vehicle id is --vehicle's; VehicleState: seq increasing, x and u_applied finite;
+ * and vehicle_state_seq_min=, vehicle_state_seq_max=.
+ * Checks: the vehicle id is --vehicle's; VehicleState: x and u_applied finite, flags of the
+ * four STATE_FLAG_* bits, sim_time_s = seq * dt for one dt >= 0 over all states;
  * ControlCommand: u finite; SwapRequest and ControllerStatus: a law name "classic" or
  * "modified"; PlantReport: at most 512 loop samples, sim_time_s finite and >= 0.
  * Exit 0; 2 for bad usage; 1 for a DDS error. */
@@ -44,18 +45,27 @@ static bool law_name(const char* s) {
   return strcmp(s, "classic") == 0 || strcmp(s, "modified") == 0;
 }
 
-static uint64_t g_seq_first, g_seq_last;
+static uint64_t g_seq_min, g_seq_max;
 static bool g_seq_seen;
+static double g_dt; /* sim_time_s / seq of the first state with seq > 0 [s]; 0 until then */
 
 static bool check_state(const void* p, uint32_t vehicle) {
   const quad_msg_VehicleState* s = p;
-  if (s->vehicle_id != vehicle || !finite_all(s->x, 12) || !finite_all(s->u_applied, 4)) {
+  if (s->vehicle_id != vehicle || !finite_all(s->x, 12) || !finite_all(s->u_applied, 4) ||
+      !isfinite(s->sim_time_s) || s->sim_time_s < 0 || s->flags > 15) {
     return false;
   }
-  if (g_seq_seen && s->seq <= g_seq_last) return false;
-  if (!g_seq_seen) g_seq_first = s->seq;
+  /* sim_time_s = seq * dt for one dt (the fields around seq decoded where they belong). */
+  if (s->seq > 0) {
+    const double dt = s->sim_time_s / (double)s->seq;
+    if (g_dt == 0) g_dt = dt;
+    if (!(dt > 0) || fabs(dt - g_dt) > 1e-9 * g_dt) return false;
+  } else if (s->sim_time_s != 0) {
+    return false;
+  }
+  if (!g_seq_seen || s->seq < g_seq_min) g_seq_min = s->seq;
+  if (!g_seq_seen || s->seq > g_seq_max) g_seq_max = s->seq;
   g_seq_seen = true;
-  g_seq_last = s->seq;
   return true;
 }
 
@@ -213,8 +223,8 @@ int main(int argc, char** argv) {
     printf("%s_samples=%llu\n%s_invalid=%llu\n", topics[t].key, topics[t].valid, topics[t].key,
            topics[t].invalid);
   }
-  printf("vehicle_state_seq_first=%llu\nvehicle_state_seq_last=%llu\n",
-         (unsigned long long)g_seq_first, (unsigned long long)g_seq_last);
+  printf("vehicle_state_seq_min=%llu\nvehicle_state_seq_max=%llu\n", (unsigned long long)g_seq_min,
+         (unsigned long long)g_seq_max);
   dds_delete(participant);
   return rc;
 }
