@@ -218,16 +218,13 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       }
       return;
     }
-    if (info.status != Info::DISCOVERED_PARTICIPANT &&
-        info.status != Info::CHANGED_QOS_PARTICIPANT) {
-      return;
-    }
-    const bool discovered = info.status == Info::DISCOVERED_PARTICIPANT;
+    // At discovery only: a participant's announcements are not authenticated, so a changed
+    // USER_DATA of a known participant could come from anyone, and ignoring is for good.
+    if (info.status != Info::DISCOVERED_PARTICIPANT) return;
     const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
     if (theirs.empty()) {
       // Another vendor's tool, or a build without the mechanism: accepted (architecture.md,
-      // IDL contract); the guarded types refuse a sample that does not fit.
-      if (!discovered) return;
+      // IDL contract); a sample that does not fit this build's types is refused.
       counters_->countWithoutContract();
       uint64_t suppressed = 0;
       if (no_contract_info_.allow(steadyNowNs(), &suppressed)) {
@@ -243,21 +240,24 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       counters_->countContractMismatch();
       const ReturnCode_t ignored = participant->ignore_participant(info.info.m_key);
       uint64_t suppressed = 0;
-      if (ignored != ReturnCode_t::RETCODE_OK) {
-        spdlog::error(
-            "participant {} uses IDL contract {}, this process {}, and could not be ignored "
-            "(Fast DDS return code {}: table of ignored participants full?): its endpoints may "
-            "match; only samples that fit this build's types are decoded",
-            info.info.m_participantName.to_string(), theirs, ours_, ignored());
-      } else if (warning_.allow(steadyNowNs(), &suppressed)) {
-        spdlog::warn(
-            "participant {} uses IDL contract {}, this process {}: ignored, none of its "
-            "endpoints is matched ({} more mismatched participants not logged)",
-            info.info.m_participantName.to_string(), theirs, ours_, suppressed);
+      if (warning_.allow(steadyNowNs(), &suppressed)) {
+        if (ignored == ReturnCode_t::RETCODE_OK) {
+          spdlog::warn(
+              "participant {} uses IDL contract {}, this process {}: ignored, none of its "
+              "endpoints is matched ({} more mismatched participants not logged)",
+              info.info.m_participantName.to_string(), theirs, ours_, suppressed);
+        } else {
+          spdlog::error(
+              "participant {} uses IDL contract {}, this process {}, and could not be ignored "
+              "(Fast DDS return code {}: table of ignored participants full?): its endpoints "
+              "may match; only samples that fit this build's types are decoded ({} more "
+              "mismatched participants not logged)",
+              info.info.m_participantName.to_string(), theirs, ours_, ignored(), suppressed);
+        }
       }
       return;  // not pending: an ignored participant is removed without a handshake
     }
-    if (secure_ && discovered) pending_.discovered(writerIdOf(info.info.m_guid));
+    if (secure_) pending_.discovered(writerIdOf(info.info.m_guid));
   }
 
   void onParticipantAuthentication(
