@@ -18,6 +18,7 @@
 
 #include "services/runtime/cli.h"
 #include "services/runtime/clock.h"
+#include "services/runtime/startup.h"
 
 namespace {
 
@@ -91,10 +92,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const quad::services::UsageError& e) {
-    std::fprintf(stderr, "spin_gaps: %s\n", e.what());
-    return 2;
-  }
+  return quad::services::runMain(
+      "spin_gaps", [&] { return run(argc, argv); }, quad::services::Signals::kDefault);
 }

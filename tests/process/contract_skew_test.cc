@@ -55,8 +55,8 @@ SkewRun runSkew(ScopedTempDir& dir, int domain, bool no_contract) {
 
   controller.signal(SIGINT);
   monitor.signal(SIGINT);
-  run.controller_err = readFile(dir.path() + "/controller.err");
-  EXPECT_EQ(controller.waitFor(30s), std::optional<int>(0)) << run.controller_err;
+  EXPECT_EQ(controller.waitFor(30s), std::optional<int>(0))
+      << readFile(dir.path() + "/controller.err");
   EXPECT_EQ(monitor.waitFor(30s), std::optional<int>(0)) << readFile(dir.path() + "/monitor.err");
   run.controller_err = readFile(dir.path() + "/controller.err");
   run.monitor_err = readFile(dir.path() + "/monitor.err");
