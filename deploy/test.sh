@@ -6,32 +6,14 @@
 # (build-fuzz/, deploy/fuzz.sh; SKIP_FUZZ=1). Extra arguments go to the Release, ASan and TSan
 # ctest runs (e.g. -L unit).
 #
-# A failing test is run once more (ctest --repeat until-pass:2); a test fails the run only if it
-# fails twice, and every test that passed only on its second run is listed at the end of its
-# stage ("passed on the retry"), with the first run's output above it. Such a test is a
-# nondeterminism bug to find (docs/testing.md, Flaky tests, names the one still known).
+# No test is run again: a test that fails once fails the run, and is a bug to find
+# (docs/testing.md, Flaky tests).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"
 
-# ctest with the retry; then the tests that passed only on it (ctest prints a retry's result
-# line indented, without the "k/n" prefix of a test's first run).
 run_ctest() {
-  local log status
-  log="$(mktemp)"
-  set +e
-  ctest --output-on-failure -j "$(nproc)" --repeat until-pass:2 "$@" 2>&1 | tee "$log"
-  status=${PIPESTATUS[0]}
-  set -e
-  local retried
-  retried="$(grep -E '^ +Test +#[0-9]+: ' "$log" | grep -E ' Passed ' |
-    sed -E 's/^ +Test +#[0-9]+: ([^ ]+) .*/\1/' || true)"
-  rm -f "$log"
-  if [ -n "$retried" ]; then
-    echo "test.sh: passed on the retry, after failing once (output of the failed run above):"
-    printf '  %s\n' $retried
-  fi
-  return "$status"
+  ctest --output-on-failure -j "$(nproc)" "$@"
 }
 
 "$root/deploy/build.sh"
