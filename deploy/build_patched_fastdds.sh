@@ -9,7 +9,7 @@ patch_dir="$root/deploy/fastdds_patches"
 
 usage() {
   cat <<EOF
-usage: $(basename "$0") [--help] PREFIX
+usage: $(basename "$0") [--help] [--tsan] PREFIX
        $(basename "$0") --stamp     print what PREFIX/lib/PATCHES of a build now would hold
 
 Gets the Debian source of the installed libfastrtps2.9 (apt-get source, version pinned to the
@@ -18,6 +18,11 @@ installed one), applies deploy/fastdds_patches/*.patch, configures it as Debian'
 copies libfastrtps.so.* into PREFIX/lib, with PREFIX/lib/PATCHES naming the version and the
 patches (name and sha256). A build of this project configured with -DQUAD_FASTDDS_PREFIX=PREFIX
 (default /opt/quad-fastdds) loads it; another program can with LD_LIBRARY_PATH=PREFIX/lib.
+
+--tsan builds the library instrumented for ThreadSanitizer instead (-O1 -g1 -fsanitize=thread, no
+Debian hardening flags), for the TSan stage of deploy/test.sh to load with TSAN_FASTDDS=PREFIX:
+ThreadSanitizer then sees the library's own atomics and locks (docs/testing.md). Use another
+PREFIX than the optimised library's (e.g. /opt/quad-fastdds-tsan); about 15 min of 2 cores.
 
 Needs: a deb-src entry for the installed suites (e.g. /etc/apt/sources.list.d/debian-src.sources
 with "Types: deb-src" for bookworm, bookworm-updates and bookworm-security), dpkg-dev, cmake, g++,
@@ -37,6 +42,11 @@ stamp() {
   (cd "$patch_dir" && sha256sum -- *.patch)
 }
 
+tsan=0
+if [ "${1:-}" = "--tsan" ]; then
+  tsan=1
+  shift
+fi
 case "${1:-}" in
   -h | --help) usage; exit 0 ;;
   --stamp) stamp; exit 0 ;;
@@ -100,6 +110,11 @@ export DEB_BUILD_MAINT_OPTIONS="hardening=+all reproducible=+all future=+lfs"
 cxxflags="$(cd "$src" && dpkg-buildflags --get CPPFLAGS) $(cd "$src" && dpkg-buildflags --get CXXFLAGS)"
 cxxflags="$(echo "$cxxflags" | sed -E 's/(^| )-g( |$)/ /') -fvisibility-inlines-hidden"
 ldflags="$(cd "$src" && dpkg-buildflags --get LDFLAGS)"
+if [ "$tsan" = 1 ]; then
+  build="$work/build-tsan"
+  cxxflags="-O1 -g1 -fsanitize=thread -fvisibility-inlines-hidden"
+  ldflags="-fsanitize=thread"
+fi
 echo "== configure $build"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" \
   "-DCMAKE_CXX_FLAGS=$cxxflags" "-DCMAKE_SHARED_LINKER_FLAGS=$ldflags" \

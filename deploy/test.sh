@@ -34,9 +34,23 @@ if [ "${SKIP_TSAN:-0}" != "1" ]; then
   BUILD_DIR="${TSAN_BUILD_DIR:-$root/build-tsan}" BUILD_TYPE=Tsan "$root/deploy/build.sh"
   # tests/tsan.supp: what ThreadSanitizer cannot see inside the uninstrumented Fast DDS, each
   # explained there (its timed locks it sees through tests/tsan/tsan_timed_locks.cc).
+  # TSAN_FASTDDS=PREFIX loads a Fast DDS built for TSan instead (deploy/build_patched_fastdds.sh
+  # --tsan PREFIX), with tests/tsan_instrumented.supp: TSan then sees inside the library too.
   # The whole-system tests (label dds) measure a real-time loop: TSan's slowdown would fail
   # their bounds, so TSan covers the unit and the services' process tests.
-  TSAN_OPTIONS="suppressions=$root/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1" \
+  supp="$root/tests/tsan.supp"
+  lib_path="${LD_LIBRARY_PATH:-}"
+  if [ -n "${TSAN_FASTDDS:-}" ]; then
+    if ! cmp -s "$TSAN_FASTDDS/lib/PATCHES" <("$root/deploy/build_patched_fastdds.sh" --stamp); then
+      echo "test.sh: TSAN_FASTDDS=$TSAN_FASTDDS holds no build of the current patches" \
+        "(build it: bash deploy/build_patched_fastdds.sh --tsan $TSAN_FASTDDS)" >&2
+      exit 2
+    fi
+    supp="$root/tests/tsan_instrumented.supp"
+    lib_path="$TSAN_FASTDDS/lib${lib_path:+:$lib_path}"
+  fi
+  LD_LIBRARY_PATH="$lib_path" \
+    TSAN_OPTIONS="suppressions=$supp halt_on_error=1 second_deadlock_stack=1" \
     run_ctest --test-dir "${TSAN_BUILD_DIR:-$root/build-tsan}" --timeout 900 -L "unit|process" "$@"
 fi
 
