@@ -22,7 +22,7 @@ patches (name and sha256). A build of this project configured with -DQUAD_FASTDD
 --tsan builds the library instrumented for ThreadSanitizer instead (-O1 -g1 -fsanitize=thread, no
 Debian hardening flags), for the TSan stage of deploy/test.sh to load with TSAN_FASTDDS=PREFIX:
 ThreadSanitizer then sees the library's own atomics and locks (docs/testing.md). Use another
-PREFIX than the optimised library's (e.g. /opt/quad-fastdds-tsan); about 15 min of 2 cores.
+PREFIX than the optimised library's (e.g. /opt/quad-fastdds-tsan); about 13 min of CPU.
 
 Needs: a deb-src entry for the installed suites (e.g. /etc/apt/sources.list.d/debian-src.sources
 with "Types: deb-src" for bookworm, bookworm-updates and bookworm-security), dpkg-dev, cmake, g++,

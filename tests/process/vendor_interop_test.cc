@@ -27,8 +27,9 @@ using quad::testing::ScopedTempDir;
 using quad::testing::waitForFileContains;
 using namespace std::chrono_literals;
 
-// GIVEN a controller, the Cyclone reader and a 1 kHz plant of 4 s on one domain, without
-// DDS-Security WHEN an operator swaps the law twice THEN the reader has read states, controls,
+// GIVEN a controller, the Cyclone reader and a 1 kHz plant on one domain, without
+// DDS-Security WHEN an operator swaps the law twice, and then the plant and the reader are
+// stopped THEN the reader has read states, controls,
 // swap requests, controller statuses and plant reports of vehicle 1, none of them invalid, and
 // the plant and the controller count it as a participant without an IDL contract.
 TEST(VendorInteropTest, ACycloneDdsReaderBuiltFromTheIdlReadsEveryTopic) {
@@ -42,10 +43,12 @@ TEST(VendorInteropTest, ACycloneDdsReaderBuiltFromTheIdlReadsEveryTopic) {
   ChildProcess controller, reader, plant;
   controller.start(with({QUAD_CONTROLLER_BIN}), {}, dir.path() + "/controller.out",
                    dir.path() + "/controller.err");
-  reader.start({QUAD_CYCLONE_READER_BIN, "--domain", "109", "--vehicle", "1", "--seconds", "10"},
+  // Both fly and read until stopped below (their own limits only bound a failed test): each
+  // swap needs states to flow, however long a quadctl takes to start (an instrumented build).
+  reader.start({QUAD_CYCLONE_READER_BIN, "--domain", "109", "--vehicle", "1", "--seconds", "120"},
                {}, dir.path() + "/reader.out", dir.path() + "/reader.err");
   std::this_thread::sleep_for(1s);  // the reader on the domain before the first state
-  plant.start(with({QUAD_PLANT_BIN, "--duration", "4"}), {}, dir.path() + "/plant.out",
+  plant.start(with({QUAD_PLANT_BIN, "--duration", "120"}), {}, dir.path() + "/plant.out",
               dir.path() + "/plant.err");
   ASSERT_TRUE(waitForFileContains(dir.path() + "/controller.err", "state writer matched", 30s))
       << readFile(dir.path() + "/controller.err");
@@ -56,15 +59,18 @@ TEST(VendorInteropTest, ACycloneDdsReaderBuiltFromTheIdlReadsEveryTopic) {
         runToCompletion(with({QUAD_QUADCTL_BIN, "swap", law, "--timeout", "20"}), {}, 60s);
     EXPECT_EQ(swap.exit_code, 0) << swap.out << swap.err;
   }
+  std::this_thread::sleep_for(1s);  // flight after the swaps: more than the 500 states below
+  plant.signal(SIGINT);
   ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << readFile(dir.path() + "/plant.err");
-  ASSERT_EQ(reader.waitFor(60s), std::optional<int>(0)) << readFile(dir.path() + "/reader.err");
+  reader.signal(SIGINT);
+  ASSERT_EQ(reader.waitFor(30s), std::optional<int>(0)) << readFile(dir.path() + "/reader.err");
   controller.signal(SIGINT);
   ASSERT_EQ(controller.waitFor(30s), std::optional<int>(0))
       << readFile(dir.path() + "/controller.err");
 
   const auto got = parseKeyValues(readFile(dir.path() + "/reader.out"));
-  // Bounds for a loaded 2-core machine: 4 s at 1 kHz give 4000 states and controls; the status
-  // comes on every change and once a second, the report every 100 ms.
+  // Bounds for a loaded 2-core machine: at least 1 s at 1 kHz gives 1000 states and controls;
+  // the status comes on every change and once a second, the report every 100 ms.
   const std::map<std::string, double> at_least = {{"vehicle_state", 500},
                                                   {"control_command", 500},
                                                   {"swap_request", 1},

@@ -14,11 +14,13 @@
  * four STATE_FLAG_* bits, sim_time_s = seq * dt for one dt >= 0 over all states;
  * ControlCommand: u finite; SwapRequest and ControllerStatus: a law name "classic" or
  * "modified"; PlantReport: at most 512 loop samples, sim_time_s finite and >= 0.
+ * It reads until --seconds have passed or SIGINT or SIGTERM comes, whichever is first.
  * Exit 0; 2 for bad usage; 1 for a DDS error. */
 
 #include <dds/dds.h>
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -43,6 +45,12 @@ static bool finite_all(const double* v, size_t n) {
 
 static bool law_name(const char* s) {
   return strcmp(s, "classic") == 0 || strcmp(s, "modified") == 0;
+}
+
+static volatile sig_atomic_t g_stop;
+static void on_stop_signal(int sig) {
+  (void)sig;
+  g_stop = 1;
 }
 
 static uint64_t g_seq_min, g_seq_max;
@@ -192,10 +200,15 @@ int main(int argc, char** argv) {
   }
   if (subscriber < 0 || waitset < 0) rc = 1;
 
+  signal(SIGINT, on_stop_signal);
+  signal(SIGTERM, on_stop_signal);
   const dds_time_t end = dds_time() + (dds_duration_t)(seconds * 1e9);
-  while (rc == 0 && dds_time() < end) {
+  while (rc == 0 && !g_stop && dds_time() < end) {
     dds_attach_t triggered[kTopics];
-    const dds_return_t n = dds_waitset_wait_until(waitset, triggered, kTopics, end);
+    /* Wake at least every 100 ms to see a stop signal. */
+    const dds_time_t slice = dds_time() + DDS_MSECS(100);
+    const dds_return_t n =
+        dds_waitset_wait_until(waitset, triggered, kTopics, slice < end ? slice : end);
     if (n < 0) {
       fprintf(stderr, "quad_cyclone_reader: dds_waitset_wait: %s\n", dds_strretcode(n));
       rc = 1;
