@@ -12,6 +12,14 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install_deps.sh"
 
+# TSAN_FASTDDS (below) must hold a build of the current patches: checked before any stage runs.
+if [ "${SKIP_TSAN:-0}" != "1" ] && [ -n "${TSAN_FASTDDS:-}" ] &&
+  ! cmp -s "$TSAN_FASTDDS/lib/PATCHES" <("$root/deploy/build_patched_fastdds.sh" --stamp); then
+  echo "test.sh: TSAN_FASTDDS=$TSAN_FASTDDS holds no Fast DDS built from the current patches" \
+    "(build one: bash deploy/build_patched_fastdds.sh --tsan $TSAN_FASTDDS)" >&2
+  exit 2
+fi
+
 run_ctest() {
   ctest --output-on-failure -j "$(nproc)" "$@"
 }
@@ -41,11 +49,6 @@ if [ "${SKIP_TSAN:-0}" != "1" ]; then
   supp="$root/tests/tsan.supp"
   lib_path="${LD_LIBRARY_PATH:-}"
   if [ -n "${TSAN_FASTDDS:-}" ]; then
-    if ! cmp -s "$TSAN_FASTDDS/lib/PATCHES" <("$root/deploy/build_patched_fastdds.sh" --stamp); then
-      echo "test.sh: TSAN_FASTDDS=$TSAN_FASTDDS holds no build of the current patches" \
-        "(build it: bash deploy/build_patched_fastdds.sh --tsan $TSAN_FASTDDS)" >&2
-      exit 2
-    fi
     supp="$root/tests/tsan_instrumented.supp"
     lib_path="$TSAN_FASTDDS/lib${lib_path:+:$lib_path}"
   fi
