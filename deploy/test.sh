@@ -29,11 +29,8 @@ run_ctest --test-dir "${BUILD_DIR:-$root/build}" --timeout 600 "$@"
 
 if [ "${SKIP_ASAN:-0}" != "1" ]; then
   BUILD_DIR="${ASAN_BUILD_DIR:-$root/build-asan}" BUILD_TYPE=Asan "$root/deploy/build.sh"
-  # No suppressions: every ASan, LSan and UBSan report is fatal. new_delete_type_mismatch=0:
-  # Fast DDS 2.9's statistics module deletes each endpoint's statistics members through a base
-  # without a virtual destructor, a smaller size than allocated (ASan reports it inside
-  # libfastrtps at every endpoint deletion; glibc's free does not use the size; docs/testing.md).
-  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0" \
+  # No suppressions: every ASan, LSan and UBSan report is fatal.
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1" \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     run_ctest --test-dir "${ASAN_BUILD_DIR:-$root/build-asan}" --timeout 900 "$@"
 fi
