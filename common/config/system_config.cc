@@ -191,6 +191,17 @@ MonitorConfig convertMonitor(const pb::MonitorSection& m, Validator& v) {
   return out;
 }
 
+DiscoveryConfig convertDiscovery(const pb::DiscoverySection& d, Validator& v) {
+  DiscoveryConfig out{};
+  v.closed("discovery.new_participants_per_s", d.new_participants_per_s(), 0.1, 10000.0);
+  out.new_participants_per_s = d.new_participants_per_s();
+  v.closed("discovery.new_participant_burst", d.new_participant_burst(), 1.0, 1000.0);
+  out.new_participant_burst = d.new_participant_burst();
+  v.closed("discovery.rate_limited_hold_s", d.rate_limited_hold_s(), 0.5, 3600.0);
+  out.rate_limited_hold_s = d.rate_limited_hold_s();
+  return out;
+}
+
 impair::ImpairmentConfig convertLink(const pb::LinkImpairment& l, const std::string& path,
                                      Validator& v) {
   const std::string pre = path + ".";
@@ -245,6 +256,7 @@ SystemConfig validateSystemConfig(const pb::SystemConfig& msg, const std::string
   out.controller = convertController(msg.controller(), v);
   out.monitor = convertMonitor(msg.monitor(), v);
   out.injection = convertInjection(msg.injection(), v);
+  out.discovery = convertDiscovery(msg.discovery(), v);
   if (!v.errors().empty()) detail::throwErrors(v.errors());
   return out;
 }

@@ -95,6 +95,13 @@ struct MonitorConfig {
   uint32_t max_vehicles;     ///< vehicles tracked at most, in [1, 64]; further ids are dropped
 };
 
+/// Admission of discovered participants (system.proto DiscoverySection).
+struct DiscoveryConfig {
+  double new_participants_per_s;   ///< tokens gained a second, in [0.1, 10000]
+  uint32_t new_participant_burst;  ///< tokens at most and at start, in [1, 1000]
+  double rate_limited_hold_s;      ///< [s] a refused participant stays ignored, in [0.5, 3600]
+};
+
 /// Injected latency, jitter and loss (system.proto LatencyInjection): a direction without a value
 /// has no injection stage.
 struct InjectionConfig {
@@ -116,6 +123,7 @@ struct SystemConfig {
   ControllerConfig controller;
   MonitorConfig monitor;
   InjectionConfig injection;
+  DiscoveryConfig discovery;
 };
 
 /// Parses protobuf text format into the schema message, without range checks (a caller may

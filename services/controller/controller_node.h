@@ -61,6 +61,7 @@ class ControllerNode {
   uint64_t participantsLeftUnauthenticated() const {
     return dds_->participantsLeftUnauthenticated();
   }
+  uint64_t participantsRateLimited() const { return dds_->participantsRateLimited(); }
   /// The control writer's offered-deadline misses as Fast DDS 2.9 counts them while a plant
   /// flies (off both ways: services/runtime/deadline_counter.h).
   uint64_t ddsDeadlineMisses() const {

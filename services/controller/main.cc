@@ -104,7 +104,8 @@ int run(int argc, char** argv) {
                          }});
   }
   const quad::config::SystemConfig config = startup.systemConfig(overrides);
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kController);
+  const quad::services::DdsOptions dds =
+      quad::services::ddsOptions(startup, quad::services::DdsRole::kController, config);
 
   std::unique_ptr<quad::controller::ControllerNode> node;
   try {
@@ -168,7 +169,8 @@ int run(int argc, char** argv) {
       .count("contract_mismatches", node->contractMismatches())
       .count("participants_without_contract", node->withoutContract())
       .count("unauthorized_participants", node->unauthorizedParticipants())
-      .count("participants_left_unauthenticated", node->participantsLeftUnauthenticated());
+      .count("participants_left_unauthenticated", node->participantsLeftUnauthenticated())
+      .count("participants_rate_limited", node->participantsRateLimited());
   if (const auto injected = node->injectionReport()) {
     quad::services::addInjectionSummary("state_to_controller",
                                         *config.injection.state_to_controller, *injected,

@@ -34,7 +34,7 @@ Client of quad_controller over DDS.
                     the law keeps the running weights.
   --vehicle ID      vehicle to address (default: the config's vehicle_id, else 1)
   --timeout S       give up after S seconds, in (0, 3600] (default 5)
-  --config FILE     system configuration (only vehicle_id is used)
+  --config FILE     system configuration (vehicle_id and discovery are used)
 )") + quad::services::commonFlagsHelp({true, true, "warn"}) +
          R"(
 Exit status: 0 done, 1 no answer within the timeout (or a runtime failure), 2 bad arguments,
@@ -100,8 +100,9 @@ int run(int argc, char** argv) {
                            c->set_vehicle_id(static_cast<uint32_t>(v));
                          }});
   }
-  o.vehicle = startup.systemConfig(overrides).vehicle_id;
-  o.dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kOperator);
+  const quad::config::SystemConfig config = startup.systemConfig(overrides);
+  o.vehicle = config.vehicle_id;
+  o.dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kOperator, config);
 
   quad::services::DdsNode node(o.dds, "quadctl", quad::services::VehicleScope::of(o.vehicle));
   o.control_writers = node.controlWriters();

@@ -9,7 +9,8 @@ target_include_directories(quad_dds_security PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(quad_dds_security PUBLIC fastrtps fastcdr OpenSSL::Crypto)
 
 add_library(quad_service_dds STATIC dds_node.cc every_nth_filter.cc guarded_type.cc
-            control_writers.cc in_command.cc log_consumer.cc pending_authentications.cc)
+            control_writers.cc in_command.cc log_consumer.cc participant_admission.cc
+            pending_authentications.cc)
 quad_warnings(quad_service_dds)
 target_include_directories(quad_service_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(quad_service_dds PRIVATE

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <system_error>
@@ -166,10 +168,13 @@ void logConflicts(const std::vector<StrengthConflict>& conflicts) {
 // event threads; logs each kind at most once a second.
 class DdsNode::ContractListener final : public dds::DomainParticipantListener {
  public:
-  ContractListener(std::string ours, bool secure, std::shared_ptr<DdsInputCounters> counters,
+  ContractListener(std::string ours, bool secure, const ParticipantAdmission& admission,
+                   std::shared_ptr<DdsInputCounters> counters,
                    std::shared_ptr<ControlWriterRegistry> control_writers)
       : ours_(std::move(ours)),
         secure_(secure),
+        admission_(admission),
+        limit_(admission),
         counters_(std::move(counters)),
         control_writers_(std::move(control_writers)) {}
 
@@ -219,7 +224,8 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       return;
     }
     // At discovery only: a participant's announcements are not authenticated, so a changed
-    // USER_DATA of a known participant could come from anyone, and ignoring is for good.
+    // USER_DATA of a known participant could come from anyone; an ignored participant is
+    // checked again at its first announcement after the hold (Fast DDS patch 0014).
     if (info.status != Info::DISCOVERED_PARTICIPANT) return;
     const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
     if (theirs.empty()) {
@@ -257,6 +263,32 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
       }
       return;  // not pending: an ignored participant is removed without a handshake
     }
+    AdmissionLimit::Prefix prefix;
+    std::copy(std::begin(info.info.m_guid.guidPrefix.value),
+              std::end(info.info.m_guid.guidPrefix.value), prefix.begin());
+    if (limit_.discovered(prefix, steadyNowNs()) == AdmissionLimit::Decision::kRefused) {
+      // Beyond the admission limit: ignored for the hold, so that a flood of newcomers costs
+      // this service a discovery each, not a handshake and endpoint matching each.
+      counters_->countRateLimited();
+      const ReturnCode_t ignored = participant->ignore_participant(info.info.m_key);
+      uint64_t suppressed = 0;
+      if (rate_warning_.allow(steadyNowNs(), &suppressed)) {
+        if (ignored == ReturnCode_t::RETCODE_OK) {
+          spdlog::warn(
+              "participant {} discovered beyond the admission limit of {} new participants a "
+              "second (burst {}): ignored for {} s, then heard again at its next announcement "
+              "and admitted then if the limit allows (discovery section; {} more not logged)",
+              info.info.m_participantName.to_string(), admission_.new_participants_per_s,
+              admission_.new_participant_burst, admission_.rate_limited_hold_s, suppressed);
+          return;  // not pending: removed without a handshake
+        }
+        spdlog::error(
+            "participant {} discovered beyond the admission limit could not be ignored (Fast DDS "
+            "return code {}: table of ignored participants full?): admitted ({} more not logged)",
+            info.info.m_participantName.to_string(), ignored(), suppressed);
+      }
+      if (ignored == ReturnCode_t::RETCODE_OK) return;
+    }
     if (secure_) pending_.discovered(writerIdOf(info.info.m_guid));
   }
 
@@ -282,6 +314,8 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
  private:
   const std::string ours_;
   const bool secure_;
+  const ParticipantAdmission admission_;
+  AdmissionLimit limit_;  // bounded (AdmissionLimit::kDefaultCapacity refused participants)
   const std::shared_ptr<DdsInputCounters> counters_;
   const std::shared_ptr<ControlWriterRegistry> control_writers_;
   PendingAuthentications pending_;  // bounded (kDefaultCapacity participants)
@@ -289,6 +323,7 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
   RateLimiter no_contract_info_;
   RateLimiter auth_warning_;
   RateLimiter left_warning_;
+  RateLimiter rate_warning_;
 };
 
 DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
@@ -298,7 +333,8 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
       counters_(std::make_shared<DdsInputCounters>()),
       control_writers_(std::make_shared<ControlWriterRegistry>()),
       contract_listener_(std::make_unique<ContractListener>(std::string(contract), options.secure(),
-                                                            counters_, control_writers_)) {
+                                                            options.admission, counters_,
+                                                            control_writers_)) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot load DDS profiles from '" + options.profiles_file +
@@ -314,6 +350,9 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
   const std::string user_data = std::string(kContractUserDataPrefix) + std::string(contract);
   qos.user_data().setValue(
       std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  // How long an ignored participant stays ignored (Fast DDS patch 0014; without it, for good).
+  qos.properties().properties().emplace_back(kIgnoredParticipantHoldProperty,
+                                             std::to_string(options.admission.rate_limited_hold_s));
   if (options.secure()) {
     addSecurityProperties(keystoreFiles(options.keystore, options.role), &qos.properties());
   }
@@ -513,6 +552,14 @@ eprosima::fastrtps::Duration_t toDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(static_cast<int32_t>(whole), nanos);
 }
 
+ParticipantAdmission admissionOf(const config::DiscoveryConfig& discovery) {
+  ParticipantAdmission a;
+  a.new_participants_per_s = discovery.new_participants_per_s;
+  a.new_participant_burst = discovery.new_participant_burst;
+  a.rate_limited_hold_s = discovery.rate_limited_hold_s;
+  return a;
+}
+
 DdsOptions ddsOptions(const Startup& startup, DdsRole role) {
   // Fast DDS logs to stdout by default; Info and above go to stderr with the service's own logs
   // (first: loading the profiles below may log the XML parser's errors), at most 5 a second of
@@ -530,6 +577,12 @@ DdsOptions ddsOptions(const Startup& startup, DdsRole role) {
   } catch (const KeystoreError& e) {
     throw UsageError(std::string("DDS-Security (role ") + roleName(role) + "): " + e.what());
   }
+}
+
+DdsOptions ddsOptions(const Startup& startup, DdsRole role, const config::SystemConfig& config) {
+  DdsOptions options = ddsOptions(startup, role);
+  options.admission = admissionOf(config.discovery);
+  return options;
 }
 
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {

@@ -27,11 +27,15 @@
 
 #include "services/dds/control_writers.h"
 #include "services/dds/guarded_type.h"
+#include "services/dds/participant_admission.h"
 #include "services/dds/security.h"
 #include "services/dds/topics.h"
 #include "services/runtime/startup.h"
 
 namespace quad::services {
+
+/// The admission of a validated system config's discovery section.
+ParticipantAdmission admissionOf(const config::DiscoveryConfig& discovery);
 
 /// Where a process finds its DDS domain, QoS profiles and DDS-Security identity: flag, else
 /// environment, else default.
@@ -42,6 +46,7 @@ struct DdsOptions {
   /// DDS-Security keystore directory (deploy/make_keystore.sh); empty: without DDS-Security,
   /// only when asked for explicitly (--insecure, $QUAD_DDS_INSECURE=1).
   std::string keystore;
+  ParticipantAdmission admission;  ///< set from the system config by the services
   bool secure() const { return !keystore.empty(); }
 };
 
@@ -90,9 +95,15 @@ DdsOptions resolveDdsOptions(DdsRole role, const std::string& domain_flag,
 /// carries the key=value summary). Throws UsageError naming the flag, variable or keystore file
 /// of a bad value.
 DdsOptions ddsOptions(const Startup& startup, DdsRole role);
+/// The same, with the admission of `config`'s discovery section.
+DdsOptions ddsOptions(const Startup& startup, DdsRole role, const config::SystemConfig& config);
 
 /// The participant USER_DATA prefix that carries the IDL contract hash: "quad-idl=<hash>".
 inline constexpr const char* kContractUserDataPrefix = "quad-idl=";
+
+/// The participant property that sets how long DomainParticipant::ignore_participant ignores
+/// a participant [s] (Fast DDS patch 0014; without the property, for good).
+inline constexpr const char* kIgnoredParticipantHoldProperty = "quad.ignored_participant.hold_s";
 
 /// The contract hash in a participant's USER_DATA ("quad-idl=<hash>"); empty if it has none.
 std::string contractOfUserData(const std::vector<eprosima::fastrtps::rtps::octet>& user_data);
@@ -120,6 +131,10 @@ class DdsInputCounters {
   /// gone before the exchange ended). Not counted in unauthorizedParticipants().
   uint64_t leftUnauthenticated() const { return left_unauthenticated_.load(); }
   void countLeftUnauthenticated() { left_unauthenticated_.fetch_add(1); }
+  /// Discoveries of remote participants refused by the admission limit (ParticipantAdmission):
+  /// each ignored for the hold, a participant counted again at each refused rediscovery.
+  uint64_t rateLimited() const { return rate_limited_.load(); }
+  void countRateLimited() { rate_limited_.fetch_add(1); }
 
  private:
   mutable std::mutex mutex_;
@@ -128,6 +143,7 @@ class DdsInputCounters {
   std::atomic<uint64_t> without_contract_{0};
   std::atomic<uint64_t> unauthorized_{0};
   std::atomic<uint64_t> left_unauthenticated_{0};
+  std::atomic<uint64_t> rate_limited_{0};
 };
 
 /// Deadline of a topic [s]; <= 0 or infinite means none.
@@ -156,9 +172,12 @@ class DdsNode {
   /// DDS-Security's builtin plugins and the options' role identity when options.secure(), and
   /// its publisher and subscriber in the partition of `scope`. A remote participant whose
   /// USER_DATA names another contract is ignored (DomainParticipant::ignore_participant, Fast
-  /// DDS patch 0009: none of its endpoints is matched), logged (rate-limited, both contracts
+  /// DDS patch 0009: none of its endpoints is matched; for options.admission's hold, patch
+  /// 0014, then checked again at its next announcement), logged (rate-limited, both contracts
   /// named) and counted (contractMismatches()). One that names none (another vendor's tool) is
-  /// accepted, logged at info level and counted (withoutContract()). Throws DdsError.
+  /// accepted, logged at info level and counted (withoutContract()). Every other newcomer passes
+  /// options.admission's limit (participant_admission.h) or is ignored for the hold, logged
+  /// (rate-limited) and counted (participantsRateLimited()). Throws DdsError.
   DdsNode(const DdsOptions& options, const std::string& name, VehicleScope scope,
           std::string_view contract = msg::kIdlContractHash);
   ~DdsNode();
@@ -212,6 +231,8 @@ class DdsNode {
   /// Remote participants that left before they authenticated (secure nodes only; logged,
   /// rate-limited): DdsInputCounters::leftUnauthenticated.
   uint64_t participantsLeftUnauthenticated() const { return counters_->leftUnauthenticated(); }
+  /// Discoveries refused by the admission limit (DdsInputCounters::rateLimited).
+  uint64_t participantsRateLimited() const { return counters_->rateLimited(); }
   /// These counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
 

@@ -67,7 +67,8 @@ int run(int argc, char** argv) {
   startup.args().option("--log", &log_path);
   startup.parse(argc, argv);
   const quad::config::SystemConfig config = startup.systemConfig();
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kMonitor);
+  const quad::services::DdsOptions dds =
+      quad::services::ddsOptions(startup, quad::services::DdsRole::kMonitor, config);
   const auto& mon = config.monitor;
 
   quad::runlog::RunLogWriter writer(log_path, mon.flush_period_s);
@@ -134,6 +135,7 @@ int run(int argc, char** argv) {
       .count("participants_without_contract", node.withoutContract())
       .count("unauthorized_participants", node.unauthorizedParticipants())
       .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
+      .count("participants_rate_limited", node.participantsRateLimited())
       .count("control_writers_seen", node.controlWritersSeen())
       .count("ownership_conflicts", node.ownershipConflicts());
   // The injection the shared config sets up in the plant and the controller: the loop latency

@@ -62,6 +62,7 @@ class MonitorNode {
   uint64_t ownershipConflicts() const { return control_writers_->conflicts(); }
   uint64_t unauthorizedParticipants() const { return input_->unauthorizedParticipants(); }
   uint64_t participantsLeftUnauthenticated() const { return input_->leftUnauthenticated(); }
+  uint64_t participantsRateLimited() const { return input_->rateLimited(); }
 
  private:
   class Listeners;

@@ -83,7 +83,8 @@ int run(int argc, char** argv) {
   startup.args().option("--trajectory", &trajectory);
   startup.parse(argc, argv);
   const SystemConfig cfg = startup.systemConfig(overrides(mode, duration));
-  const quad::services::DdsOptions dds = quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant);
+  const quad::services::DdsOptions dds =
+      quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant, cfg);
 
   const bool lockstep = cfg.plant.mode == PlantMode::kLockstep;
   std::unique_ptr<quad::plant::TrajectoryWriter> csv;
@@ -158,6 +159,7 @@ int run(int argc, char** argv) {
         .count("participants_without_contract", node.withoutContract())
         .count("unauthorized_participants", node.unauthorizedParticipants())
         .count("participants_left_unauthenticated", node.participantsLeftUnauthenticated())
+        .count("participants_rate_limited", node.participantsRateLimited())
         .text("controller_in_command", command.in_command.valid ? command.name : "none")
         .count("in_command_strength", command.strength)
         .count("in_command_since_seq", command.in_command.since_seq)

@@ -104,6 +104,7 @@ class PlantNode {
   uint64_t participantsLeftUnauthenticated() const {
     return node_.participantsLeftUnauthenticated();
   }
+  uint64_t participantsRateLimited() const { return node_.participantsRateLimited(); }
 
  private:
   class ControlListener;

@@ -1,8 +1,12 @@
 #pragma once
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <limits>
+#include <mutex>
+#include <stdexcept>
 
 namespace quad::services {
 
@@ -30,6 +34,41 @@ class RateLimiter {
   const int64_t period_ns_;
   std::atomic<int64_t> next_ns_{std::numeric_limits<int64_t>::min()};
   std::atomic<uint64_t> suppressed_{0};
+};
+
+/// A token bucket: at most `burst` events at once, `rate_per_s` a second on average over any
+/// longer span. It starts full. Thread-safe; times are the caller's (steady clock) so that tests
+/// can drive it.
+class TokenBucket {
+ public:
+  /// rate_per_s in (0, 1e6], burst >= 1; otherwise throws std::invalid_argument.
+  TokenBucket(double rate_per_s, uint32_t burst)
+      : rate_per_ns_(rate_per_s * 1e-9), burst_(static_cast<double>(burst)), tokens_(burst_) {
+    if (!(rate_per_s > 0.0 && rate_per_s <= 1e6) || burst < 1) {
+      throw std::invalid_argument("TokenBucket: rate_per_s must be in (0, 1e6] and burst >= 1");
+    }
+  }
+
+  /// Takes a token at `now_ns` if one is there. A time before the latest one seen adds nothing.
+  bool take(int64_t now_ns) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (has_last_ && now_ns > last_ns_) {
+      tokens_ = std::min(burst_, tokens_ + static_cast<double>(now_ns - last_ns_) * rate_per_ns_);
+    }
+    if (!has_last_ || now_ns > last_ns_) last_ns_ = now_ns;
+    has_last_ = true;
+    if (tokens_ < 1.0) return false;
+    tokens_ -= 1.0;
+    return true;
+  }
+
+ private:
+  const double rate_per_ns_;
+  const double burst_;
+  std::mutex mutex_;
+  double tokens_;
+  int64_t last_ns_ = 0;
+  bool has_last_ = false;
 };
 
 }  // namespace quad::services

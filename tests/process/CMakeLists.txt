@@ -153,7 +153,8 @@ add_dependencies(quadlab_realtime_test quadlab quad_plant quad_controller)
 endif()
 
 # DDS-Security: an outsider without a certificate, each role's permissions, bad keystores,
-# partitions per vehicle (domains 100-105). Lockstep flights and start-up checks: label process
+# partitions per vehicle, floods and the admission limit (domains 100-105, 107, 108, 111, 113,
+# 114). Lockstep flights and start-up checks: label process
 # (no real-time bound).
 quad_add_gtest(security_test SRC security_test.cc
                LIBS quad_service_dds quad_sim quad_control quad_config LABELS process)
@@ -162,9 +163,10 @@ target_compile_definitions(security_test PRIVATE
   QUAD_CONTROLLER_BIN="$<TARGET_FILE:quad_controller>"
   QUAD_HOSTILE_BIN="$<TARGET_FILE:quad_hostile>"
   QUAD_FLOOD_BIN="$<TARGET_FILE:quad_flood>"
+  QUAD_QUADCTL_BIN="$<TARGET_FILE:quadctl>"
   QUAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUAD_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/dds/quad_qos.xml")
-add_dependencies(security_test quad_plant quad_controller quad_hostile quad_flood)
+add_dependencies(security_test quad_plant quad_controller quad_hostile quad_flood quadctl)
 
 # Exclusive ownership of the control topic and a hot standby (domains 213-218; serial: real
 # time at 1 kHz).

@@ -460,9 +460,10 @@ TEST(Security, AParticipantWithForgedPermissionsIsRefusedAndCountedOnBothSides) 
 
 // GIVEN a controller with the tests' keystore WHEN participants of another CA come and go, 10 a
 // second for 3 s, each gone 1 s after it came (quad_flood), THEN the controller counts each it
-// discovered once: as refused (it verified the certificate) or as left before it authenticated
-// (its handshake went unanswered, and the participant left before patch 0006's 10 s), and logs
-// it. Without the second count the side whose handshake goes unanswered saw none of the flood.
+// discovered once: as refused (it verified the certificate), as left before it authenticated
+// (its handshake went unanswered, and the participant left before patch 0006's 10 s) or as
+// beyond the admission limit, and logs it. Without the second count the side whose handshake goes
+// unanswered saw none of the flood.
 TEST(Security, AFloodOfShortLivedForeignParticipantsIsCountedByTheService) {
   ScopedTempDir tmp("quad_flood_");
   const std::string other = tmp.path() + "/other";
@@ -485,11 +486,16 @@ TEST(Security, AFloodOfShortLivedForeignParticipantsIsCountedByTheService) {
   const auto kv = parseKeyValues(readFile(tmp.path() + "/controller.out"));
   const double refused = number(kv, "unauthorized_participants");
   const double left = number(kv, "participants_left_unauthenticated");
+  // Those beyond the admission limit (discovery defaults: 20 at once, then 5 a second) are
+  // ignored without a handshake and counted as such, each once (its lifetime is shorter than
+  // the hold).
+  const double limited = number(kv, "participants_rate_limited");
   // Each once at most; most of them at all (one that left before the controller discovered
-  // it is in neither count).
-  EXPECT_LE(refused + left, created) << err;
-  EXPECT_GE(refused + left, created / 2) << "refused " << refused << ", left " << left << "\n"
-                                         << err;
+  // it is in none of the counts).
+  EXPECT_LE(refused + left + limited, created) << err;
+  EXPECT_GE(refused + left + limited, created / 2)
+      << "refused " << refused << ", left " << left << ", rate-limited " << limited << "\n"
+      << err;
   if (left > 0) {
     EXPECT_NE(err.find("before it authenticated"), std::string::npos) << err;
   }
@@ -497,6 +503,79 @@ TEST(Security, AFloodOfShortLivedForeignParticipantsIsCountedByTheService) {
     EXPECT_NE(err.find("failed DDS-Security authentication"), std::string::npos) << err;
   }
   EXPECT_EQ(number(kv, "states_received"), 0);
+}
+
+// Writes a system config with only the discovery section to `path`.
+void writeDiscoveryConfig(const std::string& path, double per_s, int burst, double hold_s) {
+  std::ofstream(path) << "discovery { new_participants_per_s: " << per_s
+                      << " new_participant_burst: " << burst << " rate_limited_hold_s: " << hold_s
+                      << " }\n";
+}
+
+// GIVEN a secure controller that admits 1 new participant at once and then 1 every 10 s
+// (discovery section), holding the others off for 10 s, WHEN participants of another CA come
+// and go, 10 a second for 3 s (quad_flood) THEN it begins or answers at most 2 handshakes (the
+// burst, and the token gained while the flood lasts; each counted as refused or as left before
+// it authenticated) and ignores the others without any, each counted once as rate-limited and
+// logged; it receives nothing. The admission limit bounds what a flood of newcomers costs.
+TEST(Security, AFloodBeyondTheAdmissionLimitIsIgnoredWithoutHandshakes) {
+  ScopedTempDir tmp("quad_admission_");
+  const std::string other = tmp.path() + "/other";
+  makeKeystore(other);
+  writeDiscoveryConfig(tmp.path() + "/limit.pb.txt", 0.1, 1, 10.0);
+  ChildProcess controller;
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "113",
+                                    {"--config", tmp.path() + "/limit.pb.txt"}));
+  const auto r = runToCompletion(
+      floodCommand("113", other, {"--rate", "10", "--duration", "3", "--lifetime", "1"}), {}, 60s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const double created = number(parseKeyValues(r.out), "participants_created");
+  EXPECT_GE(created, 5) << r.out;
+  std::this_thread::sleep_for(6s);  // every flood participant gone (5 s lease)
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  const std::string err = readFile(tmp.path() + "/controller.err");
+  const auto kv = parseKeyValues(readFile(tmp.path() + "/controller.out"));
+  const double handshakes =
+      number(kv, "unauthorized_participants") + number(kv, "participants_left_unauthenticated");
+  const double limited = number(kv, "participants_rate_limited");
+  EXPECT_LE(handshakes, 2) << err;
+  EXPECT_GE(limited, created - 2 - created / 2) << err;
+  EXPECT_GE(limited, 1) << err;
+  EXPECT_LE(handshakes + limited, created) << err;
+  EXPECT_NE(err.find("beyond the admission limit of 0.1 new participants a second"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(number(kv, "states_received"), 0);
+}
+
+// GIVEN a secure controller that admits 1 new participant at once and then 1 every 10 s,
+// holding the others off for 1 s, and a first quadctl that took the one token WHEN a second
+// quadctl asks for the status at once THEN the controller refuses its discovery once (counted,
+// logged), hears it again at an announcement after the hold (Fast DDS patch 0014: an ignored
+// participant is not ignored for good), admits it with the token of the returning participants'
+// bucket, and answers it: an honest newcomer beyond the limit is delayed, not locked out.
+TEST(Security, AParticipantBeyondTheAdmissionLimitIsHeardAgainAfterTheHold) {
+  ScopedTempDir tmp("quad_admission_hold_");
+  writeDiscoveryConfig(tmp.path() + "/limit.pb.txt", 0.1, 1, 1.0);
+  ChildProcess controller;
+  ASSERT_TRUE(startSecureController(&controller, tmp.path(), "114",
+                                    {"--config", tmp.path() + "/limit.pb.txt"}));
+  const std::vector<std::string> status = {QUAD_QUADCTL_BIN, "--domain", "114",
+                                           "--timeout",      "40",       "status"};
+  const auto first = runToCompletion(status, {}, 60s);
+  ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
+  const auto second = runToCompletion(status, {}, 60s);
+  EXPECT_EQ(second.exit_code, 0) << second.out << second.err;
+  EXPECT_EQ(parseKeyValues(second.out)["active_controller"], "classic") << second.out;
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0));
+  const std::string err = readFile(tmp.path() + "/controller.err");
+  const auto kv = parseKeyValues(readFile(tmp.path() + "/controller.out"));
+  // The second quadctl was refused once (the first took the only newcomer's token), and
+  // admitted when it came back.
+  EXPECT_EQ(number(kv, "participants_rate_limited"), 1) << err;
+  EXPECT_NE(err.find("beyond the admission limit"), std::string::npos) << err;
 }
 
 // GIVEN a controller whose profiles let it know 4 participants at once (deploy/dds/quad_qos.xml

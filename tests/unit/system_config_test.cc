@@ -85,6 +85,10 @@ void expectDefaults(const SystemConfig& cfg) {
   EXPECT_EQ(cfg.injection.seed, 1u);
   EXPECT_FALSE(cfg.injection.state_to_controller.has_value());
   EXPECT_FALSE(cfg.injection.control_to_plant.has_value());
+
+  EXPECT_EQ(cfg.discovery.new_participants_per_s, 5.0);
+  EXPECT_EQ(cfg.discovery.new_participant_burst, 20u);
+  EXPECT_EQ(cfg.discovery.rate_limited_hold_s, 2.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -206,7 +210,9 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "controller { status_period_ms: 10 control_thread_priority: 0 "
       "max_swap_requests_per_s: 0.01 swap_request_burst: 1 }\n"
       "monitor { window_s: 0.1 every_nth_cycle: 1 flush_period_ms: 10 transient_s: 1e-6 "
-      "max_vehicles: 1 }\n",
+      "max_vehicles: 1 }\n"
+      "discovery { new_participants_per_s: 0.1 new_participant_burst: 1 "
+      "rate_limited_hold_s: 0.5 }\n",
       kSource);
   EXPECT_EQ(lo.vehicle_id, 0u);
   const SystemConfig hi = parseSystemConfig(
@@ -219,13 +225,21 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
       "controller { status_period_ms: 60000 control_thread_priority: 99 "
       "max_swap_requests_per_s: 1000 swap_request_burst: 1000 }\n"
       "monitor { window_s: 3600 every_nth_cycle: 1000000 flush_period_ms: 500 transient_s: 60 "
-      "max_vehicles: 64 }\n",
+      "max_vehicles: 64 }\n"
+      "discovery { new_participants_per_s: 10000 new_participant_burst: 1000 "
+      "rate_limited_hold_s: 3600 }\n",
       kSource);
   EXPECT_EQ(hi.vehicle_id, 2147483647u);
   EXPECT_EQ(hi.plant.failsafe_after_periods, 100000u);
   EXPECT_EQ(hi.plant.loop_thread_priority, 99);
   EXPECT_EQ(lo.monitor.max_vehicles, 1u);
   EXPECT_EQ(hi.monitor.max_vehicles, 64u);
+  EXPECT_EQ(lo.discovery.new_participants_per_s, 0.1);
+  EXPECT_EQ(lo.discovery.new_participant_burst, 1u);
+  EXPECT_EQ(lo.discovery.rate_limited_hold_s, 0.5);
+  EXPECT_EQ(hi.discovery.new_participants_per_s, 10000.0);
+  EXPECT_EQ(hi.discovery.new_participant_burst, 1000u);
+  EXPECT_EQ(hi.discovery.rate_limited_hold_s, 3600.0);
   EXPECT_EQ(hi.plant.x0(10), 3.141592653589793);
   EXPECT_EQ(hi.controller.control_thread_priority, 99);
   EXPECT_EQ(lo.controller.swap_request_burst, 1u);
@@ -512,6 +526,18 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
       {"monitor { transient_s: 61 }", "monitor.transient_s = 61: must be in (0, 60]"},
       {"monitor { max_vehicles: 0 }", "monitor.max_vehicles = 0: must be in [1, 64]"},
       {"monitor { max_vehicles: 65 }", "monitor.max_vehicles = 65: must be in [1, 64]"},
+      {"discovery { new_participants_per_s: 0.05 }",
+       "discovery.new_participants_per_s = 0.05: must be in [0.1, 10000]"},
+      {"discovery { new_participants_per_s: 10001 }",
+       "discovery.new_participants_per_s = 10001: must be in [0.1, 10000]"},
+      {"discovery { new_participant_burst: 0 }",
+       "discovery.new_participant_burst = 0: must be in [1, 1000]"},
+      {"discovery { new_participant_burst: 1001 }",
+       "discovery.new_participant_burst = 1001: must be in [1, 1000]"},
+      {"discovery { rate_limited_hold_s: 0.4 }",
+       "discovery.rate_limited_hold_s = 0.4: must be in [0.5, 3600]"},
+      {"discovery { rate_limited_hold_s: 3601 }",
+       "discovery.rate_limited_hold_s = 3601: must be in [0.5, 3600]"},
       // Physical ranges of the initial state, by kind of entry.
       {"plant { initial_state: [0, 0, 0, 0, 1e308, 0, 0, 0, 0, 0, 0, 0] }",
        "plant.initial_state[4] = 1e+308: must be in [-1000, 1000] [m]"},
@@ -552,6 +578,10 @@ TEST(SystemConfig, RejectsNaNAndInfinityInEveryKindOfField) {
       {"monitor { window_s: nan }", "monitor.window_s = nan: must be in [0.1, 3600]"},
       {"monitor { flush_period_ms: nan }", "monitor.flush_period_ms = nan: must be in [10, 500]"},
       {"monitor { transient_s: nan }", "monitor.transient_s = nan: must be in (0, 60]"},
+      {"discovery { new_participants_per_s: nan }",
+       "discovery.new_participants_per_s = nan: must be in [0.1, 10000]"},
+      {"discovery { rate_limited_hold_s: inf }",
+       "discovery.rate_limited_hold_s = inf: must be in [0.5, 3600]"},
   });
 }
 
