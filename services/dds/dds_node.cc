@@ -266,28 +266,31 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
     AdmissionLimit::Prefix prefix;
     std::copy(std::begin(info.info.m_guid.guidPrefix.value),
               std::end(info.info.m_guid.guidPrefix.value), prefix.begin());
-    if (limit_.discovered(prefix, steadyNowNs()) == AdmissionLimit::Decision::kRefused) {
+    const int64_t now_ns = steadyNowNs();
+    if (limit_.discovered(prefix, now_ns) == AdmissionLimit::Decision::kRefused) {
       // Beyond the admission limit: ignored for the hold, so that a flood of newcomers costs
       // this service a discovery each, not a handshake and endpoint matching each.
       counters_->countRateLimited();
       const ReturnCode_t ignored = participant->ignore_participant(info.info.m_key);
       uint64_t suppressed = 0;
-      if (rate_warning_.allow(steadyNowNs(), &suppressed)) {
-        if (ignored == ReturnCode_t::RETCODE_OK) {
+      const bool log = rate_warning_.allow(now_ns, &suppressed);
+      if (ignored == ReturnCode_t::RETCODE_OK) {
+        if (log) {
           spdlog::warn(
               "participant {} discovered beyond the admission limit of {} new participants a "
               "second (burst {}): ignored for {} s, then heard again at its next announcement "
               "and admitted then if the limit allows (discovery section; {} more not logged)",
               info.info.m_participantName.to_string(), admission_.new_participants_per_s,
               admission_.new_participant_burst, admission_.rate_limited_hold_s, suppressed);
-          return;  // not pending: removed without a handshake
         }
+        return;  // not pending: removed without a handshake
+      }
+      if (log) {
         spdlog::error(
             "participant {} discovered beyond the admission limit could not be ignored (Fast DDS "
             "return code {}: table of ignored participants full?): admitted ({} more not logged)",
             info.info.m_participantName.to_string(), ignored(), suppressed);
       }
-      if (ignored == ReturnCode_t::RETCODE_OK) return;
     }
     if (secure_) pending_.discovered(writerIdOf(info.info.m_guid));
   }
