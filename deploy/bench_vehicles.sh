@@ -2,7 +2,8 @@
 # Vehicles on one DDS domain (a benchmark, not a test; docs/benchmarks.md, Vehicles on one
 # domain). For each N in NS (default "1 2 4 8") flies N quad_plant + quad_controller pairs,
 # vehicle ids 1..N, all on one domain, in real time at 1 kHz for DURATION_S (default 10) s; each
-# pair has its own config: deploy/config/system.pb.txt with `vehicle_id: k`. No monitor runs.
+# pair has its own config: deploy/config/system.pb.txt with `vehicle_id: k` and without its
+# cpu_affinity lines (the pairs share every CPU). No monitor runs.
 # Prints one line per pair and a summary per N:
 #   loop latency p50 / p99  each plant's own figures (state published -> its control received,
 #                           on the plant's steady clock): median and max over the pairs [us]
@@ -122,7 +123,10 @@ for n in $ns; do
   load_before="$(uptime | sed 's/.*load average: //')"
   controllers=() plants=()
   for k in $(seq 1 "$n"); do
-    sed -E "s/^vehicle_id: *[0-9]+/vehicle_id: $k/" "$root/deploy/config/system.pb.txt" >"$dir/v$k.pb.txt"
+    # The pairs share the machine's CPUs: the shipped one-vehicle placement (plant and
+    # controller on CPU 1, cpu_affinity) is dropped.
+    sed -E -e "s/^vehicle_id: *[0-9]+/vehicle_id: $k/" -e '/^ *cpu_affinity:/d' \
+      "$root/deploy/config/system.pb.txt" >"$dir/v$k.pb.txt"
     grep -q "^vehicle_id: $k\b" "$dir/v$k.pb.txt" ||
       { echo "bench_vehicles: no vehicle_id line in deploy/config/system.pb.txt" >&2; exit 1; }
     "$bin/controller/quad_controller" --config "$dir/v$k.pb.txt" "${service_flags[@]}" \

@@ -48,6 +48,29 @@ PlantMode convertMode(pb::PlantMode m, Validator& v) {
   return PlantMode::kRealtime;
 }
 
+// plant.cpu_affinity / controller.cpu_affinity at path: each id in [0, kMaxCpuId], none twice.
+// Returned ascending.
+std::vector<int> convertCpuAffinity(const google::protobuf::RepeatedField<uint32_t>& ids,
+                                    const std::string& path, Validator& v) {
+  std::vector<int> out;
+  for (int i = 0; i < ids.size(); ++i) {
+    const uint32_t id = ids.Get(i);
+    if (id > static_cast<uint32_t>(kMaxCpuId)) {
+      v.fail(detail::indexed(path, i) + " = " + std::to_string(id) + ": must be a CPU id in [0, " +
+             std::to_string(kMaxCpuId) + "]");
+      continue;
+    }
+    if (std::find(out.begin(), out.end(), static_cast<int>(id)) != out.end()) {
+      v.fail(detail::indexed(path, i) + " = " + std::to_string(id) +
+             ": listed twice (each CPU at most once)");
+      continue;
+    }
+    out.push_back(static_cast<int>(id));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, Validator& v) {
   PlantConfig out{};
   out.mode = convertMode(p.mode(), v);
@@ -112,6 +135,7 @@ PlantConfig convertPlant(const pb::PlantSection& p, const pb::LoopTiming& loop, 
   out.report_period_s = report_period_ms * kMsToS;
   v.closed("plant.loop_thread_priority", p.loop_thread_priority(), 0.0, 99.0);
   out.loop_thread_priority = static_cast<int>(p.loop_thread_priority());  // thrown if > 99
+  out.cpu_affinity = convertCpuAffinity(p.cpu_affinity(), "plant.cpu_affinity", v);
   const std::size_t errors_before = v.errors().size();
   out.state_envelope =
       detail::convertStateEnvelope(p.state_envelope(), "plant.state_envelope", v);
@@ -161,6 +185,7 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   out.status_period_s = c.status_period_ms() * kMsToS;
   v.closed("controller.control_thread_priority", c.control_thread_priority(), 0.0, 99.0);
   out.control_thread_priority = static_cast<int>(c.control_thread_priority());  // ditto
+  out.cpu_affinity = convertCpuAffinity(c.cpu_affinity(), "controller.cpu_affinity", v);
   v.closed("controller.max_swap_requests_per_s", c.max_swap_requests_per_s(), 0.01, 1000.0);
   out.max_swap_requests_per_s = c.max_swap_requests_per_s();
   v.closed("controller.swap_request_burst", c.swap_request_burst(), 1.0, 1000.0);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/config/config_error.h"
 #include "common/config/system.pb.h"
@@ -56,6 +57,9 @@ struct PlantConfig {
   long max_control_age_periods;
   double report_period_s;           ///< PlantReport period [s]
   int loop_thread_priority;         ///< real-time loop thread SCHED_FIFO priority, 0 = normal
+  /// CPUs every thread of the plant runs on, ascending, distinct, each in [0, kMaxCpuId];
+  /// empty: every CPU available to it.
+  std::vector<int> cpu_affinity;
   /// Bounds on every state the plant publishes (x0 inside them); see StateEnvelope.
   quad::model::StateEnvelope state_envelope;
 };
@@ -68,6 +72,8 @@ struct ControllerConfig {
   quad::control::AltitudeConfig altitude;
   double status_period_s;       ///< ControllerStatus heartbeat period [s]
   int control_thread_priority;  ///< control-path thread SCHED_FIFO priority, 0 = normal
+  /// CPUs every thread of the controller runs on, as PlantConfig::cpu_affinity.
+  std::vector<int> cpu_affinity;
   double max_swap_requests_per_s;  ///< swap requests considered per second, in [0.01, 1000]
   uint32_t swap_request_burst;     ///< swap requests considered at once, in [1, 1000]
   uint32_t ownership_strength;     ///< control writer OWNERSHIP_STRENGTH, in [1, 1000000]
@@ -78,6 +84,8 @@ struct ControllerConfig {
 /// Bounds of controller.ownership_strength, and its default (a primary).
 inline constexpr uint32_t kMaxOwnershipStrength = 1000000;
 inline constexpr uint32_t kDefaultOwnershipStrength = 100;
+/// Largest CPU id of plant.cpu_affinity and controller.cpu_affinity (CPU_SETSIZE - 1).
+inline constexpr int kMaxCpuId = 1023;
 /// Bound of controller.instance_name.
 inline constexpr std::size_t kMaxInstanceNameLength = 48;
 

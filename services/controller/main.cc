@@ -12,6 +12,7 @@
 
 #include "services/controller/controller_node.h"
 #include "services/dds/dds_node.h"
+#include "services/runtime/realtime.h"
 #include "services/runtime/shutdown.h"
 #include "services/runtime/startup.h"
 #include "services/runtime/summary.h"
@@ -104,6 +105,10 @@ int run(int argc, char** argv) {
                          }});
   }
   const quad::config::SystemConfig config = startup.systemConfig(overrides);
+  // Before the DDS participant and its threads: they inherit it.
+  quad::services::applyProcessCpuAffinity(
+      config.controller.cpu_affinity, "controller.cpu_affinity",
+      startup.configPath().empty() ? "<defaults>" : startup.configPath());
   const quad::services::DdsOptions dds =
       quad::services::ddsOptions(startup, quad::services::DdsRole::kController, config);
 

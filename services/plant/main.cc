@@ -15,6 +15,7 @@
 #include "services/plant/plant_runner.h"
 #include "services/plant/plant_setup.h"
 #include "services/plant/trajectory_writer.h"
+#include "services/runtime/realtime.h"
 #include "services/runtime/shutdown.h"
 #include "services/runtime/startup.h"
 #include "services/runtime/summary.h"
@@ -83,6 +84,10 @@ int run(int argc, char** argv) {
   startup.args().option("--trajectory", &trajectory);
   startup.parse(argc, argv);
   const SystemConfig cfg = startup.systemConfig(overrides(mode, duration));
+  // Before the DDS participant and its threads: they inherit it.
+  quad::services::applyProcessCpuAffinity(
+      cfg.plant.cpu_affinity, "plant.cpu_affinity",
+      startup.configPath().empty() ? "<defaults>" : startup.configPath());
   const quad::services::DdsOptions dds =
       quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant, cfg);
 

@@ -1,5 +1,6 @@
 #include "services/runtime/realtime.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
@@ -7,9 +8,14 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <set>
+
+#include "common/config/config_error.h"
 
 namespace quad::services {
 
@@ -81,6 +87,104 @@ void applyFifoPriorityOncePerThread(int priority, const char* config_key, const 
   if (applied) return;
   applied = true;
   applyFifoPriority(priority, config_key, thread);
+}
+
+std::vector<int> availableCpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> out;
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return out;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) out.push_back(cpu);
+  }
+  return out;
+}
+
+std::string formatCpuList(const std::vector<int>& cpus) {
+  if (cpus.empty()) return "none";
+  std::string out;
+  for (std::size_t i = 0; i < cpus.size();) {
+    std::size_t j = i;
+    while (j + 1 < cpus.size() && cpus[j + 1] == cpus[j] + 1) ++j;
+    if (!out.empty()) out += ',';
+    out += std::to_string(cpus[i]);
+    if (j > i) out += '-' + std::to_string(cpus[j]);
+    i = j + 1;
+  }
+  return out;
+}
+
+namespace {
+
+// The thread ids of this process now (/proc/self/task), or an error message.
+std::string listThreads(std::set<pid_t>* tids) {
+  DIR* dir = ::opendir("/proc/self/task");
+  if (dir == nullptr) return std::string("cannot list /proc/self/task: ") + std::strerror(errno);
+  while (const dirent* entry = ::readdir(dir)) {
+    char* end = nullptr;
+    const long tid = std::strtol(entry->d_name, &end, 10);
+    if (end != entry->d_name && *end == '\0' && tid > 0) tids->insert(static_cast<pid_t>(tid));
+  }
+  ::closedir(dir);
+  return {};
+}
+
+}  // namespace
+
+std::string setProcessCpuAffinity(const std::vector<int>& cpus) {
+  if (cpus.empty()) return {};
+  const std::vector<int> available = availableCpus();
+  std::vector<int> missing;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int cpu : cpus) {
+    const bool offered = cpu >= 0 && cpu < CPU_SETSIZE &&
+                         std::binary_search(available.begin(), available.end(), cpu);
+    if (offered) {
+      CPU_SET(cpu, &set);
+    } else {
+      missing.push_back(cpu);
+    }
+  }
+  if (!missing.empty()) {
+    std::sort(missing.begin(), missing.end());
+    return std::string(missing.size() == 1 ? "CPU " : "CPUs ") + formatCpuList(missing) +
+           (missing.size() == 1 ? " is" : " are") +
+           " not available to this process; available: " + formatCpuList(available);
+  }
+  // A pass sets every thread not yet set; a thread started during a pass by one not yet set may
+  // carry the old affinity, so list again until a pass finds nothing new (bounded: a process
+  // that keeps starting threads at start-up is a bug this reports).
+  std::set<pid_t> done;
+  constexpr int kMaxPasses = 16;
+  for (int pass = 0; pass < kMaxPasses; ++pass) {
+    std::set<pid_t> tids;
+    if (std::string error = listThreads(&tids); !error.empty()) return error;
+    bool found_new = false;
+    for (const pid_t tid : tids) {
+      if (done.count(tid) != 0) continue;
+      found_new = true;
+      if (sched_setaffinity(tid, sizeof set, &set) != 0 && errno != ESRCH) {  // ESRCH: it ended
+        return "sched_setaffinity of thread " + std::to_string(tid) + ": " + std::strerror(errno);
+      }
+      done.insert(tid);
+    }
+    if (!found_new) return {};
+  }
+  return "threads kept starting while their CPUs were set (" + std::to_string(kMaxPasses) +
+         " passes)";
+}
+
+void applyProcessCpuAffinity(const std::vector<int>& cpus, const std::string& config_key,
+                             const std::string& source) {
+  if (cpus.empty()) return;
+  const std::string error = setProcessCpuAffinity(cpus);
+  if (!error.empty()) {
+    throw config::ConfigError(source + ": " + config_key + " = [" + formatCpuList(cpus) +
+                              "]: " + error);
+  }
+  spdlog::info("every thread runs on {} {} ({})", cpus.size() == 1 ? "CPU" : "CPUs",
+               formatCpuList(cpus), config_key);
 }
 
 }  // namespace quad::services

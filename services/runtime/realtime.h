@@ -1,10 +1,12 @@
 #pragma once
 // Real-time scheduling of the calling thread (Linux): the plant's loop thread and the
 // controller's control path may run SCHED_FIFO (plant.loop_thread_priority,
-// controller.control_thread_priority). Everything else stays at normal priority.
+// controller.control_thread_priority). Everything else stays at normal priority. The CPUs a
+// whole process runs on (plant.cpu_affinity, controller.cpu_affinity).
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace quad::services {
 
@@ -35,5 +37,30 @@ void applyFifoPriority(int priority, const char* config_key, const char* thread)
 /// path run by whichever thread the middleware calls it from (the controller's control path, the
 /// plant's control receive thread). One flag per thread, shared by every caller on that thread.
 void applyFifoPriorityOncePerThread(int priority, const char* config_key, const char* thread);
+
+/// The CPUs the calling thread may run on (sched_getaffinity), ascending; empty if the system
+/// call fails.
+std::vector<int> availableCpus();
+
+/// `cpus` as a CPU list in the kernel's form ("0-1,3"); "none" for an empty list. `cpus` must be
+/// ascending and distinct.
+std::string formatCpuList(const std::vector<int>& cpus);
+
+/// Restricts every thread of this process to `cpus` (ascending, distinct ids): each thread
+/// listed in /proc/self/task now, and through them every thread started later (a new thread
+/// inherits its creator's affinity). Listed again until a pass finds no thread it has not set,
+/// so a thread started meanwhile is covered too. Call it before starting the threads whose
+/// placement matters (for the services: before the DDS participant). An empty `cpus` does
+/// nothing and succeeds. Returns an empty string on success, else why not; when an id is not
+/// among availableCpus() (or beyond CPU_SETSIZE) it names the ids and the CPUs available and
+/// changes nothing.
+std::string setProcessCpuAffinity(const std::vector<int>& cpus);
+
+/// setProcessCpuAffinity(cpus) with the outcome logged (info "every thread runs on CPU 1
+/// (<config_key>)"). An empty `cpus` does nothing and logs nothing.
+/// @throws config::ConfigError "<source>: <config_key> = [ids]: <why>" when it fails: a
+///         configured CPU that this machine does not offer the process is a config error.
+void applyProcessCpuAffinity(const std::vector<int>& cpus, const std::string& config_key,
+                             const std::string& source);
 
 }  // namespace quad::services

@@ -76,6 +76,8 @@ TEST_F(ControllerCli, HelpOfBothBinariesNamesEveryFlag) {
 TEST_F(ControllerCli, BadArgumentsExitTwoNamingTheFlag) {
   const std::string bad_config = dir_ + "/bad.pb.txt";
   { std::ofstream(bad_config) << "controller { status_period_ms: 1 }\n"; }
+  const std::string far_cpu = dir_ + "/far_cpu.pb.txt";
+  { std::ofstream(far_cpu) << "controller { cpu_affinity: 1023 }\n"; }
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{kController, "--bogus"}, "--bogus"},
       {{kController, "--controller", "pid"}, "--controller"},
@@ -88,6 +90,8 @@ TEST_F(ControllerCli, BadArgumentsExitTwoNamingTheFlag) {
       {{kController, "--log-level", "loud"}, "--log-level"},
       {{kController, "--config", bad_config}, "status_period_ms"},
       {{kController, "--config", dir_ + "/missing.pb.txt"}, "missing.pb.txt"},
+      {{kController, "--config", far_cpu},
+       "controller.cpu_affinity = [1023]: CPU 1023 is not available to this process"},
       {{kQuadctl}, "status or swap"},
       {{kQuadctl, "fly"}, "fly"},
       {{kQuadctl, "status", "now"}, "status takes no argument"},

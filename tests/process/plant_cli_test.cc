@@ -199,6 +199,14 @@ TEST_F(PlantCli, BadConfigExitsTwoNamingTheField) {
   r = runToCompletion({kPlant, "--config", dir_ + "/missing.pb.txt"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("missing.pb.txt"));
+
+  // A CPU this machine does not offer: refused at start-up, before any DDS participant.
+  const std::string far =
+      writeConfig(dir_, "far_cpu.pb.txt", "plant { cpu_affinity: [0, 1023] }\n");
+  r = runToCompletion({kPlant, "--config", far, "--domain", "91"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("plant.cpu_affinity = [0,1023]: CPU 1023 is not available to this "
+                               "process; available: "));
 }
 
 // stdout is the key=value summary: Fast DDS's own error messages go to stderr with ours.

@@ -4,6 +4,7 @@
 // parallel without one test seeing another's participants. Every wait is bounded.
 
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -438,6 +439,65 @@ TEST_F(SystemTest, InvalidSwapIsRejectedAndRunningLawUntouched) {
 
 // GIVEN a real-time flight WHEN the controller is killed THEN the plant enters the failsafe, and
 // WHEN a new controller starts THEN the plant leaves it and flies on.
+// "Cpus_allowed_list" of every thread of process `pid` (/proc/<pid>/task/<tid>/status), by
+// thread id; empty if the process is gone.
+std::map<std::string, std::string> cpusOfEveryThread(pid_t pid) {
+  std::map<std::string, std::string> out;
+  std::error_code ec;
+  const std::string task = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& entry : std::filesystem::directory_iterator(task, ec)) {
+    std::istringstream status(readFile(entry.path().string() + "/status"));
+    for (std::string line; std::getline(status, line);) {
+      const std::string key = "Cpus_allowed_list:";
+      if (line.rfind(key, 0) == 0) {
+        out[entry.path().filename().string()] =
+            line.substr(line.find_first_not_of(" \t", key.size()));
+      }
+    }
+  }
+  return out;
+}
+
+// GIVEN plant.cpu_affinity and controller.cpu_affinity naming one CPU WHEN both fly THEN every
+// thread of each process, Fast DDS's receive, event and security threads included, runs on that
+// CPU only, and the flight is under control.
+TEST_F(SystemTest, CpuAffinityPlacesEveryThreadOfPlantAndController) {
+  cpu_set_t mine;
+  CPU_ZERO(&mine);
+  ASSERT_EQ(sched_getaffinity(0, sizeof mine, &mine), 0);
+  int cpu = -1;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &mine)) cpu = c;  // the last CPU offered to the test
+  }
+  ASSERT_GE(cpu, 0);
+  const std::string id = std::to_string(cpu);
+  setUpRun(116, "plant { mode: PLANT_REALTIME duration_s: 4 cpu_affinity: " + id +
+                    " }\ncontroller { cpu_affinity: " + id + " }\n");
+  ChildProcess controller, plant;
+  startController(&controller);
+  startPlant(&plant);
+  // The controller answers states: both participants, their DDS-Security handshake and every
+  // thread they start for it exist.
+  ASSERT_TRUE(waitForStates(500, 30s)) << diagnostics();
+  for (const auto& [name, process] : {std::pair{"plant", &plant}, {"controller", &controller}}) {
+    const auto threads = cpusOfEveryThread(process->pid());
+    EXPECT_GE(threads.size(), 5u) << name << ": the loop, logging and Fast DDS's threads";
+    for (const auto& [tid, cpus] : threads) {
+      EXPECT_EQ(cpus, id) << name << " thread " << tid << " runs on CPUs " << cpus;
+    }
+  }
+  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+  controller.signal(SIGINT);
+  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0)) << diagnostics();
+  for (const char* name : {"plant", "controller"}) {
+    const std::string line = "every thread runs on CPU " + id + " (" + name + ".cpu_affinity)";
+    EXPECT_NE(file(std::string(name) + ".err").find(line), std::string::npos) << diagnostics();
+  }
+  const auto kv = parseKeyValues(file("plant.out"));
+  EXPECT_GE(number(kv, "cycles"), 4000);
+  EXPECT_LT(number(kv, "final_attitude_norm"), 0.1);
+}
+
 TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns) {
   setUpRun(66, "plant { mode: PLANT_REALTIME duration_s: 8 failsafe_after_periods: 20 }\n");
   ChildProcess controller, plant;

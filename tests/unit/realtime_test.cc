@@ -1,5 +1,7 @@
 // setCurrentThreadFifoPriority: 0 is a no-op, out-of-range priorities are refused with the
-// range, and a valid one either takes effect on the calling thread only or says why not.
+// range, and a valid one either takes effect on the calling thread only or says why not. The
+// process's CPU affinity covers every thread, those running and those started later, and refuses
+// a CPU the process is not offered without changing anything.
 #include "services/runtime/realtime.h"
 
 #include <gmock/gmock.h>
@@ -7,9 +9,13 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
+#include <vector>
+
+#include "common/config/config_error.h"
 
 namespace quad::services {
 namespace {
@@ -94,6 +100,92 @@ TEST(Realtime, RunQueueWaitGrowsForThreadsThatShareACpu) {
   t1.join();
   if (pin_failed) GTEST_SKIP() << "cannot pin threads to CPU 0";
   EXPECT_GT(waited[0] + waited[1], 20'000'000) << waited[0] << " + " << waited[1] << " ns";
+}
+
+std::vector<int> cpusOfThisThread() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  EXPECT_EQ(pthread_getaffinity_np(pthread_self(), sizeof set, &set), 0);
+  std::vector<int> out;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) out.push_back(cpu);
+  }
+  return out;
+}
+
+// Gives the test's own thread its CPUs back (the only thread left when a test ends).
+struct RestoreCpus {
+  cpu_set_t set;
+  RestoreCpus() { sched_getaffinity(0, sizeof set, &set); }
+  ~RestoreCpus() { sched_setaffinity(0, sizeof set, &set); }
+};
+
+TEST(CpuAffinity, CpuListsAreWrittenInTheKernelsForm) {
+  EXPECT_EQ(formatCpuList({}), "none");
+  EXPECT_EQ(formatCpuList({1}), "1");
+  EXPECT_EQ(formatCpuList({0, 1}), "0-1");
+  EXPECT_EQ(formatCpuList({0, 2, 3, 4, 7, 9, 10}), "0,2-4,7,9-10");
+}
+
+TEST(CpuAffinity, AvailableCpusAreThoseOfTheCallingThread) {
+  const std::vector<int> cpus = availableCpus();
+  ASSERT_FALSE(cpus.empty());
+  EXPECT_EQ(cpus, cpusOfThisThread());
+  EXPECT_TRUE(std::is_sorted(cpus.begin(), cpus.end()));
+}
+
+TEST(CpuAffinity, AnEmptyListChangesNothing) {
+  const std::vector<int> before = cpusOfThisThread();
+  EXPECT_EQ(setProcessCpuAffinity({}), "");
+  EXPECT_EQ(cpusOfThisThread(), before);
+}
+
+TEST(CpuAffinity, ACpuNotAvailableIsRefusedNamingItAndTheAvailableOnesChangingNothing) {
+  const std::vector<int> before = availableCpus();
+  const std::string available = formatCpuList(before);
+  EXPECT_EQ(setProcessCpuAffinity({before.front(), 1023}),
+            "CPU 1023 is not available to this process; available: " + available);
+  EXPECT_EQ(setProcessCpuAffinity({4000, -1}),
+            "CPUs -1,4000 are not available to this process; available: " + available);
+  EXPECT_EQ(cpusOfThisThread(), before);
+}
+
+// GIVEN a thread already running WHEN the process is restricted to one CPU THEN that thread, the
+// caller, and a thread started afterwards all run on that CPU only.
+TEST(CpuAffinity, EveryThreadRunningAndStartedLaterRunsOnTheChosenCpus) {
+  RestoreCpus restore;
+  const int last = availableCpus().back();
+  std::atomic<bool> pinned{false}, done{false};
+  std::vector<int> seen_by_old_thread;
+  std::thread old_thread([&] {
+    while (!pinned) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    seen_by_old_thread = cpusOfThisThread();
+    done = true;
+  });
+  ASSERT_EQ(setProcessCpuAffinity({last}), "");
+  pinned = true;
+  old_thread.join();
+  EXPECT_TRUE(done);
+  EXPECT_EQ(seen_by_old_thread, std::vector<int>{last});
+  EXPECT_EQ(cpusOfThisThread(), std::vector<int>{last});
+  std::vector<int> seen_by_new_thread;
+  std::thread new_thread([&] { seen_by_new_thread = cpusOfThisThread(); });
+  new_thread.join();
+  EXPECT_EQ(seen_by_new_thread, std::vector<int>{last});
+}
+
+TEST(CpuAffinity, AFailureIsAConfigErrorNamingTheSourceAndTheField) {
+  const std::string available = formatCpuList(availableCpus());
+  try {
+    applyProcessCpuAffinity({1023}, "plant.cpu_affinity", "sys.pb.txt");
+    FAIL() << "no ConfigError";
+  } catch (const config::ConfigError& e) {
+    const std::string expected =
+        "sys.pb.txt: plant.cpu_affinity = [1023]: CPU 1023 is not available to this process; "
+        "available: " + available;
+    EXPECT_EQ(std::string(e.what()), expected);
+  }
+  EXPECT_NO_THROW(applyProcessCpuAffinity({}, "plant.cpu_affinity", "sys.pb.txt"));
 }
 
 }  // namespace

@@ -107,12 +107,16 @@ TEST(SystemConfig, DefaultSystemConfigEqualsParseOfEmptyText) {
 }
 
 TEST(SystemConfig, ShippedExampleParsesToThePaperScenario) {
-  // The example writes every default out explicitly, and flies the loop SCHED_FIFO (the
-  // deployment setting, docs/benchmarks.md, Participants that come and go).
+  // The example writes every default out explicitly, and flies the loop SCHED_FIFO with plant
+  // and controller on one CPU (the deployment settings, docs/benchmarks.md, Participants that
+  // come and go).
   const SystemConfig cfg = loadSystemConfig(examplePath());
   expectDefaults(cfg);
   EXPECT_EQ(cfg.plant.loop_thread_priority, 20);
   EXPECT_EQ(cfg.controller.control_thread_priority, 20);
+  // Plant and controller of the one-host deployment share CPU 1 (docs/benchmarks.md).
+  EXPECT_EQ(cfg.plant.cpu_affinity, std::vector<int>{1});
+  EXPECT_EQ(cfg.controller.cpu_affinity, std::vector<int>{1});
 }
 
 TEST(SystemConfig, StepIsTheReciprocalOfTheRate) {
@@ -261,6 +265,24 @@ TEST(SystemConfig, OwnershipStrengthAndInstanceName) {
       kSource);
   EXPECT_EQ(hi.controller.ownership_strength, 1000000u);
   EXPECT_EQ(hi.controller.instance_name.size(), quad::config::kMaxInstanceNameLength);
+}
+
+TEST(SystemConfig, CpuAffinityIsEmptyByDefaultAndTakenAscending) {
+  const SystemConfig d = defaultSystemConfig();
+  EXPECT_TRUE(d.plant.cpu_affinity.empty());  // every CPU available
+  EXPECT_TRUE(d.controller.cpu_affinity.empty());
+  const SystemConfig c = parseSystemConfig(
+      "plant { cpu_affinity: [3, 0, 1023] }\ncontroller { cpu_affinity: 1 }", kSource);
+  EXPECT_EQ(c.plant.cpu_affinity, (std::vector<int>{0, 3, 1023}));
+  EXPECT_EQ(c.controller.cpu_affinity, (std::vector<int>{1}));
+}
+
+TEST(SystemConfig, RejectsACpuIdBeyondTheRangeOrListedTwice) {
+  EXPECT_EQ(errorOf("plant { cpu_affinity: [1, 1024] }"),
+            "sys.pb.txt: plant.cpu_affinity[1] = 1024: must be a CPU id in [0, 1023]");
+  EXPECT_EQ(errorOf("controller { cpu_affinity: [1, 0, 1] }"),
+            "sys.pb.txt: controller.cpu_affinity[2] = 1: listed twice (each CPU at most once)");
+  EXPECT_TRUE(HasSubstr(errorOf("plant { cpu_affinity: -1 }"), "sys.pb.txt:1:"));
 }
 
 TEST(SystemConfig, DefaultInstanceNameIsValidAndNamesThisProcess) {
