@@ -553,8 +553,18 @@ TEST_F(OwnershipTest, StandbyFollowsSwapsSoATakeoverKeepsTheLaw) {
   // Once, or once per repeat that reached it (a repeat is applied again, as a no-op).
   EXPECT_GE(number(s, "swaps_applied"), 1);
   EXPECT_LE(number(s, "swaps_applied"), swaps_sent);
-  EXPECT_EQ(number(p, "failsafe_entries"), 0);
   const long since = static_cast<long>(number(p, "in_command_since_seq"));
+  // The takeover enters no failsafe: no failsafe cycle from 100 periods before the standby took
+  // command (the failsafe threshold here is 50) to the end. Earlier in the flight a host stall
+  // of both controllers for the 50 periods can enter it (seen once in CI: a 50 ms silence of the
+  // plant's control receive thread and of the standby's state receive thread, with the plant's
+  // loop on time); that entry must have been left.
+  long failsafe_near_takeover = 0;
+  for (const Row& r : rows) {
+    if (r.seq >= since - 100 && r.failsafe != 0) ++failsafe_near_takeover;
+  }
+  EXPECT_EQ(failsafe_near_takeover, 0) << "from state " << since - 100 << "\n" << file("plant.err");
+  EXPECT_EQ(number(p, "failsafe_entries"), number(p, "failsafe_exits")) << file("plant.err");
   long after = 0, classic_after = 0;
   for (const Row& r : rows) {
     if (r.seq < since) continue;
