@@ -437,8 +437,6 @@ TEST_F(SystemTest, InvalidSwapIsRejectedAndRunningLawUntouched) {
   EXPECT_EQ(number(parseKeyValues(file("controller.out")), "swaps_rejected"), 2);
 }
 
-// GIVEN a real-time flight WHEN the controller is killed THEN the plant enters the failsafe, and
-// WHEN a new controller starts THEN the plant leaves it and flies on.
 // "Cpus_allowed_list" of every thread of process `pid` (/proc/<pid>/task/<tid>/status), by
 // thread id; empty if the process is gone.
 std::map<std::string, std::string> cpusOfEveryThread(pid_t pid) {
@@ -498,6 +496,8 @@ TEST_F(SystemTest, CpuAffinityPlacesEveryThreadOfPlantAndController) {
   EXPECT_LT(number(kv, "final_attitude_norm"), 0.1);
 }
 
+// GIVEN a real-time flight WHEN the controller is killed THEN the plant enters the failsafe, and
+// WHEN a new controller starts THEN the plant leaves it and flies on.
 TEST_F(SystemTest, PlantEntersFailsafeWhenControllerDiesAndLeavesWhenOneReturns) {
   setUpRun(66, "plant { mode: PLANT_REALTIME duration_s: 8 failsafe_after_periods: 20 }\n");
   ChildProcess controller, plant;
