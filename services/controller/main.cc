@@ -106,9 +106,8 @@ int run(int argc, char** argv) {
   }
   const quad::config::SystemConfig config = startup.systemConfig(overrides);
   // Before the DDS participant and its threads: they inherit it.
-  quad::services::applyProcessCpuAffinity(
-      config.controller.cpu_affinity, "controller.cpu_affinity",
-      startup.configPath().empty() ? "<defaults>" : startup.configPath());
+  quad::services::applyProcessCpuAffinity(config.controller.cpu_affinity, "controller.cpu_affinity",
+                                          startup.configSource());
   const quad::services::DdsOptions dds =
       quad::services::ddsOptions(startup, quad::services::DdsRole::kController, config);
 
@@ -121,7 +120,7 @@ int run(int argc, char** argv) {
   } catch (const std::exception& e) {
     // The laws could not be built from the configured weights (e.g. no ARE solution).
     throw quad::config::ConfigError(
-        (startup.configPath().empty() ? std::string("<defaults>") : startup.configPath()) +
+        startup.configSource() +
         ": controller.weights: cannot build the control laws: " + e.what());
   }
   node->start();

@@ -85,9 +85,8 @@ int run(int argc, char** argv) {
   startup.parse(argc, argv);
   const SystemConfig cfg = startup.systemConfig(overrides(mode, duration));
   // Before the DDS participant and its threads: they inherit it.
-  quad::services::applyProcessCpuAffinity(
-      cfg.plant.cpu_affinity, "plant.cpu_affinity",
-      startup.configPath().empty() ? "<defaults>" : startup.configPath());
+  quad::services::applyProcessCpuAffinity(cfg.plant.cpu_affinity, "plant.cpu_affinity",
+                                          startup.configSource());
   const quad::services::DdsOptions dds =
       quad::services::ddsOptions(startup, quad::services::DdsRole::kPlant, cfg);
 

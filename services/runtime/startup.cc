@@ -65,7 +65,7 @@ void Startup::parse(int argc, char** argv) {
 }
 
 config::SystemConfig Startup::systemConfig(const std::vector<ConfigOverride>& overrides) {
-  std::string source = config_path_.empty() ? "<defaults>" : config_path_;
+  std::string source = configSource();
   config_text_ = config_path_.empty() ? "" : config::readSystemConfigFile(config_path_);
   config::pb::SystemConfig msg = config::parseSystemConfigText(config_text_, source);
   // A file that sets nothing is a mistake (a wrong or emptied file), not a request for the

@@ -53,6 +53,8 @@ class Startup {
   const std::string& configText() const { return config_text_; }
   /// "--config" value, "" when not given.
   const std::string& configPath() const { return config_path_; }
+  /// Where the config came from, for error messages: the --config path, or "<defaults>".
+  std::string configSource() const { return config_path_.empty() ? "<defaults>" : config_path_; }
   /// "--domain" / "--profiles" values, "" when not given.
   const std::string& domainFlag() const { return domain_; }
   const std::string& profilesFlag() const { return profiles_; }
