@@ -7,8 +7,9 @@
 # is a new participant; with DDS-Security, a new handshake with the plant and the controller.
 # Flies ROUNDS (default 2) rounds, each flying every mode of MODES (default "secure insecure";
 # deploy/security_mode.sh) once in that order. Prints per run the plant's failsafe entries,
-# missing controls, cycles, loop latency p50/p99 and the churn done; then per mode the median
-# over its rounds. Target: secure, no failsafe entry and no more missing controls than insecure
+# missing controls, cycles, loop latency p50/p99, the longest time between two published states
+# (gap_ms: a stalled loop, which counts as one missing control) and the churn done; then per
+# mode the median over its rounds and the longest gap of all. Target: secure, no failsafe entry and no more missing controls than insecure
 # (docs/benchmarks.md, Participants that come and go).
 # A flood: with FLOOD_RATE > 0, quad_flood (tests/tools) also creates FLOOD_RATE participants a
 # second for the flight, each deleted after 0.5 s. FLOOD_KIND foreign (default): identities of
@@ -123,7 +124,7 @@ churn() {
 echo "== churn: ${duration} s at 1 kHz per run, quadctl status every ${status_period} s, $monitor_starts monitor starts," \
   "flood ${flood_rate}/s ($flood_kind, domain $flood_domain);" \
   "modes: $modes; $rounds rounds; domain $QUAD_DDS_DOMAIN; outputs in $out"
-printf '%-10s %5s %9s %8s %9s %9s %8s %8s %8s\n' run failsafe missing cycles p50_us p99_us statuses monitors flooded
+printf '%-10s %5s %9s %8s %9s %9s %9s %8s %8s %8s\n' run failsafe missing cycles p50_us p99_us gap_ms statuses monitors flooded
 results="$out/results.txt"
 : >"$results"
 for r in $(seq 1 "$rounds"); do
@@ -160,9 +161,10 @@ for r in $(seq 1 "$rounds"); do
       exit 1
     fi
     p="$d/plant.out"
-    line="$(printf '%-10s %5s %9s %8s %9s %9s %8s %8s %8s' "$m.$r" "$(v failsafe_entries "$p")" \
+    line="$(printf '%-10s %5s %9s %8s %9s %9s %9s %8s %8s %8s' "$m.$r" "$(v failsafe_entries "$p")" \
       "$(v controls_missing "$p")" "$(v cycles "$p")" "$(v loop_latency_p50_us "$p")" \
-      "$(v loop_latency_p99_us "$p")" "$statuses" "$monitors" "$(v participants_created "$d/flood.out")")"
+      "$(v loop_latency_p99_us "$p")" "$(v state_gap_max_ms "$p")" "$statuses" "$monitors" \
+      "$(v participants_created "$d/flood.out")")"
     echo "$line"
     echo "$line" >>"$results"
   done
@@ -170,10 +172,10 @@ done
 # The median over the rounds of each mode (the lower middle value for an even count).
 echo "-- median per mode over $rounds rounds"
 for m in $modes; do
-  awk -v m="$m" '$1 ~ "^" m "\\." { f[++n] = $2; x[n] = $3; a[n] = $5; b[n] = $6 }
+  awk -v m="$m" '$1 ~ "^" m "\\." { f[++n] = $2; x[n] = $3; a[n] = $5; b[n] = $6; if ($7 + 0 > g) g = $7 + 0 }
     function med(v,   i, j, t, k) {
       for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++) if (v[j] + 0 < v[i] + 0) { t = v[i]; v[i] = v[j]; v[j] = t }
       k = int((n + 1) / 2); return v[k]
     }
-    END { if (n) printf "%-10s failsafe=%s missing=%s p50_us=%s p99_us=%s\n", m, med(f), med(x), med(a), med(b) }' "$results"
+    END { if (n) printf "%-10s failsafe=%s missing=%s p50_us=%s p99_us=%s gap_ms_max=%s\n", m, med(f), med(x), med(a), med(b), g }' "$results"
 done

@@ -218,6 +218,15 @@ class Loop {
     }
     services::applyFifoPriority(cfg_.plant.loop_thread_priority, "plant.loop_thread_priority",
                                 "loop thread");
+    // Normal scheduling again on every way out of the loop: what this thread does next (the
+    // final state, the trajectory file: about 0.3 s for 40 000 rows) must not hold the other
+    // threads of its CPU, the controller's among them when both share one.
+    struct NormalSchedulingOnExit {
+      bool raised;
+      ~NormalSchedulingOnExit() {
+        if (raised) services::setCurrentThreadNormalScheduling();
+      }
+    } normal_on_exit{cfg_.plant.loop_thread_priority > 0};
     PeriodicSchedule schedule(cfg_.loop.dt_s * 1e9, steadyNowNs());
     int64_t wake_lateness = 0;
     while (true) {

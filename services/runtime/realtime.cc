@@ -65,6 +65,13 @@ std::string setCurrentThreadFifoPriority(int priority) {
   return why;
 }
 
+std::string setCurrentThreadNormalScheduling() {
+  sched_param param{};
+  param.sched_priority = 0;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_OTHER, &param);
+  return rc == 0 ? std::string() : std::strerror(rc);
+}
+
 std::string setCurrentThreadTimerSlack(unsigned long slack_ns) {
   if (::prctl(PR_SET_TIMERSLACK, slack_ns, 0UL, 0UL, 0UL) == 0) return {};
   return std::strerror(errno);

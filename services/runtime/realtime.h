@@ -23,6 +23,11 @@ int64_t currentThreadRunQueueWaitNs();
 /// thread's scheduling is then unchanged. priority 0 does nothing and succeeds.
 std::string setCurrentThreadFifoPriority(int priority);
 
+/// Puts the calling thread back in normal scheduling (SCHED_OTHER, nice value unchanged), e.g.
+/// when its real-time work is done: work after it (writing a trajectory file) must not hold
+/// the other threads of its CPU. Returns an empty string on success, else why not.
+std::string setCurrentThreadNormalScheduling();
+
 /// Sets the calling thread's timer slack (how long the kernel may defer its timer wake-ups to
 /// batch them; the default is 50 us) to `slack_ns` >= 1 [ns]. Returns an empty string on
 /// success, else why not.

@@ -1,5 +1,6 @@
 // setCurrentThreadFifoPriority: 0 is a no-op, out-of-range priorities are refused with the
-// range, and a valid one either takes effect on the calling thread only or says why not. The
+// range, and a valid one either takes effect on the calling thread only or says why not;
+// setCurrentThreadNormalScheduling undoes it. The
 // process's CPU affinity covers every thread, those running and those started later, and refuses
 // a CPU the process is not offered without changing anything.
 #include "services/runtime/realtime.h"
@@ -58,6 +59,23 @@ TEST(Realtime, AValidPriorityAppliesToTheCallingThreadOnlyOrSaysWhyNot) {
     EXPECT_EQ(policy_inside, SCHED_OTHER);
   }
   EXPECT_EQ(policyOfThisThread(), SCHED_OTHER);  // the test's own thread is untouched
+}
+
+TEST(Realtime, NormalSchedulingUndoesAFifoPriority) {
+  std::string raised, lowered;
+  int policy_after = -1, priority_after = -1;
+  std::thread t([&] {
+    raised = setCurrentThreadFifoPriority(5);
+    lowered = setCurrentThreadNormalScheduling();
+    sched_param p{};
+    pthread_getschedparam(pthread_self(), &policy_after, &p);
+    priority_after = p.sched_priority;
+  });
+  t.join();
+  if (!raised.empty()) GTEST_SKIP() << "cannot run SCHED_FIFO here: " << raised;
+  EXPECT_EQ(lowered, "");
+  EXPECT_EQ(policy_after, SCHED_OTHER);
+  EXPECT_EQ(priority_after, 0);
 }
 
 // The run-queue wait of this thread is readable here (Linux with schedstat), never decreases,
