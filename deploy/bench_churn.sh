@@ -9,8 +9,8 @@
 # deploy/security_mode.sh) once in that order. Prints per run the plant's failsafe entries,
 # missing controls, cycles, loop latency p50/p99, the longest time between two published states
 # (gap_ms: a stalled loop, which counts as one missing control) and the churn done; then per
-# mode the median over its rounds and the longest gap of all. Target: secure, no failsafe entry and no more missing controls than insecure
-# (docs/benchmarks.md, Participants that come and go).
+# mode the median over its rounds and the longest gap of all. Target: secure, no failsafe entry
+# and no more missing controls than insecure (docs/benchmarks.md, Participants that come and go).
 # A flood: with FLOOD_RATE > 0, quad_flood (tests/tools) also creates FLOOD_RATE participants a
 # second for the flight, each deleted after 0.5 s. FLOOD_KIND foreign (default): identities of
 # another CA (a keystore made once in OUT_DIR/foreign_keystore), each a refused handshake;
@@ -24,7 +24,7 @@
 set -euo pipefail
 case "${1:-}" in
   -h | --help)
-    sed -n '2,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+    sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
     exit 0
     ;;
   "") ;;

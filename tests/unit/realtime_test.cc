@@ -1,8 +1,8 @@
 // setCurrentThreadFifoPriority: 0 is a no-op, out-of-range priorities are refused with the
 // range, and a valid one either takes effect on the calling thread only or says why not;
-// setCurrentThreadNormalScheduling undoes it. The
-// process's CPU affinity covers every thread, those running and those started later, and refuses
-// a CPU the process is not offered without changing anything.
+// setCurrentThreadNormalScheduling undoes it. The process's CPU affinity covers every thread,
+// those running and those started later, and refuses a CPU the process is not offered without
+// changing anything.
 #include "services/runtime/realtime.h"
 
 #include <gmock/gmock.h>
