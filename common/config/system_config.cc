@@ -190,6 +190,10 @@ ControllerConfig convertController(const pb::ControllerSection& c, Validator& v)
   out.max_swap_requests_per_s = c.max_swap_requests_per_s();
   v.closed("controller.swap_request_burst", c.swap_request_burst(), 1.0, 1000.0);
   out.swap_request_burst = c.swap_request_burst();
+  if (v.closed("controller.test_clock_shift_ms", c.test_clock_shift_ms(), -86400000.0,
+               86400000.0)) {
+    out.test_clock_shift_ns = static_cast<int64_t>(std::llround(c.test_clock_shift_ms() * 1e6));
+  }
   v.closed("controller.ownership_strength", c.ownership_strength(), 1.0,
            static_cast<double>(kMaxOwnershipStrength));
   out.ownership_strength = c.ownership_strength();

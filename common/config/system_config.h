@@ -79,6 +79,8 @@ struct ControllerConfig {
   uint32_t ownership_strength;     ///< control writer OWNERSHIP_STRENGTH, in [1, 1000000]
   /// Instance name for reports; empty: the service chooses "<host>-<pid>" (defaultInstanceName).
   std::string instance_name;
+  /// Tests only: shift of the control path's timestamps (controller.test_clock_shift_ms) [ns].
+  int64_t test_clock_shift_ns = 0;
 };
 
 /// Bounds of controller.ownership_strength, and its default (a primary).

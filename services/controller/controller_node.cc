@@ -211,7 +211,7 @@ void ControllerNode::onStates(dds::DataReader* reader) {
   // Keep-last 1 history: normally one sample per callback; take everything there is anyway.
   while (reader->take_next_sample(&state_, &state_info_) == ReturnCode_t::RETCODE_OK) {
     if (!state_info_.valid_data) continue;
-    handleState(services::systemNowNs());
+    handleState(services::systemNowNs() + config_.controller.test_clock_shift_ns);
   }
 }
 
@@ -219,7 +219,8 @@ void ControllerNode::deliverState(const ReceivedState& r) {
   raiseControlPathPriority();
   state_ = r.state;
   state_info_ = r.info;
-  handleState(services::systemNowNs());  // received, for the loop, when released
+  // Received, for the loop, when released.
+  handleState(services::systemNowNs() + config_.controller.test_clock_shift_ns);
 }
 
 void ControllerNode::handleState(int64_t reception_ns) {
@@ -299,7 +300,17 @@ void ControllerNode::handleState(int64_t reception_ns) {
   if (!result_.repeated) ++cycle_;
   command_.cycle(cycle_);
   uint64_t suppressed = 0;
-  if (!control_writer_->write(&command_)) {
+  // A test's clock shift moves the control's source timestamp too (Fast DDS stamps it otherwise).
+  bool written = false;
+  if (config_.controller.test_clock_shift_ns == 0) {
+    written = control_writer_->write(&command_);
+  } else {
+    const int64_t stamp_ns = services::systemNowNs() + config_.controller.test_clock_shift_ns;
+    written = control_writer_->write_w_timestamp(
+                  &command_, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown,
+                  services::toDdsTime(stamp_ns)) == ReturnCode_t::RETCODE_OK;
+  }
+  if (!written) {
     if (write_warning_.allow(services::steadyNowNs(), &suppressed)) {
       spdlog::warn("cannot write the control for state seq {} ({} more)", state_.seq(), suppressed);
     }

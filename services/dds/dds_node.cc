@@ -592,4 +592,9 @@ int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<int64_t>(t.seconds()) * 1000000000LL + static_cast<int64_t>(t.nanosec());
 }
 
+eprosima::fastrtps::Time_t toDdsTime(int64_t ns) {
+  return eprosima::fastrtps::Time_t(static_cast<int32_t>(ns / 1000000000LL),
+                                    static_cast<uint32_t>(ns % 1000000000LL));
+}
+
 }  // namespace quad::services

@@ -146,6 +146,7 @@ class DdsInputCounters {
   std::atomic<uint64_t> rate_limited_{0};
 };
 
+
 /// Deadline of a topic [s]; <= 0 or infinite means none.
 struct Deadline {
   double period_s = 0.0;
@@ -271,5 +272,7 @@ eprosima::fastrtps::Duration_t toDuration(double seconds);
 
 /// DDS time (SampleInfo timestamps) to [ns since the Unix epoch].
 int64_t toNanoseconds(const eprosima::fastrtps::rtps::Time_t& t);
+/// [ns since the Unix epoch] to a DDS time (a source timestamp); ns >= 0.
+eprosima::fastrtps::Time_t toDdsTime(int64_t ns);
 
 }  // namespace quad::services

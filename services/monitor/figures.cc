@@ -12,6 +12,8 @@ constexpr std::array<FigureInfo, kFigureCount> kFigures = {{
     {"state_ow_mon*", "state one-way @monitor", true},
     {"ctl_ow_mon*", "control one-way @monitor", true},
     {"solve", "solve time (controller steady clock)", false},
+    {"to_ctl", "one-way plant->controller (clock offset removed)", false},
+    {"to_plant", "one-way controller->plant (clock offset removed)", false},
 }};
 
 }  // namespace

@@ -11,6 +11,8 @@
 //   state one-way @monitor     StateRecord.reception - source                needs synced clocks
 //   control one-way @monitor   ControlRecord.reception - source              needs synced clocks
 //   solve time                 ControlRecord.solve_time_ns (controller steady clock)
+//   one-way plant->controller  LoopSample.one_way_to_controller_ns   offset-corrected by the plant
+//   one-way controller->plant  LoopSample.one_way_to_plant_ns        offset-corrected by the plant
 
 #include <array>
 #include <cstddef>
@@ -30,8 +32,10 @@ enum class Figure : int {
   kStateOneWayMonitor,
   kControlOneWayMonitor,
   kSolveTime,
+  kOneWayToController,
+  kOneWayToPlant,
 };
-inline constexpr int kFigureCount = 6;
+inline constexpr int kFigureCount = 8;
 
 struct FigureInfo {
   const char* short_name;    ///< in the window line, e.g. "loop"

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <map>
 #include <mutex>
@@ -125,6 +126,8 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
     o->set_seq(s.seq());
     o->set_loop_latency_ns(s.loop_latency_ns());
     o->set_control_one_way_ns(s.control_one_way_ns());
+    o->set_one_way_to_controller_ns(s.one_way_to_controller_ns());
+    o->set_one_way_to_plant_ns(s.one_way_to_plant_ns());
     o->set_solve_time_ns(s.solve_time_ns());
     o->set_controller(lawOf(s.controller()));
     o->set_late(s.late());
@@ -148,6 +151,19 @@ void convert(const msg::PlantReport& m, const dds::SampleInfo& info, pb::Record*
   r->set_in_command_since_seq(m.in_command_since_seq());
   r->set_in_command_since_ns(m.in_command_since_ns());
   r->set_takeovers(m.takeovers());
+  // A plant's doubles may be anything: an estimate beyond what int64 ns stamps can give (about
+  // 292 years), negative bounds and NaN are no estimate; a drift beyond 1e6 ppm is no drift.
+  constexpr double kMaxOffsetNs = 9.2e18;
+  const bool offset_ok = m.clock_offset_valid() && std::abs(m.clock_offset_ns()) <= kMaxOffsetNs &&
+                         m.clock_offset_bound_ns() >= 0 &&
+                         m.clock_offset_bound_ns() <= kMaxOffsetNs;
+  r->set_clock_offset_valid(offset_ok);
+  r->set_clock_offset_ns(offset_ok ? m.clock_offset_ns() : 0.0);
+  r->set_clock_offset_bound_ns(offset_ok ? m.clock_offset_bound_ns() : 0.0);
+  const bool drift_ok = offset_ok && m.clock_drift_valid() && std::abs(m.clock_drift_ppm()) <= 1e6;
+  r->set_clock_drift_valid(drift_ok);
+  r->set_clock_drift_ppm(drift_ok ? m.clock_drift_ppm() : 0.0);
+  r->set_clock_exchanges(m.clock_exchanges());
   r->set_takeover_max_cycles_without_control(m.takeover_max_cycles_without_control());
   r->set_ownership_conflicts(m.ownership_conflicts());
   r->set_source_time_ns(toNanoseconds(info.source_timestamp));

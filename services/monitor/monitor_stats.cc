@@ -34,6 +34,14 @@ struct MonitorStats::Vehicle {
   uint64_t takeover_max_gap = 0;
   uint64_t plant_conflicts = 0;
   std::string status_source;
+  // The plant's newest estimate of the controller's clock minus its own (PlantReport.clock_*).
+  struct {
+    bool valid = false;
+    double offset_ns = 0;
+    double bound_ns = 0;
+    bool drift_valid = false;
+    double drift_ppm = 0;
+  } clock;
 };
 
 MonitorStats::MonitorStats(const MonitorStatsOptions& options) : options_(options) {
@@ -239,6 +247,20 @@ MonitorStats::Vehicle* MonitorStats::onPlantReport(const pb::PlantReportRecord& 
     const int ctl = static_cast<int>(s.controller());
     v.figures.record(ctl, Figure::kLoopLatency, s.loop_latency_ns());
     v.figures.record(ctl, Figure::kControlOneWayPlant, s.control_one_way_ns());
+    // -1: the plant had no estimate yet (not a measurement, so not counted as a rejected value).
+    if (s.one_way_to_controller_ns() >= 0) {
+      v.figures.record(ctl, Figure::kOneWayToController, s.one_way_to_controller_ns());
+    }
+    if (s.one_way_to_plant_ns() >= 0) {
+      v.figures.record(ctl, Figure::kOneWayToPlant, s.one_way_to_plant_ns());
+    }
+  }
+  if (r.clock_offset_valid()) {
+    v.clock.valid = true;
+    v.clock.offset_ns = r.clock_offset_ns();
+    v.clock.bound_ns = r.clock_offset_bound_ns();
+    v.clock.drift_valid = r.clock_drift_valid();
+    v.clock.drift_ppm = r.clock_drift_ppm();
   }
   v.plant.update(r, v.figures.counters);
   v.plant_takeovers = std::max(v.plant_takeovers, r.takeovers());
@@ -380,6 +402,16 @@ std::string MonitorStats::finalSummary() const {
              std::to_string(v->takeover_max_gap) + " cycles without a control), " +
              std::to_string(v->plant_conflicts) + " ownership conflicts\n";
   }
+  for (const auto& [id, v] : vehicles_) {
+    if (!v->clock.valid) continue;
+    char drift[32] = "-";
+    if (v->clock.drift_valid) std::snprintf(drift, sizeof drift, "%.3f", v->clock.drift_ppm);
+    char line[160];
+    std::snprintf(line, sizeof line,
+                  "vehicle %u: controller clock - plant clock %.3f ms +- %.1f us, drift %s ppm\n",
+                  id, v->clock.offset_ns * 1e-6, v->clock.bound_ns * 1e-3, drift);
+    table += line;
+  }
   for (const TakeoverSummary& t : takeovers_) {
     char when[32];
     std::snprintf(when, sizeof when, "%.3f", static_cast<double>(t.since_ns) * 1e-9);
@@ -397,7 +429,9 @@ std::string MonitorStats::keyValues(uint64_t records_written) const {
       .count("vehicles_refused_samples", refused_samples_);
   uint64_t takeovers = 0, conflicts = 0, gap = 0;
   std::string in_command = "none";
+  const Vehicle* first_clock = nullptr;  // the first vehicle with an estimate, as in_command
   for (const auto& [id, v] : vehicles_) {
+    if (first_clock == nullptr && v->clock.valid) first_clock = v.get();
     takeovers += v->plant_takeovers;
     conflicts += v->plant_conflicts;
     gap = std::max(gap, v->takeover_max_gap);
@@ -408,6 +442,12 @@ std::string MonitorStats::keyValues(uint64_t records_written) const {
       .count("takeover_max_cycles_without_control", gap)
       .count("ownership_conflicts_plant", conflicts)
       .text("controller_in_command", in_command);
+  if (first_clock != nullptr) {
+    refused.fixed("clock_offset_us", first_clock->clock.offset_ns * 1e-3, 3)
+        .fixed("clock_offset_bound_us", first_clock->clock.bound_ns * 1e-3, 3);
+  } else {
+    refused.text("clock_offset_us", "-").text("clock_offset_bound_us", "-");
+  }
   return formatKeyValues(vehicleList(), run_.present, records_written) + refused.str();
 }
 

@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <cstdio>
+#include <utility>
 
 #include "services/runtime/summary.h"
 
@@ -224,6 +225,18 @@ std::string formatKeyValues(const VehicleList& vehicles, bool run_info_present,
     out.count("solve_samples_" + name, solve.count());
     out.text("solve_time_p50_us_" + name, us1(solve.percentile(50)));
     out.text("solve_time_p99_us_" + name, us1(solve.percentile(99)));
+  }
+  // One-way per direction with the clock offset removed by the plant, both laws and every vehicle.
+  for (const auto& [figure, key] : {std::pair{Figure::kOneWayToController, "one_way_to_controller"},
+                                    std::pair{Figure::kOneWayToPlant, "one_way_to_plant"}}) {
+    stats::LatencyHistogram merged;
+    for (const VehicleFigures* v : vehicles) {
+      for (const auto& per_law : v->total) merged.merge(per_law[static_cast<std::size_t>(figure)]);
+    }
+    const std::string name = key;
+    out.count(name + "_samples", merged.count());
+    out.text(name + "_p50_us", us1(merged.percentile(50)));
+    out.text(name + "_p99_us", us1(merged.percentile(99)));
   }
   Counters t;
   for (const VehicleFigures* v : vehicles) t += v->counters;

@@ -216,7 +216,7 @@ int csv(const std::string& path, const std::string& outdir) {
                           "reception_time_ns"));
   CsvFile loops(outdir, "loop_samples.csv",
                 "monitor_time_ns,vehicle_id,report_index,seq,loop_latency_ns,control_one_way_ns,"
-                "solve_time_ns,controller,late");
+                "solve_time_ns,controller,late,one_way_to_controller_ns,one_way_to_plant_ns");
   CsvFile status(outdir, "status.csv",
                  header(header("monitor_time_ns,vehicle_id,active_controller,law_generation,"
                                "active_since_seq,active_since_valid",
@@ -295,7 +295,8 @@ int csv(const std::string& path, const std::string& outdir) {
         for (const auto& ls : m.samples()) {
           loops.row({t, s(m.vehicle_id()), s(m.report_index()), s(ls.seq()),
                      s(ls.loop_latency_ns()), s(ls.control_one_way_ns()), s(ls.solve_time_ns()),
-                     controllerName(ls.controller()), ls.late() ? "1" : "0"});
+                     controllerName(ls.controller()), ls.late() ? "1" : "0",
+                     s(ls.one_way_to_controller_ns()), s(ls.one_way_to_plant_ns())});
         }
         reports.row({t,
                      s(m.vehicle_id()),

@@ -39,6 +39,12 @@ struct ControlSample {
   int64_t solve_time_ns = 0;   ///< controller's compute() time [ns]
   uint8_t controller = 0;      ///< law code: contract::kLawClassic / kLawModified
   int64_t source_time_ns = 0;  ///< DDS source timestamp (controller system clock) [ns, Unix]
+  /// ControlCommand.state_source_time_ns and state_reception_time_ns: the answered state's DDS
+  /// source timestamp (plant system clock) and its reception at the controller (controller
+  /// system clock) [ns, Unix]. With source_time_ns and the reception here, the four timestamps
+  /// of one exchange (stats::TimeExchange). Not classified: the estimator refuses what cannot be.
+  int64_t state_source_time_ns = 0;
+  int64_t state_reception_time_ns = 0;
   /// The writer's GUID (SampleInfo::publication_handle): who is in command. Not classified.
   std::array<uint8_t, 16> writer{};
 };

@@ -26,6 +26,10 @@ struct LoopSampleData {
   uint64_t seq = 0;
   int64_t loop_latency_ns = 0;     ///< plant steady clock: state published -> control received
   int64_t control_one_way_ns = 0;  ///< plant system clock at reception - control source time
+  /// One-way delays corrected with the clock-offset estimate (stats::OneWayLatency): the state,
+  /// plant -> controller, and the control, controller -> plant [ns]; -1 when none.
+  int64_t to_controller_ns = -1;
+  int64_t to_plant_ns = -1;
   int64_t solve_time_ns = 0;
   uint8_t controller = 0;
   bool late = false;

@@ -83,7 +83,11 @@ ControlResult PlantCore::onControl(const ControlSample& c, int64_t steady_now_ns
       slot_.u = model::Input(c.u[0], c.u[1], c.u[2], c.u[3]);
       slot_.controller = c.controller;
     }
-    report_.record(makeLoopSample(c, !on_time, steady_now_ns, system_now_ns));
+    LoopSampleData sample = makeLoopSample(c, !on_time, steady_now_ns, system_now_ns);
+    one_way_.add(stats::TimeExchange{c.state_source_time_ns, c.state_reception_time_ns,
+                                     c.source_time_ns, system_now_ns},
+                 &sample.to_controller_ns, &sample.to_plant_ns);
+    report_.record(sample);
     if (!on_time) return r;
   }
   answered_cv_.notify_all();
@@ -243,7 +247,23 @@ ReportBatch PlantCore::takeReport() {
   batch.samples = samples.samples;
   batch.count = samples.count;
   batch.counters = countersLocked();
+  batch.clock = one_way_.clock().estimate();
   return batch;
+}
+
+OneWayReport PlantCore::oneWay() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  OneWayReport r;
+  const stats::ClockOffsetEstimator& clock = one_way_.clock();
+  r.clock = clock.estimate();
+  r.to_controller = stats::summarize(one_way_.forward());
+  r.to_plant = stats::summarize(one_way_.backward());
+  r.largest_bound_ns = one_way_.largestBoundUsedNs();
+  r.exchanges_refused = clock.rejected(stats::ExchangeVerdict::kNotCausal) +
+                        clock.rejected(stats::ExchangeVerdict::kTooOld) +
+                        clock.rejected(stats::ExchangeVerdict::kOverflow);
+  r.delays_negative = one_way_.forward().rejectedCount() + one_way_.backward().rejectedCount();
+  return r;
 }
 
 stats::Summary PlantCore::latency() const {

@@ -30,6 +30,7 @@
 #include "common/model/quadrotor_params.h"
 #include "common/model/state_envelope.h"
 #include "common/sim/delay_line.h"
+#include "common/stats/clock_offset.h"
 #include "common/stats/histogram.h"
 #include "services/plant/control_classifier.h"
 #include "services/plant/deadline_watch.h"
@@ -138,10 +139,22 @@ class TrajectorySink {
   virtual void append(const TrajectoryRow& row) = 0;
 };
 
+/// One-way latency per direction and the clock offset behind it, since the start
+/// (stats::OneWayLatency over the exchanges of every on-time or late control).
+struct OneWayReport {
+  stats::ClockOffsetEstimate clock;  ///< controller clock minus plant clock
+  stats::Summary to_controller;      ///< state: plant -> controller, corrected [ns]
+  stats::Summary to_plant;           ///< control: controller -> plant, corrected [ns]
+  double largest_bound_ns = 0;       ///< largest offset bound a recorded delay was corrected with
+  uint64_t exchanges_refused = 0;    ///< not causal, too old or overflowing stamps
+  uint64_t delays_negative = 0;      ///< corrected delays below 0 (both directions), not recorded
+};
+
 struct ReportBatch {
   const LoopSampleData* samples = nullptr;  ///< valid until the next takeReport()
   std::size_t count = 0;
   Counters counters;
+  stats::ClockOffsetEstimate clock;  ///< the offset estimate now (cheap: no percentile)
 };
 
 class PlantCore {
@@ -208,6 +221,9 @@ class PlantCore {
   // ---- any thread -------------------------------------------------------------------------
   Counters counters() const;
   stats::Summary latency() const;
+  /// Percentiles over every exchange so far: for the end of a run (O(histogram) under the lock
+  /// the control path takes, so not per report).
+  OneWayReport oneWay() const;
   /// Hover input [m g, 0, 0, 0] used in the failsafe.
   model::Input failsafeInput() const;
 
@@ -241,6 +257,7 @@ class PlantCore {
   ControlClassifier classifier_;
   InputHold hold_;
   LoopReportBuffer report_;
+  stats::OneWayLatency one_way_;
   uint64_t states_resent_ = 0;
   uint64_t late_dropped_ = 0;  ///< taken late answers replaced or left unapplied (controls_late)
   uint64_t overruns_ = 0;

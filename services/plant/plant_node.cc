@@ -66,6 +66,8 @@ class PlantNode::ControlListener : public dds::DataReaderListener {
       const auto controller = static_cast<uint32_t>(cmd.controller());
       s.controller = controller <= 0xffu ? static_cast<uint8_t>(controller) : uint8_t{0xfe};
       s.source_time_ns = services::toNanoseconds(info.source_timestamp);
+      s.state_source_time_ns = cmd.state_source_time_ns();
+      s.state_reception_time_ns = cmd.state_reception_time_ns();
       s.writer = services::writerIdOf(info.publication_handle);
       if (injection_ != nullptr) {
         injection_->push(s);
@@ -245,6 +247,8 @@ bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
     m.seq(d.seq);
     m.loop_latency_ns(d.loop_latency_ns);
     m.control_one_way_ns(d.control_one_way_ns);
+    m.one_way_to_controller_ns(d.to_controller_ns);
+    m.one_way_to_plant_ns(d.to_plant_ns);
     m.solve_time_ns(d.solve_time_ns);
     m.controller(d.controller);
     m.late(d.late);
@@ -264,6 +268,12 @@ bool PlantNode::publishReport(uint64_t report_index, const ReportBatch& batch) {
   report_msg_.deadline_misses(c.deadline_misses);
   report_msg_.dds_deadline_misses(c.dds_deadline_misses);
   report_msg_.sim_time_s(c.sim_time_s);
+  report_msg_.clock_offset_valid(batch.clock.valid);
+  report_msg_.clock_offset_ns(batch.clock.offset_ns);
+  report_msg_.clock_offset_bound_ns(batch.clock.bound_ns);
+  report_msg_.clock_drift_valid(batch.clock.drift_valid);
+  report_msg_.clock_drift_ppm(batch.clock.drift_ppm);
+  report_msg_.clock_exchanges(batch.clock.exchanges);
   const CommandReport command = commandReport();
   report_msg_.in_command(command.in_command.valid ? command.name : std::string());
   report_msg_.in_command_strength(command.strength);

@@ -52,8 +52,30 @@ void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Co
       .fixed("state_gap_max_ms", static_cast<double>(c.state_gap_max_ns) * 1e-6, 3)
       .fixed("loop_latency_p50_us", us(lat.p50), 3)
       .fixed("loop_latency_p99_us", us(lat.p99), 3)
-      .fixed("loop_latency_max_us", us(lat.max), 3)
-      .exact("final_attitude_norm", core.state().x.segment<6>(6).norm())
+      .fixed("loop_latency_max_us", us(lat.max), 3);
+  // One-way per direction across clocks that differ: the controller's clock minus the plant's,
+  // estimated from the four timestamps of each answered cycle (stats::OneWayLatency).
+  const OneWayReport ow = core.oneWay();
+  if (ow.clock.valid) {
+    out->fixed("clock_offset_us", ow.clock.offset_ns * 1e-3, 3)
+        .fixed("clock_offset_bound_us", ow.clock.bound_ns * 1e-3, 3);
+  } else {
+    out->text("clock_offset_us", "-").text("clock_offset_bound_us", "-");
+  }
+  if (ow.clock.drift_valid) {
+    out->fixed("clock_drift_ppm", ow.clock.drift_ppm, 3);
+  } else {
+    out->text("clock_drift_ppm", "-");
+  }
+  out->count("clock_exchanges_refused", ow.exchanges_refused)
+      .count("one_way_samples", ow.to_controller.count)
+      .fixed("one_way_to_controller_p50_us", us(ow.to_controller.p50), 3)
+      .fixed("one_way_to_controller_p99_us", us(ow.to_controller.p99), 3)
+      .fixed("one_way_to_plant_p50_us", us(ow.to_plant.p50), 3)
+      .fixed("one_way_to_plant_p99_us", us(ow.to_plant.p99), 3)
+      .fixed("one_way_largest_bound_us", ow.largest_bound_ns * 1e-3, 3)
+      .count("one_way_negative", ow.delays_negative);
+  out->exact("final_attitude_norm", core.state().x.segment<6>(6).norm())
       .exact("sim_time_s", core.state().t)
       .text("terminal", core.terminal() ? "state_envelope" : "none");
   if (core.terminal()) out->text("terminal_reason", terminalReason(*core.terminal()));

@@ -109,6 +109,21 @@ class SystemTest : public ::testing::Test {
            "not match (their DDS-Security handshake did not complete)"
         << diagnostics();
   }
+  /// A whole real-time flight the monitor hears from its first control: monitor and controller,
+  /// then the plant until it ends (60 s at most), then both stopped with SIGINT (20 s each),
+  /// each ending with exit 0. The summaries are then in plant.out, controller.out, monitor.out.
+  void flyMonitored() {
+    ChildProcess monitor, controller, plant;
+    startMonitorAndController(&monitor, &controller);
+    if (HasFatalFailure()) return;
+    startPlant(&plant);
+    ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
+    std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
+    controller.signal(SIGINT);
+    monitor.signal(SIGINT);
+    ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0)) << diagnostics();
+    ASSERT_EQ(monitor.waitFor(20s), std::optional<int>(0)) << diagnostics();
+  }
   /// quadctl with its own `--timeout` of `quadctl_timeout_s`, killed after `timeout`.
   quad::testing::RunResult quadctl(const std::vector<std::string>& args,
                                    std::chrono::milliseconds timeout = 20s,
@@ -262,16 +277,8 @@ TEST_F(SystemTest, DelayedLockstepOverDdsEqualsTheDelayedOfflineRunBitForBit) {
 // deploy/bench_latency.sh (docs/benchmarks.md), not here.
 TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
   setUpRun(63, "loop { rate_hz: 1000 }\nplant { mode: PLANT_REALTIME duration_s: 10 }\n");
-  ChildProcess monitor, controller, plant;
-  startMonitorAndController(&monitor, &controller);
+  flyMonitored();
   if (HasFatalFailure()) return;
-  startPlant(&plant);
-  ASSERT_EQ(plant.waitFor(60s), std::optional<int>(0)) << diagnostics();
-  std::this_thread::sleep_for(500ms);  // the last plant report reaches the monitor
-  controller.signal(SIGINT);
-  monitor.signal(SIGINT);
-  ASSERT_EQ(controller.waitFor(20s), std::optional<int>(0)) << diagnostics();
-  ASSERT_EQ(monitor.waitFor(20s), std::optional<int>(0)) << diagnostics();
 
   const auto plant_kv = parseKeyValues(file("plant.out"));
   const double cycles = number(plant_kv, "cycles");
@@ -316,6 +323,54 @@ TEST_F(SystemTest, RealtimeAt1kHzFor10sFliesUnderControl) {
   }
   EXPECT_GE(number(ctl_kv, "control_gap_max_ms"), 0.5);  // 1 kHz: gaps of about 1 ms
   EXPECT_GE(number(plant_kv, "state_gap_max_ms"), 0.5);
+}
+
+// GIVEN two real-time flights, the second with the controller's control-path clock shifted by
+// 37 ms (controller.test_clock_shift_ms) WHEN each is flown THEN the plant's clock-offset
+// estimate finds the shift within its bound, and the one-way latencies per direction of the
+// plant and of the monitor do not move by anything like it (uncorrected, one direction would
+// read 37 ms and the other a negative time).
+TEST_F(SystemTest, OneWayLatencyPerDirectionDoesNotDependOnTheControllersClock) {
+  std::map<std::string, std::string> plant_kv[2], mon_kv[2];
+  const double shift_us[2] = {0.0, 37000.0};
+  for (int run = 0; run < 2; ++run) {
+    setUpRun(117,
+             "loop { rate_hz: 1000 }\nplant { mode: PLANT_REALTIME duration_s: 3 }\n"
+             "controller { test_clock_shift_ms: " +
+                 std::to_string(shift_us[run] / 1000.0) + " }\n");
+    flyMonitored();
+    if (HasFatalFailure()) return;
+    plant_kv[run] = parseKeyValues(file("plant.out"));
+    mon_kv[run] = parseKeyValues(file("monitor.out"));
+    const auto& p = plant_kv[run];
+    SCOPED_TRACE("shift " + std::to_string(shift_us[run]) + " us\n" + file("plant.out"));
+    // One host, one clock: the true offset is the shift, and it lies within the bound (the two
+    // one-way delays of the best exchange are >= 0). +1 us: the summary's rounding.
+    EXPECT_LE(std::abs(number(p, "clock_offset_us") - shift_us[run]),
+              number(p, "clock_offset_bound_us") + 1.0);
+    EXPECT_EQ(number(p, "clock_exchanges_refused"), 0.0);
+    EXPECT_GE(number(p, "one_way_samples"), 0.9 * number(p, "controls_on_time"));
+    for (const char* direction : {"to_controller", "to_plant"}) {
+      const std::string key = std::string("one_way_") + direction + "_p50_us";
+      EXPECT_GT(number(p, key), 0.0) << key;
+      EXPECT_LT(number(p, key), 5000.0) << key;  // far from 37 ms
+      EXPECT_GT(number(mon_kv[run], key), 0.0) << key << "\n" << file("monitor.out");
+      EXPECT_LT(number(mon_kv[run], key), 5000.0) << key << "\n" << file("monitor.out");
+    }
+    EXPECT_LE(std::abs(number(mon_kv[run], "clock_offset_us") - shift_us[run]),
+              number(mon_kv[run], "clock_offset_bound_us") + 1.0)
+        << file("monitor.out");
+    if (HasFailure()) return;  // TearDown keeps this run's folder
+    if (run == 0) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir_, ec);
+    }
+  }
+  // The same loop with and without the shift: the per-direction medians agree to well under the
+  // shift (run-to-run variation on a loaded 2-core machine is tens of us, the bounds similar).
+  for (const char* key : {"one_way_to_controller_p50_us", "one_way_to_plant_p50_us"}) {
+    EXPECT_LT(std::abs(number(plant_kv[1], key) - number(plant_kv[0], key)), 2000.0) << key;
+  }
 }
 
 // GIVEN a paced lockstep flight WHEN the controller is swapped classic -> modified -> classic

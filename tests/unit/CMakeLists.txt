@@ -6,6 +6,7 @@ quad_add_gtest(control_test SRC sdre_test.cc altitude_test.cc closed_loop_test.c
                delay_margin_test.cc
                LIBS quad_control quad_sim)
 quad_add_gtest(histogram_test SRC histogram_test.cc LIBS quad_stats)
+quad_add_gtest(clock_offset_test SRC clock_offset_test.cc LIBS quad_stats)
 quad_add_gtest(impairment_test SRC impairment_test.cc LIBS quad_impair)
 # Its own binary: it interposes malloc to count allocations, which sanitizers also do.
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Asan|Tsan)$")

@@ -58,6 +58,10 @@ TEST(MonitorReports, KeyValuesMergeTheVehiclesPerLawAndSumTheCounters) {
   a.record(kClassic, Figure::kLoopLatency, 100 * kUs);
   b.record(kClassic, Figure::kLoopLatency, 300 * kUs);
   b.record(kModified, Figure::kSolveTime, 25 * kUs);
+  // one-way per direction: merged over both laws and both vehicles
+  a.record(kClassic, Figure::kOneWayToController, 40 * kUs);
+  b.record(kModified, Figure::kOneWayToController, 60 * kUs);
+  b.record(kModified, Figure::kOneWayToPlant, 70 * kUs);
   a.counters.lost_states = 2;
   a.by_law[contract::kLawClassic].lost_states = 2;
   b.counters.plant_deadline_misses = 5;
@@ -80,6 +84,12 @@ TEST(MonitorReports, KeyValuesMergeTheVehiclesPerLawAndSumTheCounters) {
             "solve_samples_modified=1\n"
             "solve_time_p50_us_modified=25.0\n"
             "solve_time_p99_us_modified=25.0\n"
+            "one_way_to_controller_samples=2\n"
+            "one_way_to_controller_p50_us=40.0\n"
+            "one_way_to_controller_p99_us=60.0\n"
+            "one_way_to_plant_samples=1\n"
+            "one_way_to_plant_p50_us=70.0\n"
+            "one_way_to_plant_p99_us=70.0\n"
             "deadline_misses=5\n"
             "lost_samples=2\n"
             "seq_jumps=0\n"

@@ -279,6 +279,49 @@ TEST(PlantCoreEnvelope, RefusesAnInitialStateOutsideTheEnvelope) {
   EXPECT_THROW(PlantCore core(o), std::invalid_argument);
 }
 
+// GIVEN a controller whose clock is 37 ms ahead of the plant's WHEN its controls arrive THEN
+// each loop sample carries its one-way delays with that offset removed, the offset estimate is
+// the offset within its bound, and a control whose stamps cannot be one exchange is refused
+// (counted) and a rejected control is not an exchange at all.
+TEST(PlantCoreReport, OneWayDelaysPerDirectionWithTheClockOffsetRemoved) {
+  PlantCore core(realtimeOptions(1000));
+  constexpr int64_t kShift = 37'000'000;
+  ControlSample c = control(0);
+  c.state_source_time_ns = 1000;              // t1, plant clock
+  c.state_reception_time_ns = 1100 + kShift;  // t2: 100 ns on the way there
+  c.source_time_ns = 1120 + kShift;           // t3: 20 ns in the controller
+  ASSERT_EQ(core.onControl(c, 1500, /*t4=*/1180).verdict, Verdict::kOnTime);  // 60 ns back
+  const ReportBatch b = core.takeReport();
+  ASSERT_EQ(b.count, 1u);
+  // Asymmetric delays look like 20 ns more offset: each direction is off by half the
+  // asymmetry (80 = 100 - 20 = 60 + 20), within the bound, 80 = (100 + 60) / 2.
+  EXPECT_EQ(b.samples[0].to_controller_ns, 80);
+  EXPECT_EQ(b.samples[0].to_plant_ns, 80);
+  ASSERT_TRUE(b.clock.valid);
+  EXPECT_DOUBLE_EQ(b.clock.offset_ns, kShift + 20.0);
+  EXPECT_DOUBLE_EQ(b.clock.bound_ns, 80.0);
+  EXPECT_LE(std::abs(b.clock.offset_ns - kShift), b.clock.bound_ns);
+
+  core.step();
+  ControlSample impossible = control(1);
+  impossible.state_source_time_ns = 2000;
+  impossible.state_reception_time_ns = 2200 + kShift;
+  impossible.source_time_ns = 2100 + kShift;  // answered before it was received
+  ASSERT_EQ(core.onControl(impossible, 1500, 2300).verdict, Verdict::kOnTime);
+  core.step();
+  ControlSample bad_value = control(2, std::nan(""));
+  ASSERT_EQ(core.onControl(bad_value, 1500, 3300).verdict, Verdict::kRejectedValue);
+  const ReportBatch b2 = core.takeReport();
+  ASSERT_EQ(b2.count, 1u);  // the impossible one is still a loop sample, without one-way delays
+  EXPECT_EQ(b2.samples[0].to_controller_ns, -1);
+  EXPECT_EQ(b2.samples[0].to_plant_ns, -1);
+  const OneWayReport ow = core.oneWay();
+  EXPECT_EQ(ow.exchanges_refused, 1u);
+  EXPECT_EQ(ow.to_controller.count, 1u);
+  EXPECT_EQ(ow.to_plant.p50, 80);
+  EXPECT_EQ(ow.clock.exchanges, 1u);
+}
+
 TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
   PlantCore core(realtimeOptions(1000));
   deliver(core, control(0));

@@ -248,6 +248,13 @@ TEST(SystemConfig, AcceptsBoundaryValues) {
   EXPECT_EQ(hi.controller.control_thread_priority, 99);
   EXPECT_EQ(lo.controller.swap_request_burst, 1u);
   EXPECT_EQ(hi.controller.max_swap_requests_per_s, 1000.0);
+  EXPECT_EQ(defaultSystemConfig().controller.test_clock_shift_ns, 0);
+  EXPECT_EQ(parseSystemConfig("controller { test_clock_shift_ms: -86400000 }", kSource)
+                .controller.test_clock_shift_ns,
+            -86400000LL * 1000000LL);
+  EXPECT_EQ(parseSystemConfig("controller { test_clock_shift_ms: 37.5 }", kSource)
+                .controller.test_clock_shift_ns,
+            37500000);
 }
 
 TEST(SystemConfig, OwnershipStrengthAndInstanceName) {
@@ -525,6 +532,10 @@ TEST(SystemConfig, RejectsOutOfRangeMonitorWithFieldPath) {
        "controller.max_swap_requests_per_s = 1001: must be in [0.01, 1000]"},
       {"controller { swap_request_burst: 0 }",
        "controller.swap_request_burst = 0: must be in [1, 1000]"},
+      {"controller { test_clock_shift_ms: 86400001 }",
+       "controller.test_clock_shift_ms = 86400001: must be in [-86400000, 86400000]"},
+      {"controller { test_clock_shift_ms: nan }",
+       "controller.test_clock_shift_ms = nan: must be in [-86400000, 86400000]"},
       {"controller { ownership_strength: 0 }",
        "controller.ownership_strength = 0: must be in [1, 1000000]"},
       {"controller { ownership_strength: 1000001 }",
