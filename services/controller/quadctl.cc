@@ -125,6 +125,10 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "quadctl: %llu participants of another IDL contract ignored\n",
                  static_cast<unsigned long long>(n));
   }
+  // A failure with nobody discovered at all: the network, not the domain or the keystore.
+  if (const std::string hint = node.aloneHint(); status != 0 && !hint.empty()) {
+    std::fprintf(stderr, "quadctl: %s\n", hint.substr(2).c_str());  // without the leading "; "
+  }
   return status;
 }
 

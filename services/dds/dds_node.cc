@@ -227,6 +227,7 @@ class DdsNode::ContractListener final : public dds::DomainParticipantListener {
     // USER_DATA of a known participant could come from anyone; an ignored participant is
     // checked again at its first announcement after the hold (Fast DDS patch 0014).
     if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    counters_->countDiscovered();
     const std::string theirs = contractOfUserData(info.info.m_userData.data_vec());
     if (theirs.empty()) {
       // Another vendor's tool, or a build without the mechanism: accepted (architecture.md,
@@ -359,6 +360,7 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
   if (options.secure()) {
     addSecurityProperties(keystoreFiles(options.keystore, options.role), &qos.properties());
   }
+  discovery_settings_ = describeDiscovery(qos.wire_protocol(), options.domain_id);
   // Mask none: the listener gets the discovery callbacks (never masked) and no entity status.
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id), qos,
                                              contract_listener_.get(), dds::StatusMask::none());
@@ -390,6 +392,76 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
     shutdown();
     throw DdsError("cannot create the DDS publisher/subscriber");
   }
+  company_watch_ = std::thread([this] { watchForCompany(); });
+}
+
+void DdsNode::watchForCompany() {
+  std::unique_lock<std::mutex> lock(company_mutex_);
+  const bool stopped = company_cv_.wait_for(
+      lock, std::chrono::duration<double>(kAloneWarningAfterS), [this] { return company_stop_; });
+  if (stopped || participantsDiscovered() > 0) return;
+  spdlog::warn(
+      "no other DDS participant discovered in {:.0f} s on domain {} ({}): if the other services "
+      "run, this host's discovery traffic does not reach them or theirs does not reach it "
+      "(multicast blocked on the network? then give the profiles file's quad_participant the "
+      "peers in initialPeersList and this host in metatrafficUnicastLocatorList: "
+      "docs/services.md, Discovery)",
+      kAloneWarningAfterS, options_.domain_id, discovery_settings_);
+}
+
+std::string DdsNode::aloneHint() const {
+  if (participantsDiscovered() > 0) return {};
+  return "; no other DDS participant discovered at all (" + discovery_settings_ +
+         "): is discovery traffic blocked between the hosts?";
+}
+
+std::string describeDiscovery(const dds::WireProtocolConfigQos& wire, int domain_id) {
+  using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
+  const auto& builtin = wire.builtin;
+  const auto list = [](const eprosima::fastrtps::rtps::LocatorList_t& locators) {
+    std::ostringstream out;
+    bool first = true;
+    for (const auto& l : locators) {
+      out << (first ? "" : ", ") << l;
+      first = false;
+    }
+    return out.str();
+  };
+  std::string out;
+  switch (builtin.discovery_config.discoveryProtocol) {
+    case DiscoveryProtocol_t::SIMPLE: out = "simple discovery"; break;
+    case DiscoveryProtocol_t::CLIENT:
+    case DiscoveryProtocol_t::SUPER_CLIENT: {
+      std::string servers;
+      for (const auto& server : builtin.discovery_config.m_DiscoveryServers) {
+        servers += (servers.empty() ? "" : ", ") + list(server.metatrafficUnicastLocatorList);
+      }
+      out = "discovery server client of [" + servers + "]";
+      break;
+    }
+    default:
+      out = "discovery protocol " +
+            std::to_string(static_cast<int>(builtin.discovery_config.discoveryProtocol));
+      break;
+  }
+  const bool multicast_default = builtin.metatrafficMulticastLocatorList.empty() &&
+                                 builtin.metatrafficUnicastLocatorList.empty();
+  if (multicast_default) {
+    out +=
+        ", multicast 239.255.0.1:" + std::to_string(7400 + 250 * domain_id) + " (Fast DDS default)";
+  } else if (builtin.metatrafficMulticastLocatorList.empty()) {
+    out += ", multicast off, metatraffic unicast [" + list(builtin.metatrafficUnicastLocatorList) +
+           "]";
+  } else {
+    out += ", multicast [" + list(builtin.metatrafficMulticastLocatorList) + "]";
+  }
+  if (!builtin.initialPeersList.empty()) {
+    out += ", initial peers [" + list(builtin.initialPeersList) + "]";
+  } else {
+    out += multicast_default ? ", initial peers: the multicast group (Fast DDS default)"
+                             : ", no initial peers";
+  }
+  return out;
 }
 
 DdsNode::~DdsNode() {
@@ -397,6 +469,14 @@ DdsNode::~DdsNode() {
 }
 
 void DdsNode::shutdown() {
+  if (company_watch_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(company_mutex_);
+      company_stop_ = true;
+    }
+    company_cv_.notify_all();
+    company_watch_.join();
+  }
   if (participant_ == nullptr) return;
   // Detach listeners first so that no callback runs into a half-destroyed service.
   if (subscriber_ != nullptr) {

@@ -4,6 +4,7 @@
 // XML profiles of deploy/dds/quad_qos.xml. Every service owns exactly one DdsNode.
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -23,6 +24,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include "services/dds/control_writers.h"
@@ -135,6 +137,10 @@ class DdsInputCounters {
   /// each ignored for the hold, a participant counted again at each refused rediscovery.
   uint64_t rateLimited() const { return rate_limited_.load(); }
   void countRateLimited() { rate_limited_.fetch_add(1); }
+  /// Discoveries of remote participants of any kind (refused, ignored and foreign ones too):
+  /// zero means this node's discovery traffic reaches nobody, or nobody else runs.
+  uint64_t participantsDiscovered() const { return discovered_.load(); }
+  void countDiscovered() { discovered_.fetch_add(1); }
 
  private:
   mutable std::mutex mutex_;
@@ -144,8 +150,18 @@ class DdsInputCounters {
   std::atomic<uint64_t> unauthorized_{0};
   std::atomic<uint64_t> left_unauthenticated_{0};
   std::atomic<uint64_t> rate_limited_{0};
+  std::atomic<uint64_t> discovered_{0};
 };
 
+/// How a participant of `wire` on `domain_id` finds the others, for messages: the discovery
+/// protocol, the metatraffic locators (Fast DDS's default when none is configured: multicast
+/// 239.255.0.1 on port 7400 + 250 * domain and unicast on every interface; configured unicast
+/// locators alone mean no multicast) and the initial peers (default: the multicast group).
+std::string describeDiscovery(const eprosima::fastdds::dds::WireProtocolConfigQos& wire,
+                              int domain_id);
+
+/// How long a node waits for its first remote participant before it warns that it is alone.
+inline constexpr double kAloneWarningAfterS = 5.0;
 
 /// Deadline of a topic [s]; <= 0 or infinite means none.
 struct Deadline {
@@ -234,6 +250,14 @@ class DdsNode {
   uint64_t participantsLeftUnauthenticated() const { return counters_->leftUnauthenticated(); }
   /// Discoveries refused by the admission limit (DdsInputCounters::rateLimited).
   uint64_t participantsRateLimited() const { return counters_->rateLimited(); }
+  /// Remote participants discovered so far, of any kind (DdsInputCounters).
+  uint64_t participantsDiscovered() const { return counters_->participantsDiscovered(); }
+  /// describeDiscovery() of this node's participant.
+  const std::string& discoverySettings() const { return discovery_settings_; }
+  /// For a message about a peer that did not answer: empty once any remote participant was
+  /// discovered; before that, that none was and how this node discovers (the network, not the
+  /// domain or the keystore, is then the first suspect). Starts with "; ".
+  std::string aloneHint() const;
   /// These counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }
 
@@ -249,16 +273,25 @@ class DdsNode {
   class ContractListener;
   /// Why an entity may have been refused, for its error message.
   std::string refusalHint() const;
+  /// Waits kAloneWarningAfterS (or until shutdown) and warns once if no remote participant was
+  /// discovered by then, naming the discovery settings.
+  void watchForCompany();
 
   DdsOptions options_;
   VehicleScope scope_;
   std::shared_ptr<DdsInputCounters> counters_;
   std::shared_ptr<ControlWriterRegistry> control_writers_;
   std::unique_ptr<ContractListener> contract_listener_;  // outlives participant_
+  std::string discovery_settings_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  // The alone warning's thread (watchForCompany), stopped by shutdown().
+  std::mutex company_mutex_;
+  std::condition_variable company_cv_;
+  bool company_stop_ = false;
+  std::thread company_watch_;
 };
 
 /// Waits until `writer` has at least `count` matched readers, polling every 5 ms, at most

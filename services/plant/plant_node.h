@@ -96,6 +96,8 @@ class PlantNode {
   }
 
   int domainId() const { return node_.domainId(); }
+  /// DdsNode::aloneHint(): empty once any remote participant was discovered.
+  std::string aloneHint() const { return node_.aloneHint(); }
   /// Malformed control samples dropped; participants of another IDL contract (DdsNode).
   uint64_t malformedSamples() const { return node_.malformedSamples(); }
   uint64_t contractMismatches() const { return node_.contractMismatches(); }

@@ -146,7 +146,8 @@ class Loop {
       std::ostringstream m;
       m << "no control answering state 0 arrived on DDS domain " << node_.domainId()
         << " within plant.start_timeout_s = " << cfg_.plant.start_timeout_s
-        << " s (is quad_controller running for vehicle " << cfg_.vehicle_id << " on this domain?)";
+        << " s (is quad_controller running for vehicle " << cfg_.vehicle_id << " on this domain?"
+        << node_.aloneHint() << ")";
       result.outcome = RunOutcome::kStartTimeout;
       result.message = m.str();
       return result;

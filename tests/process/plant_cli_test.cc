@@ -231,7 +231,24 @@ TEST_F(PlantCli, RealtimeStartWithoutControllerExitsOneWithinTheTimeout) {
   EXPECT_GE(elapsed, std::chrono::milliseconds(500));
   EXPECT_THAT(r.err, HasSubstr("domain 92"));
   EXPECT_THAT(r.err, HasSubstr("start_timeout_s = 0.5 s"));
+  // Nobody else on the domain: the message says so and how this plant discovers, so that a
+  // network that drops discovery is not taken for a missing controller or a wrong keystore.
+  EXPECT_THAT(r.err, HasSubstr("no other DDS participant discovered at all (simple discovery, "
+                               "multicast 239.255.0.1:30400 (Fast DDS default)"));
   EXPECT_TRUE(r.out.empty()) << r.out;  // no summary: the loop never ran
+}
+
+// GIVEN a plant alone on its domain WHEN it has discovered nobody after 5 s THEN it warns once,
+// naming the domain and its discovery settings, while it keeps waiting for a controller.
+TEST_F(PlantCli, APlantAloneOnItsDomainSaysSoAndNamesItsDiscovery) {
+  const std::string cfg = writeConfig(dir_, "t.pb.txt", "plant { start_timeout_s: 7 }\n");
+  const auto r =
+      runToCompletion({kPlant, "--config", cfg, "--domain", "98"}, {}, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("no other DDS participant discovered in 5 s on domain 98 "
+                               "(simple discovery, multicast 239.255.0.1:31900 (Fast DDS default), "
+                               "initial peers: the multicast group (Fast DDS default))"));
+  EXPECT_THAT(r.err, HasSubstr("initialPeersList"));  // what to do about it
 }
 
 TEST_F(PlantCli, LockstepReproducesTheOfflineRunExactly) {

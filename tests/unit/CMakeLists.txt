@@ -33,6 +33,7 @@ quad_add_gtest(control_writers_test SRC control_writers_test.cc LIBS quad_servic
 quad_add_gtest(pending_authentications_test SRC pending_authentications_test.cc LIBS quad_service_dds)
 quad_add_gtest(log_consumer_test SRC log_consumer_test.cc LIBS quad_service_dds)
 quad_add_gtest(participant_admission_test SRC participant_admission_test.cc LIBS quad_service_dds)
+quad_add_gtest(discovery_description_test SRC discovery_description_test.cc LIBS quad_service_dds)
 quad_add_gtest(topics_test SRC topics_test.cc LIBS quad_service_dds LABELS dds)
 quad_add_gtest(guarded_type_test SRC guarded_type_test.cc LIBS quad_service_dds)
 quad_add_gtest(realtime_test SRC realtime_test.cc LIBS quad_service_runtime)
