@@ -126,6 +126,12 @@ ClockOffsetEstimate ClockOffsetEstimator::estimate() const {
   return out;
 }
 
+void ClockOffsetEstimator::reset() {
+  ring_.fill(Subwindow{});
+  any_ = false;
+  newest_index_ = 0;
+}
+
 uint64_t ClockOffsetEstimator::rejected(ExchangeVerdict verdict) const {
   switch (verdict) {
     case ExchangeVerdict::kNotCausal: return rejected_not_causal_;

@@ -76,6 +76,9 @@ class ClockOffsetEstimator {
   ExchangeVerdict add(const TimeExchange& exchange);
 
   ClockOffsetEstimate estimate() const;
+  /// Forgets every exchange (for another clock B: a new answering host); the rejection counts
+  /// stay.
+  void reset();
 
   uint64_t rejected(ExchangeVerdict verdict) const;
   const ClockOffsetOptions& options() const { return options_; }
@@ -123,6 +126,14 @@ class OneWayLatency {
   ExchangeVerdict add(const TimeExchange& exchange, int64_t* forward_ns = nullptr,
                       int64_t* backward_ns = nullptr);
 
+  /// Starts the offset estimate again (the answers now come from another clock: a standby that
+  /// took over on another host); the histograms keep what was recorded.
+  void restartClock() {
+    clock_.reset();
+    ++clock_restarts_;
+  }
+  uint64_t clockRestarts() const { return clock_restarts_; }
+
   const ClockOffsetEstimator& clock() const { return clock_; }
   const LatencyHistogram& forward() const { return forward_; }    ///< A to B (plant to controller)
   const LatencyHistogram& backward() const { return backward_; }  ///< B to A (controller to plant)
@@ -135,6 +146,7 @@ class OneWayLatency {
   LatencyHistogram forward_;
   LatencyHistogram backward_;
   double largest_bound_ns_ = 0;
+  uint64_t clock_restarts_ = 0;
 };
 
 }  // namespace quad::stats

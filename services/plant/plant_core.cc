@@ -84,6 +84,11 @@ ControlResult PlantCore::onControl(const ControlSample& c, int64_t steady_now_ns
       slot_.controller = c.controller;
     }
     LoopSampleData sample = makeLoopSample(c, !on_time, steady_now_ns, system_now_ns);
+    // Another control writer answers on its own host's clock (a standby that took over).
+    if (!clock_writer_ || *clock_writer_ != c.writer) {
+      if (clock_writer_) one_way_.restartClock();
+      clock_writer_ = c.writer;
+    }
     one_way_.add(stats::TimeExchange{c.state_source_time_ns, c.state_reception_time_ns,
                                      c.source_time_ns, system_now_ns},
                  &sample.to_controller_ns, &sample.to_plant_ns);
@@ -263,6 +268,7 @@ OneWayReport PlantCore::oneWay() const {
                         clock.rejected(stats::ExchangeVerdict::kTooOld) +
                         clock.rejected(stats::ExchangeVerdict::kOverflow);
   r.delays_negative = one_way_.forward().rejectedCount() + one_way_.backward().rejectedCount();
+  r.clock_restarts = one_way_.clockRestarts();
   return r;
 }
 

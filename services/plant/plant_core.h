@@ -19,6 +19,7 @@
 // mutex is held only to classify a control or to exchange a few numbers, never while
 // integrating.
 
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -148,6 +149,7 @@ struct OneWayReport {
   double largest_bound_ns = 0;       ///< largest offset bound a recorded delay was corrected with
   uint64_t exchanges_refused = 0;    ///< not causal, too old or overflowing stamps
   uint64_t delays_negative = 0;      ///< corrected delays below 0 (both directions), not recorded
+  uint64_t clock_restarts = 0;       ///< estimates started again for another control writer
 };
 
 struct ReportBatch {
@@ -258,6 +260,8 @@ class PlantCore {
   InputHold hold_;
   LoopReportBuffer report_;
   stats::OneWayLatency one_way_;
+  /// The control writer whose clock one_way_ estimates (ControlSample::writer).
+  std::optional<std::array<uint8_t, 16>> clock_writer_;
   uint64_t states_resent_ = 0;
   uint64_t late_dropped_ = 0;  ///< taken late answers replaced or left unapplied (controls_late)
   uint64_t overruns_ = 0;

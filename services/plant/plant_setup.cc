@@ -68,6 +68,7 @@ void addSummary(const config::SystemConfig& cfg, const PlantCore& core, const Co
     out->text("clock_drift_ppm", "-");
   }
   out->count("clock_exchanges_refused", ow.exchanges_refused)
+      .count("clock_restarts", ow.clock_restarts)
       .count("one_way_samples", ow.to_controller.count)
       .fixed("one_way_to_controller_p50_us", us(ow.to_controller.p50), 3)
       .fixed("one_way_to_controller_p99_us", us(ow.to_controller.p99), 3)

@@ -322,6 +322,34 @@ TEST(PlantCoreReport, OneWayDelaysPerDirectionWithTheClockOffsetRemoved) {
   EXPECT_EQ(ow.clock.exchanges, 1u);
 }
 
+// GIVEN a primary whose clock agrees with the plant's WHEN a standby whose clock is 5 ms ahead
+// takes over THEN the estimate starts again from the standby's exchanges (a window that mixed
+// both clocks would keep the primary's offset for its 10 s), and the restart is counted.
+TEST(PlantCoreReport, AnotherControlWriterStartsTheClockEstimateAgain) {
+  PlantCore core(realtimeOptions(1000));
+  const auto answer = [&](uint64_t seq, uint8_t writer, int64_t shift, int64_t t1) {
+    ControlSample c = control(seq);
+    c.writer[0] = writer;
+    c.state_source_time_ns = t1;
+    c.state_reception_time_ns = t1 + 100 + shift;
+    c.source_time_ns = t1 + 110 + shift;
+    return core.onControl(c, 1500, t1 + 210).verdict;
+  };
+  constexpr int64_t kStandbyAhead = 5'000'000;
+  ASSERT_EQ(answer(0, 1, 0, 1'000'000), Verdict::kOnTime);
+  core.step();
+  // the same round trip: a window shared by both clocks would keep the first, the primary's
+  ASSERT_EQ(answer(1, 2, kStandbyAhead, 2'000'000 - 500), Verdict::kOnTime);
+  const OneWayReport ow = core.oneWay();
+  EXPECT_EQ(ow.clock_restarts, 1u);
+  EXPECT_EQ(ow.clock.exchanges, 1u);
+  EXPECT_NEAR(ow.clock.offset_ns, static_cast<double>(kStandbyAhead), ow.clock.bound_ns);
+  core.step();
+  ASSERT_EQ(answer(2, 2, kStandbyAhead, 3'000'000), Verdict::kOnTime);
+  EXPECT_EQ(core.oneWay().clock_restarts, 1u);  // the same writer again: no restart
+  EXPECT_EQ(core.oneWay().clock.exchanges, 2u);
+}
+
 TEST(PlantCoreReport, CarriesEverySampleOnceAndCountsTheOverflow) {
   PlantCore core(realtimeOptions(1000));
   deliver(core, control(0));
