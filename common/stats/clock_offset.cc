@@ -1,6 +1,7 @@
 #include "common/stats/clock_offset.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -46,8 +47,17 @@ ClockOffsetEstimator::ClockOffsetEstimator(ClockOffsetOptions options) : options
   }
 }
 
+int64_t ClockOffsetEstimator::oldestIndex() const {
+  int64_t oldest = 0;
+  if (__builtin_sub_overflow(newest_index_, static_cast<int64_t>(options_.subwindows - 1),
+                             &oldest)) {
+    return std::numeric_limits<int64_t>::min();
+  }
+  return oldest;
+}
+
 bool ClockOffsetEstimator::inWindow(const Subwindow& s) const {
-  return s.used && s.index > newest_index_ - options_.subwindows && s.index <= newest_index_;
+  return s.used && s.index >= oldestIndex() && s.index <= newest_index_;
 }
 
 ExchangeVerdict ClockOffsetEstimator::add(const TimeExchange& e) {
@@ -66,7 +76,7 @@ ExchangeVerdict ClockOffsetEstimator::add(const TimeExchange& e) {
   }
   const int64_t round_trip = round - held;  // >= 0, no overflow: 0 <= held <= round
   const int64_t index = floorDiv(e.t1_ns, options_.subwindow_ns);
-  if (any_ && index <= newest_index_ - options_.subwindows) {
+  if (any_ && index < oldestIndex()) {
     ++rejected_too_old_;
     return ExchangeVerdict::kTooOld;
   }

@@ -98,6 +98,8 @@ class ClockOffsetEstimator {
     int64_t best_t1_ns = 0;
   };
 
+  /// The oldest sub-window index in the window (saturating at INT64_MIN).
+  int64_t oldestIndex() const;
   bool inWindow(const Subwindow& s) const;
 
   ClockOffsetOptions options_;

@@ -391,7 +391,7 @@ void ControllerNode::supervise() {
       spdlog::warn(
           "no state of vehicle {} answered in {:.0f} s since start ({} state writers matched): "
           "not controlling and not a hot standby; is the vehicle's plant running on DDS domain "
-          "{}, and do both hold keystores of one CA that allow this vehicle{}?",
+          "{}, and do both hold keystores of one CA that allow this vehicle?{}",
           config_.vehicle_id, std::chrono::duration<double>(now - started).count(),
           matched.current_count, dds_->domainId(), dds_->aloneHint());
       next_no_state_warn = now + kNoStateWarnEvery;

@@ -392,7 +392,12 @@ DdsNode::DdsNode(const DdsOptions& options, const std::string& name, VehicleScop
     shutdown();
     throw DdsError("cannot create the DDS publisher/subscriber");
   }
-  company_watch_ = std::thread([this] { watchForCompany(); });
+  try {
+    company_watch_ = std::thread([this] { watchForCompany(); });
+  } catch (const std::system_error& e) {
+    shutdown();  // the participant must not outlive its listener
+    throw DdsError(std::string("cannot start the discovery watch thread: ") + e.what());
+  }
 }
 
 void DdsNode::watchForCompany() {
@@ -412,7 +417,7 @@ void DdsNode::watchForCompany() {
 std::string DdsNode::aloneHint() const {
   if (participantsDiscovered() > 0) return {};
   return "; no other DDS participant discovered at all (" + discovery_settings_ +
-         "): is discovery traffic blocked between the hosts?";
+         "): discovery traffic may be blocked between the hosts";
 }
 
 std::string describeDiscovery(const dds::WireProtocolConfigQos& wire, int domain_id) {
@@ -447,8 +452,9 @@ std::string describeDiscovery(const dds::WireProtocolConfigQos& wire, int domain
   const bool multicast_default = builtin.metatrafficMulticastLocatorList.empty() &&
                                  builtin.metatrafficUnicastLocatorList.empty();
   if (multicast_default) {
-    out +=
-        ", multicast 239.255.0.1:" + std::to_string(7400 + 250 * domain_id) + " (Fast DDS default)";
+    out += ", multicast 239.255.0.1:" +
+           std::to_string(wire.port.getMulticastPort(static_cast<uint32_t>(domain_id))) +
+           " (Fast DDS default)";
   } else if (builtin.metatrafficMulticastLocatorList.empty()) {
     out += ", multicast off, metatraffic unicast [" + list(builtin.metatrafficUnicastLocatorList) +
            "]";
@@ -458,8 +464,14 @@ std::string describeDiscovery(const dds::WireProtocolConfigQos& wire, int domain
   if (!builtin.initialPeersList.empty()) {
     out += ", initial peers [" + list(builtin.initialPeersList) + "]";
   } else {
-    out += multicast_default ? ", initial peers: the multicast group (Fast DDS default)"
-                             : ", no initial peers";
+    // Without initial peers Fast DDS announces to the metatraffic multicast group, if any.
+    if (multicast_default) {
+      out += ", initial peers: the multicast group (Fast DDS default)";
+    } else if (!builtin.metatrafficMulticastLocatorList.empty()) {
+      out += ", initial peers: the multicast group";
+    } else {
+      out += ", no initial peers";
+    }
   }
   return out;
 }

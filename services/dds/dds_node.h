@@ -256,7 +256,7 @@ class DdsNode {
   const std::string& discoverySettings() const { return discovery_settings_; }
   /// For a message about a peer that did not answer: empty once any remote participant was
   /// discovered; before that, that none was and how this node discovers (the network, not the
-  /// domain or the keystore, is then the first suspect). Starts with "; ".
+  /// domain or the keystore, is then the first suspect). Starts with "; ", no final stop.
   std::string aloneHint() const;
   /// These counts, readable after the node is destroyed.
   std::shared_ptr<const DdsInputCounters> inputCounters() const { return counters_; }

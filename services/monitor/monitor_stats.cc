@@ -247,11 +247,12 @@ MonitorStats::Vehicle* MonitorStats::onPlantReport(const pb::PlantReportRecord& 
     const int ctl = static_cast<int>(s.controller());
     v.figures.record(ctl, Figure::kLoopLatency, s.loop_latency_ns());
     v.figures.record(ctl, Figure::kControlOneWayPlant, s.control_one_way_ns());
-    // -1: the plant had no estimate yet (not a measurement, so not counted as a rejected value).
-    if (s.one_way_to_controller_ns() >= 0) {
+    // -1: the plant had no estimate yet (not a measurement, so not counted as a rejected value);
+    // absent: a log written before the fields existed.
+    if (s.has_one_way_to_controller_ns() && s.one_way_to_controller_ns() >= 0) {
       v.figures.record(ctl, Figure::kOneWayToController, s.one_way_to_controller_ns());
     }
-    if (s.one_way_to_plant_ns() >= 0) {
+    if (s.has_one_way_to_plant_ns() && s.one_way_to_plant_ns() >= 0) {
       v.figures.record(ctl, Figure::kOneWayToPlant, s.one_way_to_plant_ns());
     }
   }

@@ -296,7 +296,8 @@ int csv(const std::string& path, const std::string& outdir) {
           loops.row({t, s(m.vehicle_id()), s(m.report_index()), s(ls.seq()),
                      s(ls.loop_latency_ns()), s(ls.control_one_way_ns()), s(ls.solve_time_ns()),
                      controllerName(ls.controller()), ls.late() ? "1" : "0",
-                     s(ls.one_way_to_controller_ns()), s(ls.one_way_to_plant_ns())});
+                     ls.has_one_way_to_controller_ns() ? s(ls.one_way_to_controller_ns()) : "",
+                     ls.has_one_way_to_plant_ns() ? s(ls.one_way_to_plant_ns()) : ""});
         }
         reports.row({t,
                      s(m.vehicle_id()),

@@ -47,7 +47,8 @@ TEST(DescribeDiscovery, AnExplicitMulticastGroupAndADiscoveryServerAreNamed) {
   eprosima::fastdds::dds::WireProtocolConfigQos wire;
   wire.builtin.metatrafficMulticastLocatorList.push_back(udp("239.255.0.9", 7900));
   EXPECT_THAT(describeDiscovery(wire, 0),
-              ::testing::HasSubstr("multicast [UDPv4:[239.255.0.9]:7900]"));
+              ::testing::HasSubstr("multicast [UDPv4:[239.255.0.9]:7900], initial peers: the "
+                                   "multicast group"));
   wire.builtin.discovery_config.discoveryProtocol =
       eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
   eprosima::fastdds::rtps::RemoteServerAttributes server;

@@ -101,6 +101,37 @@ std::vector<pb::Record> drain(MonitorStats& stats) {
   return out;
 }
 
+// GIVEN a plant report with the offset-corrected one-way delays of two cycles, one cycle
+// without an estimate (-1) and one from a log written before the fields existed (absent)
+// WHEN added THEN only the two measured cycles count, and the plant's offset estimate is kept.
+TEST(MonitorStats, OneWayPerDirectionCountsOnlyMeasuredCycles) {
+  MonitorStats stats;
+  pb::Record r = report(1, 0, 4);
+  auto* pr = r.mutable_plant_report();
+  for (int i = 0; i < 2; ++i) {
+    auto* s = pr->add_samples();
+    s->set_one_way_to_controller_ns((60 + i) * kUs);
+    s->set_one_way_to_plant_ns((70 + i) * kUs);
+  }
+  auto* none = pr->add_samples();
+  none->set_one_way_to_controller_ns(-1);
+  none->set_one_way_to_plant_ns(-1);
+  pr->add_samples()->set_loop_latency_ns(100 * kUs);  // an old log's sample
+  pr->set_clock_offset_valid(true);
+  pr->set_clock_offset_ns(37e6);
+  pr->set_clock_offset_bound_ns(25e3);
+  stats.add(r);
+  const auto to_controller = stats.total(1, 0, Figure::kOneWayToController);
+  EXPECT_EQ(to_controller.count, 2u);
+  EXPECT_EQ(to_controller.rejected_count, 0u);
+  EXPECT_EQ(to_controller.min, 60 * kUs);
+  EXPECT_EQ(stats.total(1, 0, Figure::kOneWayToPlant).max, 71 * kUs);
+  const std::string kv = stats.keyValues(0);
+  EXPECT_NE(kv.find("clock_offset_us=37000.000\n"), std::string::npos) << kv;
+  EXPECT_NE(kv.find("clock_offset_bound_us=25.000\n"), std::string::npos) << kv;
+  EXPECT_NE(kv.find("one_way_to_controller_samples=2\n"), std::string::npos) << kv;
+}
+
 TEST(MonitorStats, LoopLatencyIsKeptPerVehicleAndController) {
   // GIVEN a plant report of 100 classic cycles (101..200 us) and 10 modified ones (1 ms) for
   // vehicle 1, and one classic cycle of 7 us for vehicle 2
