@@ -726,6 +726,10 @@ TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   startMonitorAndController(&monitor, &controller);
   if (HasFatalFailure()) return;
   startPlant(&plant);
+  // The monitor logs states from its match with the plant's state writer on, which can come a
+  // second or more after the plant's first state (a DDS-Security handshake resent after 500 ms;
+  // slower under the sanitizers): wait for its first window that has states.
+  ASSERT_TRUE(waitForFileContains(dir_ + "/monitor.err", "state_ow_mon*", 30s)) << diagnostics();
   ASSERT_TRUE(waitForStates(2000, 30s)) << diagnostics();
   monitor.signal(SIGKILL);
   ASSERT_TRUE(monitor.waitFor(10s).has_value());
@@ -740,12 +744,25 @@ TEST_F(SystemTest, MonitorRunLogReadableAfterSigkill) {
   const auto csv =
       runToCompletion({QUAD_RUNLOG_BIN, "csv", dir_ + "/run.qlog", dir_ + "/csv"}, {}, 60s);
   ASSERT_EQ(csv.exit_code, 0) << csv.err;
-  // Killed after >= 2000 answered states: at most the last flush period is lost.
+  // Killed after >= 2000 answered states: the log holds the states from its first one up to
+  // about the last flush period (100 ms, 100 states) before the kill, and nearly every state in
+  // between (best effort: a few may be lost on the way, each counted by the monitor).
   std::ifstream states(dir_ + "/csv/states.csv");
-  long lines = 0;
   std::string line;
-  while (std::getline(states, line)) ++lines;
-  EXPECT_GT(lines, 1500);
+  std::getline(states, line);  // the header
+  long rows = 0, first_seq = -1, last_seq = -1;
+  while (std::getline(states, line)) {
+    const auto a = line.find(',');
+    const auto b = line.find(',', a + 1);
+    const long seq = std::stol(line.substr(b + 1, line.find(',', b + 1) - b - 1));  // 3rd column
+    first_seq = first_seq < 0 ? seq : std::min(first_seq, seq);
+    last_seq = std::max(last_seq, seq);
+    ++rows;
+  }
+  ASSERT_GT(rows, 0);
+  EXPECT_GE(last_seq, 2000 - 300) << "states logged up to seq " << last_seq;
+  EXPECT_GE(rows, 0.9 * static_cast<double>(last_seq - first_seq + 1))
+      << rows << " states logged of seqs " << first_seq << ".." << last_seq;
   // Each thread of the loop's path says how it runs: the plant's loop thread and the thread
   // that hands it the controls, the controller's control path.
   const auto fifo = [](const std::string& thread) {
